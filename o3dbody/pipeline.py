@@ -1,0 +1,136 @@
+"""The pipeline as one call: read -> clean -> orient -> (later stages).
+
+``process`` is the library's entry point; the CLI is a thin layer over it.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .clean import CleanCloud, clean_cloud
+from .frame import Frame
+from .orient import check_standing_human, detect_frame
+from .read import InputGeometry, geometry_from_arrays, read_geometry, sample_surface
+from .result import BodyResult
+
+__all__ = ["process", "load_input", "MESH_SAMPLES"]
+
+#: Points sampled on a mesh for the point path (about 2 per working voxel).
+MESH_SAMPLES = 160_000
+
+
+def load_input(source) -> InputGeometry:
+    """Accept a path, an :class:`InputGeometry`, an Open3D mesh/cloud or a
+    ``(vertices, triangles)`` tuple."""
+    if isinstance(source, InputGeometry):
+        return source
+    if isinstance(source, (str, os.PathLike)):
+        return read_geometry(source)
+    if isinstance(source, tuple):
+        return geometry_from_arrays(*source)
+    try:
+        import open3d as o3d
+    except ImportError:  # pragma: no cover
+        o3d = None
+    if o3d is not None and isinstance(source, o3d.geometry.TriangleMesh):
+        return geometry_from_arrays(np.asarray(source.vertices), np.asarray(source.triangles))
+    if o3d is not None and isinstance(source, o3d.geometry.PointCloud):
+        n = np.asarray(source.normals) if source.has_normals() else None
+        return geometry_from_arrays(np.asarray(source.points), normals=n)
+    arr = np.asarray(source)
+    return geometry_from_arrays(arr)
+
+
+def _largest_mesh_component(v: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Triangles of the mesh's largest connected piece (by area): stray
+    parts, props and detached bits are dropped."""
+    import open3d as o3d
+
+    mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(v), o3d.utility.Vector3iVector(t))
+    cl, _, area = mesh.cluster_connected_triangles()
+    cl, area = np.asarray(cl), np.asarray(area)
+    if len(area) <= 1:
+        return t
+    return t[cl == int(np.argmax(area))]
+
+
+def _mesh_to_cloud(geom: InputGeometry, seed: int):
+    """Sample the mesh's surface; the triangles stay for exact slicing."""
+    tri = _largest_mesh_component(geom.vertices, geom.triangles)
+    pts, nrm = sample_surface(geom.vertices, tri, MESH_SAMPLES, seed=seed)
+    return pts, nrm, tri
+
+
+def process(source, *, up: str | None = None, front: str | None = None,
+            units: str | None = None, resolution: int = 16, seed: int = 0) -> BodyResult:
+    """Run the pipeline on one body.
+
+    Parameters
+    ----------
+    source : path, InputGeometry, open3d geometry or (vertices, triangles)
+        A polygonal human model or a raw scan, in any frame and units.
+    up, front : {'x', '-x', 'y', '-y', 'z', '-z'} or None
+        Axis overrides (None or 'auto' detects).
+    units : {'m', 'cm', 'mm'} or None
+        Units override (None or 'auto' detects).
+    resolution : int
+        Vertices per sweep section (multiple of 4, >= 8).
+    seed : int
+        Seed for every random choice (sampling, RANSAC).
+
+    Returns
+    -------
+    BodyResult
+    """
+    up = None if up in (None, "auto") else up
+    front = None if front in (None, "auto") else front
+    units = None if units in (None, "auto") else units
+    if resolution < 8 or resolution % 4:
+        raise ValueError(f"resolution must be a multiple of 4, at least 8; got {resolution}")
+    timings = {}
+    t0 = time.perf_counter()
+    geom = load_input(source)
+    timings["read"] = time.perf_counter() - t0
+
+    t = time.perf_counter()
+    tri = None
+    if geom.kind == "mesh":
+        pts, nrm, tri = _mesh_to_cloud(geom, seed)
+        clean = clean_cloud(pts, nrm, seed=seed)
+    else:
+        clean = clean_cloud(geom.vertices, geom.normals, seed=seed)
+    timings["clean"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    frame = detect_frame(clean, up=up, front=front, units=units)
+    internal = frame.to_internal(clean.points)
+    normals = clean.normals @ frame.rotation.T
+    check_standing_human(internal, clean.voxel * frame.scale)
+    timings["orient"] = time.perf_counter() - t
+
+    measurements = {"stature": _stature(geom, tri, frame, internal, clean)}
+    return BodyResult(input=Path(geom.path).name if geom.path else None, kind=geom.kind,
+                      frame=frame, clean=clean, points=internal, normals=normals,
+                      measurements=measurements, timings=timings,
+                      extra={"kind": geom.kind})
+
+
+def _stature(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud) -> float:
+    """Head top to sole, metres.
+
+    A mesh has its soles: use its exact vertices. A scan's soles are hidden
+    on the floor, so measure from the floor plane when there is one (the
+    frame's origin lies on it) and from the lowest point otherwise.
+    """
+    if tri is not None:
+        used = np.unique(tri)
+        y = frame.to_internal(geom.vertices[used])[:, 1]
+        return float(y.max() - y.min())
+    y = internal[:, 1]
+    top = float(np.mean(np.sort(y)[-3:]))
+    bottom = 0.0 if clean.floor_plane is not None else float(y.min())
+    return top - bottom

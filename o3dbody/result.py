@@ -1,0 +1,115 @@
+"""The typed result of a run and its JSON form (schema ``o3dbody.body/1``).
+
+Internally every position is in the paper's frame in metres; ``to_json``
+reports them in the input's own frame and units, as CONTRACT.md requires.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .clean import CleanCloud
+from .frame import Frame
+
+__all__ = ["SCHEMA", "Landmark", "BodyResult"]
+
+SCHEMA = "o3dbody.body/1"
+
+
+@dataclass(frozen=True)
+class Landmark:
+    """A feature point.
+
+    Attributes
+    ----------
+    position : (3,) float64 array
+        Internal frame, metres.
+    cls : {'I', 'II', 'III'}
+        The paper's class.
+    confidence : float
+        In [0, 1].
+    """
+
+    position: np.ndarray
+    cls: str
+    confidence: float
+
+
+@dataclass(frozen=True)
+class BodyResult:
+    """Everything a run found about one body.
+
+    Attributes
+    ----------
+    input : str or None
+        Input file name.
+    kind : {'mesh', 'points'}
+    frame : Frame
+        Subject frame and units of the input.
+    clean : CleanCloud
+        Cleaned body at working density, input frame and units.
+    points : (K, 3) float64 array
+        The cleaned points in the internal frame (metres).
+    normals : (K, 3) float64 array
+        Their outward normals, internal frame.
+    landmarks : dict of str -> Landmark
+    joints : dict of str -> (3,) array, internal metres
+    bones : list of (parent, child)
+    measurements : dict of str -> float, metres
+    missing : dict of str -> str
+        Landmarks or joints that could not be found, with the reason.
+    timings : dict of str -> float, seconds per stage
+    files : dict of str -> str
+        Output files written by the CLI (filled by it).
+    """
+
+    input: str | None
+    kind: str
+    frame: Frame
+    clean: CleanCloud
+    points: np.ndarray
+    normals: np.ndarray
+    landmarks: dict = field(default_factory=dict)
+    joints: dict = field(default_factory=dict)
+    bones: list = field(default_factory=list)
+    measurements: dict = field(default_factory=dict)
+    missing: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+    files: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)
+
+    def _pos(self, p) -> list[float]:
+        q = self.frame.to_input(np.asarray(p, float))
+        return [round(float(x), 6) for x in q]
+
+    def to_json(self) -> dict:
+        """The body.json document, in the input's frame and units."""
+        f = self.frame
+        doc = {
+            "schema": SCHEMA,
+            "input": self.input,
+            "units": f.units,
+            "frame": f.to_json(),
+            "frame_confidence": {k: round(float(v), 3) for k, v in f.confidence.items()},
+            "landmarks": {
+                name: {"position": self._pos(lm.position), "class": lm.cls,
+                       "confidence": round(float(lm.confidence), 3)}
+                for name, lm in self.landmarks.items()
+            },
+            "joints": {name: self._pos(p) for name, p in self.joints.items()},
+            "bones": [list(b) for b in self.bones],
+            "measurements": {k: round(f.length_to_input(v), 4)
+                             for k, v in self.measurements.items()},
+            "missing": dict(self.missing),
+            "cleaning": {"kept_points": int(len(self.clean.kept)),
+                         "working_points": int(len(self.clean.points)),
+                         "voxel": round(float(self.clean.voxel), 6),
+                         "removed": dict(self.clean.removed),
+                         "floor_found": self.clean.floor_plane is not None},
+            "timings": {k: round(float(v), 4) for k, v in self.timings.items()},
+            "files": dict(self.files),
+        }
+        doc.update(self.extra)
+        return doc
