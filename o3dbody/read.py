@@ -74,6 +74,14 @@ def _suffix(path: Path) -> str:
 
 
 def _check_file(path: Path) -> None:
+    try:
+        _check_file_stat(path)
+    except PermissionError:
+        raise ReadError(f"input '{path}' cannot be accessed (permission denied); "
+                        "fix the permissions of the file or its folders") from None
+
+
+def _check_file_stat(path: Path) -> None:
     if not path.exists():
         raise ReadError(f"input '{path}' does not exist; check the path")
     if path.is_dir():

@@ -87,8 +87,10 @@ def run(args) -> int:
                          resolution=args.resolution)
     except BaseException:
         # A failed run must not leave an older body.json looking like its result.
-        if body_json.is_file():
+        try:
             body_json.unlink()
+        except OSError:
+            pass
         raise
     try:
         out.mkdir(parents=True, exist_ok=True)

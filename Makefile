@@ -1,0 +1,27 @@
+# `make demo` and `make test` do all set-up themselves (system libraries,
+# virtual environment) on a fresh Debian/Ubuntu machine with Python 3.11.
+VENV ?= .venv
+STAMP := $(VENV)/.o3dbody-installed
+DEMO ?= data/demo/scan.ply
+
+.PHONY: demo test bench setup clean
+
+$(STAMP): pyproject.toml scripts/bootstrap.sh
+	VENV=$(VENV) bash scripts/bootstrap.sh
+
+setup: $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/o3dbody run $(DEMO) --out out/demo
+	@echo "outputs: $(CURDIR)/out/demo/ (body.json, clean.ply ...)"
+
+# pytest exits 5 when it collects nothing: that is a failure too.
+test: $(STAMP)
+	@$(VENV)/bin/python -m pytest -q -p no:cacheprovider; rc=$$?; \
+	if [ $$rc = 5 ]; then echo "no tests were collected" >&2; exit 1; fi; exit $$rc
+
+bench: $(STAMP)
+	$(VENV)/bin/python benchmarks/run_all.py
+
+clean:
+	rm -rf out .pytest_cache

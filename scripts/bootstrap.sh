@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# One-time set-up, called by `make demo` and `make test`: system libraries
+# Open3D needs, then the virtual environment with o3dbody and its test tools.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+VENV=${VENV:-.venv}
+PY=${PYTHON:-$(command -v python3.11 || command -v python3)}
+
+need=()
+have_lib() { ldconfig -p 2>/dev/null | grep -q "$1"; }
+have_lib 'libusb-1.0.so.0' || need+=(libusb-1.0-0)
+have_lib 'libGL.so.1' || need+=(libgl1)
+have_lib 'libEGL.so.1' || need+=(libegl1)
+have_lib 'libgomp.so.1' || need+=(libgomp1)
+"$PY" -c 'import ensurepip, venv' 2>/dev/null || need+=(python3-venv)
+if [ ${#need[@]} -gt 0 ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "o3dbody setup: installing system packages: ${need[*]}"
+    DEBIAN_FRONTEND=noninteractive apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
+  else
+    echo "o3dbody setup: missing system packages; run: sudo apt-get install -y ${need[*]}" >&2
+    exit 1
+  fi
+fi
+
+if [ ! -x "$VENV/bin/python" ]; then
+  echo "o3dbody setup: creating $VENV with $PY"
+  "$PY" -m venv "$VENV"
+fi
+"$VENV/bin/python" -m pip install -q --upgrade pip 2>&1 | grep -v 'is ignored' || true
+"$VENV/bin/python" -m pip install -q -e '.[test]' 2>&1 | grep -v -e 'is ignored' -e '^ *$' || true
+"$VENV/bin/python" -c 'import open3d, o3dbody' 
+touch "$VENV/.o3dbody-installed"
