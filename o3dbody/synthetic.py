@@ -86,8 +86,11 @@ _MIX_LO, _MIX_HI = 0.15, 0.85
 
 # Truth keys whose values are lengths (scaled, not transformed).
 _LENGTH_KEYS = ("stature",)
-# Truth keys whose values are {name: position} (or {name: {"position": p}}).
-_POSITION_KEYS = ("joints", "landmarks")
+# Truth keys whose values are {name: position} or {name: {"position": p}}
+# ("bones" as written by o3dbody.makehuman: {name: {"head": p, "tail": p}};
+# a CONTRACT-style list of name pairs is copied unchanged).
+_POSITION_KEYS = ("joints", "landmarks", "bones")
+_POINT_FIELDS = ("position", "head", "tail")
 
 
 @dataclass(frozen=True)
@@ -299,15 +302,17 @@ class SimulatedScan:
         truth : mapping
             ``{"units": "m"|"cm"|"mm", "frame": {"up", "front", "left"},
             "stature": float, "joints": {name: [x, y, z]},
-            "landmarks": {name: [x, y, z] or {"position": [x, y, z], ...}},
-            "measurements": {name: length}, ...}``, in the paper's frame.
-            Every key is optional; unknown keys are deep-copied.
+            "landmarks": {name: [x, y, z] or {"position": [x, y, z], ...}
+            or None}, "bones": {name: {"head": p, "tail": p}},
+            "measurements": {name: length}, ...}``, in the paper's frame
+            (e.g. a ``data/bodies/*.truth.json``). Every key is optional;
+            other keys (angles, macros, ...) are deep-copied.
 
         Returns
         -------
         dict
-            A new dict: positions transformed, lengths (``stature`` and all
-            ``measurements``) scaled, frame vectors rotated, ``units`` set to
+            A new dict: positions transformed (joints, landmarks, bone
+            heads/tails), lengths (``stature`` and all ``measurements``) scaled, frame vectors rotated, ``units`` set to
             the scan's units.
 
         Raises
@@ -424,10 +429,16 @@ def _map_truth(truth: Mapping[str, Any], m: np.ndarray, units: str,
 
 
 def _map_position(value: Any, m: np.ndarray) -> Any:
-    if isinstance(value, Mapping):  # CONTRACT style {"position": p, ...}
+    """A position ``[x, y, z]``, None (an unfound landmark), or a dict whose
+    ``position``/``head``/``tail`` entries are positions (CONTRACT-style
+    landmarks, truth bones); other entries are copied."""
+    if value is None:
+        return None
+    if isinstance(value, Mapping):
         new = copy.deepcopy(dict(value))
-        if "position" in new:
-            new["position"] = _apply(m, new["position"]).tolist()
+        for key in _POINT_FIELDS:
+            if new.get(key) is not None:
+                new[key] = _apply(m, new[key]).tolist()
         return new
     return _apply(m, value).tolist()
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +55,8 @@ def _primitive_body():
 def body():
     """A real body from data/bodies if one is there, else the primitive."""
     plys = sorted((ROOT / "data" / "bodies").glob("*.ply"))
+    if not plys and "O3DBODY_TEST_BODY" in os.environ:
+        plys = [Path(os.environ["O3DBODY_TEST_BODY"])]
     if plys:
         mesh = o3d.io.read_triangle_mesh(str(plys[0]))
         v, t = np.asarray(mesh.vertices), np.asarray(mesh.triangles)
@@ -296,16 +299,20 @@ def test_transform_truth_round_trips_and_copies_the_rest(body):
     v, t = body
     scan = simulate_scan(v, t, random_config(3, **FAST))
     truth = {"units": "m", "frame": {"up": [0, 1, 0], "front": [0, 0, 1], "left": [1, 0, 0]},
-             "stature": 1.71, "source": "makehuman", "bones": [["pelvis", "hip_left"]],
+             "stature": 1.71, "source": "makehuman",
              "joints": {"pelvis": [0.01, 0.95, 0.02], "hip_left": [0.09, 0.9, 0.0]},
              "landmarks": {"crotch": [0.0, 0.78, 0.01],
                            "waist": {"position": [0.0, 1.05, 0.0], "class": "II"}},
-             "measurements": {"waist_girth": 0.72}}
+             "measurements": {"waist_girth": 0.72}, "limb_angles_deg": {"knee_left": 178.0},
+             "bones": {"neck01": {"head": [0.0, 1.45, 0.0], "tail": [0.0, 1.5, 0.0]}}}
+    truth["landmarks"]["toe_tip_left"] = None
     out = scan.transform_truth(truth)
+    assert out["limb_angles_deg"] == {"knee_left": 178.0}
+    assert out["landmarks"]["toe_tip_left"] is None
+    np.testing.assert_allclose(out["bones"]["neck01"]["tail"], scan.transform_points([0, 1.5, 0]))
     s = scan.scale
     assert out["measurements"]["waist_girth"] == pytest.approx(0.72 * s)
-    assert out["source"] == "makehuman" and out["bones"] == truth["bones"]
-    assert out["bones"] is not truth["bones"]
+    assert out["source"] == "makehuman"
     np.testing.assert_allclose(out["joints"]["pelvis"],
                                scan.transform_points([0.01, 0.95, 0.02]))
     back = scan.inverse_transform_truth(out)
@@ -314,6 +321,10 @@ def test_transform_truth_round_trips_and_copies_the_rest(body):
     np.testing.assert_allclose(back["landmarks"]["waist"]["position"], [0.0, 1.05, 0.0],
                                atol=1e-9)
     np.testing.assert_allclose(back["frame"]["left"], [1, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(back["bones"]["neck01"]["head"], [0.0, 1.45, 0.0], atol=1e-9)
+    # A CONTRACT-style bone list is copied.
+    pairs = scan.transform_truth({"bones": [["pelvis", "hip_left"]]})["bones"]
+    assert pairs == [["pelvis", "hip_left"]]
     # The input is untouched.
     assert truth["joints"]["pelvis"] == [0.01, 0.95, 0.02]
     # A truth given in cm is converted on the way.
@@ -375,6 +386,45 @@ def test_write_scan_keeps_double_precision(tmp_path, body):
     assert side["units"] == "mm" and side["up_axis"] == "z"
     assert side["config"] == cfg
     np.testing.assert_array_equal(side["to_scan"], scan.to_scan)
+
+
+def _load_cli():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("simulate_scan_cli",
+                                                  ROOT / "scripts" / "simulate_scan.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_cli_writes_scan_sidecar_and_truth(tmp_path, capsys):
+    import json
+
+    v, t = _primitive_body()
+    mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(v), o3d.utility.Vector3iVector(t))
+    assert o3d.io.write_triangle_mesh(str(tmp_path / "b.ply"), mesh)
+    truth = {"units": "m", "stature": 1.7, "joints": {"neck": [0.0, 1.45, 0.0]}}
+    (tmp_path / "b.truth.json").write_text(json.dumps(truth))
+    cli = _load_cli()
+    rc = cli.main([str(tmp_path / "b.ply"), str(tmp_path / "out" / "s.ply"), "--units", "mm",
+                   "--up=-x", "--yaw", "15", "--resolution", "48x64", "--missing", "0,3",
+                   "--translation", "10", "20", "30", "--seed", "5"])
+    assert rc == 0
+    side = read_scan_sidecar(tmp_path / "out" / "s.ply")
+    cfg = side["config"]
+    assert (cfg.units, cfg.up, cfg.yaw_deg, cfg.missing_sensors) == ("mm", "-x", 15.0, (0, 3))
+    out = json.loads((tmp_path / "out" / "s.truth.json").read_text())
+    assert out["units"] == "mm" and out["stature"] == pytest.approx(1700.0)
+    np.testing.assert_allclose(out["joints"]["neck"],
+                               _apply_h(side["to_scan"], [0.0, 1.45, 0.0]), atol=1e-9)
+    assert "points" in capsys.readouterr().out
+    assert cli.main([str(tmp_path / "missing.ply"), str(tmp_path / "x.ply")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def _apply_h(m, p):
+    return np.asarray(m)[:3, :3] @ np.asarray(p, dtype=float) + np.asarray(m)[:3, 3]
 
 
 # ----------------------------------------------------------------------------
