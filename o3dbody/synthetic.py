@@ -16,7 +16,7 @@ Examples
 >>> scan = simulate_scan(vertices, triangles, ScanConfig(seed=3, units="mm",
 ...                      up="z", yaw_deg=30.0))                # doctest: +SKIP
 >>> scan.points.shape, scan.labels.dtype                       # doctest: +SKIP
-((215000, 3), dtype('int8'))
+((259534, 3), dtype('int8'))
 >>> truth_mm = scan.transform_truth(truth_m)                   # doctest: +SKIP
 """
 
@@ -91,6 +91,63 @@ _LENGTH_KEYS = ("stature",)
 # a CONTRACT-style list of name pairs is copied unchanged).
 _POSITION_KEYS = ("joints", "landmarks", "bones")
 _POINT_FIELDS = ("position", "head", "tail")
+
+
+# --------------------------------------------------------------------------
+# configuration checks (before the dataclasses: their defaults are built at import)
+
+def _check_frame(config: ScanConfig) -> None:
+    if config.units not in UNIT_SCALE:
+        raise ValueError(f"units must be one of {sorted(UNIT_SCALE)}, got {config.units!r}")
+    if config.up not in UP_AXES:
+        raise ValueError(f"up must be one of {list(UP_AXES)}, got {config.up!r}")
+    if len(config.translation) != 3:
+        raise ValueError(f"translation must have 3 components, got {config.translation!r}")
+
+
+def _check_config(config: ScanConfig) -> None:
+    _check_frame(config)
+    if config.n_columns < 1:
+        raise ValueError(f"n_columns must be >= 1, got {config.n_columns}")
+    if len(config.heights) < 1:
+        raise ValueError("heights must hold at least one sensor height")
+    if len(config.resolution) != 2:
+        raise ValueError(f"resolution must be (width, height), got {config.resolution!r}")
+    if (config.pitch_deg is not None and np.ndim(config.pitch_deg) != 0
+            and len(config.pitch_deg) != len(config.heights)):
+        raise ValueError(f"pitch_deg must be one angle or one per height "
+                         f"({len(config.heights)}), got {config.pitch_deg!r}")
+    if config.distance <= 0:
+        raise ValueError(f"distance must be > 0, got {config.distance}")
+    w, h = config.resolution
+    if w < 2 or h < 2:
+        raise ValueError(f"resolution must be at least (2, 2), got {config.resolution}")
+    if not 0 < config.fov_deg < 180:
+        raise ValueError(f"fov_deg must be in (0, 180), got {config.fov_deg}")
+    if config.noise_a < 0 or config.noise_b < 0:
+        raise ValueError(f"noise_a and noise_b must be >= 0, got "
+                         f"{config.noise_a}, {config.noise_b}")
+    if config.noise_incidence < 0:
+        raise ValueError(f"noise_incidence must be >= 0, got {config.noise_incidence}")
+    if not 0 < config.max_incidence_deg <= 90:
+        raise ValueError(f"max_incidence_deg must be in (0, 90], got {config.max_incidence_deg}")
+    if config.outlier_margin < 0 or config.registration_error < 0:
+        raise ValueError(f"outlier_margin and registration_error must be >= 0, got "
+                         f"{config.outlier_margin}, {config.registration_error}")
+    if not 0 <= config.flying_prob <= 1:
+        raise ValueError(f"flying_prob must be in [0, 1], got {config.flying_prob}")
+    if config.flying_jump <= 0:
+        raise ValueError(f"flying_jump must be > 0, got {config.flying_jump}")
+    if not 0 <= config.outlier_fraction < 1:
+        raise ValueError(f"outlier_fraction must be in [0, 1), got {config.outlier_fraction}")
+    if config.max_range <= 0:
+        raise ValueError(f"max_range must be > 0, got {config.max_range}")
+    if config.floor and (config.floor_size <= 0 or config.floor_thickness <= 0):
+        raise ValueError("floor_size and floor_thickness must be > 0")
+    bad = [i for i in config.missing_sensors if not 0 <= int(i) < config.n_sensors]
+    if bad:
+        raise ValueError(f"missing_sensors {bad} out of range: the booth has "
+                         f"{config.n_sensors} sensors (0..{config.n_sensors - 1})")
 
 
 @dataclass(frozen=True)
@@ -206,6 +263,21 @@ class ScanConfig:
     translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     with_normals: bool = False
     with_surface_distance: bool = True
+
+    def __post_init__(self) -> None:
+        # Sequences become tuples (hashable, JSON-round-trippable), then the
+        # whole configuration is checked once, here, with field names in
+        # the messages.
+        def fix(name, kind):
+            object.__setattr__(self, name, tuple(kind(x) for x in getattr(self, name)))
+
+        fix("heights", float)
+        fix("resolution", int)
+        fix("missing_sensors", int)
+        fix("translation", float)
+        if self.pitch_deg is not None and np.ndim(self.pitch_deg) != 0:
+            fix("pitch_deg", float)
+        _check_config(self)
 
     @property
     def n_sensors(self) -> int:
@@ -444,52 +516,7 @@ def _map_position(value: Any, m: np.ndarray) -> Any:
 
 
 # --------------------------------------------------------------------------
-# configuration
-
-def _check_frame(config: ScanConfig) -> None:
-    if config.units not in UNIT_SCALE:
-        raise ValueError(f"units must be one of {sorted(UNIT_SCALE)}, got {config.units!r}")
-    if config.up not in UP_AXES:
-        raise ValueError(f"up must be one of {list(UP_AXES)}, got {config.up!r}")
-    if len(config.translation) != 3:
-        raise ValueError(f"translation must have 3 components, got {config.translation!r}")
-
-
-def _check_config(config: ScanConfig) -> None:
-    _check_frame(config)
-    if config.n_columns < 1:
-        raise ValueError(f"n_columns must be >= 1, got {config.n_columns}")
-    if len(config.heights) < 1:
-        raise ValueError("heights must hold at least one sensor height")
-    if (config.pitch_deg is not None and np.ndim(config.pitch_deg) != 0
-            and len(config.pitch_deg) != len(config.heights)):
-        raise ValueError(f"pitch_deg must be one angle or one per height "
-                         f"({len(config.heights)}), got {config.pitch_deg!r}")
-    if config.distance <= 0:
-        raise ValueError(f"distance must be > 0, got {config.distance}")
-    w, h = config.resolution
-    if w < 2 or h < 2:
-        raise ValueError(f"resolution must be at least (2, 2), got {config.resolution}")
-    if not 0 < config.fov_deg < 180:
-        raise ValueError(f"fov_deg must be in (0, 180), got {config.fov_deg}")
-    if config.noise_a < 0 or config.noise_b < 0:
-        raise ValueError(f"noise_a and noise_b must be >= 0, got "
-                         f"{config.noise_a}, {config.noise_b}")
-    if not 0 <= config.flying_prob <= 1:
-        raise ValueError(f"flying_prob must be in [0, 1], got {config.flying_prob}")
-    if config.flying_jump <= 0:
-        raise ValueError(f"flying_jump must be > 0, got {config.flying_jump}")
-    if not 0 <= config.outlier_fraction < 1:
-        raise ValueError(f"outlier_fraction must be in [0, 1), got {config.outlier_fraction}")
-    if config.max_range <= 0:
-        raise ValueError(f"max_range must be > 0, got {config.max_range}")
-    if config.floor and (config.floor_size <= 0 or config.floor_thickness <= 0):
-        raise ValueError("floor_size and floor_thickness must be > 0")
-    bad = [i for i in config.missing_sensors if not 0 <= int(i) < config.n_sensors]
-    if bad:
-        raise ValueError(f"missing_sensors {bad} out of range: the booth has "
-                         f"{config.n_sensors} sensors (0..{config.n_sensors - 1})")
-
+# random configurations
 
 def random_config(seed: int, **overrides: Any) -> ScanConfig:
     """A random but plausible booth and output frame, for test sweeps.
@@ -866,10 +893,5 @@ def read_scan_sidecar(path: str | Path) -> dict:
         out = {k: z[k] for k in z.files}
     out["units"] = str(out["units"])
     out["up_axis"] = str(out["up_axis"])
-    cfg = json.loads(str(out.pop("config_json")))
-    for key in ("heights", "resolution", "missing_sensors", "translation"):
-        cfg[key] = tuple(cfg[key])
-    if isinstance(cfg["pitch_deg"], list):
-        cfg["pitch_deg"] = tuple(cfg["pitch_deg"])
-    out["config"] = ScanConfig(**cfg)
+    out["config"] = ScanConfig(**json.loads(str(out.pop("config_json"))))
     return out

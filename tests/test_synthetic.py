@@ -218,6 +218,18 @@ def test_normals_face_the_sensor(body):
     assert np.all(np.einsum("ij,ij->i", n[m], to_sensor) > 0)
 
 
+def test_registration_error_offsets_whole_views(body):
+    v, t = body
+    cfg = ScanConfig(seed=12, **FAST, floor=False, flying_prob=0.0, outlier_fraction=0.0)
+    clean = simulate_scan(v, t, cfg)
+    bad = simulate_scan(v, t, dataclasses.replace(cfg, registration_error=0.01))
+    d0, d1 = clean.surface_distance, bad.surface_distance
+    assert np.median(d1) > 3 * np.median(d0)
+    # Each sensor moves rigidly: its per-view offsets are coherent, not noise.
+    s = bad.sensor == bad.sensor[0]
+    assert np.median(d1[s]) > 2e-3
+
+
 # ----------------------------------------------------------------------------
 # sensors
 
@@ -435,14 +447,24 @@ def _apply_h(m, p):
     dict(heights=()), dict(pitch_deg=(0.0, 1.0)), dict(distance=0.0), dict(resolution=(1, 5)),
     dict(fov_deg=180.0), dict(noise_a=-1.0), dict(flying_prob=1.5), dict(flying_jump=0.0),
     dict(outlier_fraction=1.0), dict(max_range=0.0), dict(floor_size=0.0),
-    dict(missing_sensors=(99,)),
+    dict(missing_sensors=(99,)), dict(max_incidence_deg=95.0), dict(noise_incidence=-1.0),
+    dict(registration_error=-0.1),
 ])
 def test_bad_config_raises_naming_the_field(body, bad):
     v, t = body
     name = next(iter(bad))
     key = {"floor_size": "floor_size", "heights": "heights"}.get(name, name)
     with pytest.raises(ValueError, match=key):
-        simulate_scan(v, t, dataclasses.replace(ScanConfig(**FAST), **bad))
+        dataclasses.replace(ScanConfig(**FAST), **bad)
+
+
+def test_config_normalises_sequences():
+    cfg = ScanConfig(heights=[0.5, 1], resolution=[32, 48], missing_sensors=[1],
+                     translation=[1, 2, 3], pitch_deg=[0, -5])
+    assert cfg.heights == (0.5, 1.0) and cfg.resolution == (32, 48)
+    assert cfg.missing_sensors == (1,) and cfg.translation == (1.0, 2.0, 3.0)
+    assert cfg.pitch_deg == (0.0, -5.0)
+    hash(cfg)
 
 
 def test_bad_mesh_raises():
