@@ -139,11 +139,15 @@ def segment_floor(points: np.ndarray, voxel: float, seed: int = 0):
         return none
     side = np.sign(np.median(d[rest]))
     n, d = n * side, d * side
-    # Floor: the body lies on one side; the inliers span a wide area.
-    if np.mean(d[rest] > 0) < 0.99:
+    # Floor: at the feet end, the whole body above it (a platform's sides may
+    # hang a little below), the inliers spanning a wide area. A flat back or
+    # thigh fails: the body reaches past it, or not far beyond it.
+    height = np.percentile(d, 99.9)
+    # Outliers and flying pixels may lie anywhere (a few %); body parts
+    # beyond the plane would be many more.
+    if height < 0.5 * robust_extent(points) or np.mean(d < -0.1 * height) > 0.05:
         return none
     span = np.ptp(q - c, axis=0)
-    height = d.max()
     if np.sort(span)[-2] < 0.2 * height:
         return none
     sigma = 1.4826 * np.median(np.abs(d[np.abs(d) < 2.5 * voxel]))
