@@ -12,10 +12,12 @@ from pathlib import Path
 import numpy as np
 
 from .clean import CleanCloud, clean_cloud
+from .features import find_features
 from .frame import Frame
 from .orient import check_standing_human, detect_frame
 from .read import InputGeometry, geometry_from_arrays, read_geometry, sample_surface
 from .result import BodyResult
+from .skeleton import build_skeleton, initial_skeleton
 
 __all__ = ["process", "load_input", "MESH_SAMPLES"]
 
@@ -112,10 +114,21 @@ def process(source, *, up: str | None = None, front: str | None = None,
     check_standing_human(internal, clean.voxel * frame.scale)
     timings["orient"] = time.perf_counter() - t
 
+    t = time.perf_counter()
+    feats = find_features(internal, normals, clean.voxel * frame.scale)
+    timings["features"] = time.perf_counter() - t
+    t = time.perf_counter()
+    skel = build_skeleton(feats)
+    init = initial_skeleton(feats)
+    timings["skeleton"] = time.perf_counter() - t
+
     measurements = {"stature": _stature(geom, tri, frame, internal, clean)}
+    missing = {**feats.missing, **{f"joint:{k}": v for k, v in skel.missing.items()}}
     return BodyResult(input=Path(geom.path).name if geom.path else None, kind=geom.kind,
                       frame=frame, clean=clean, points=internal, normals=normals,
-                      measurements=measurements, timings=timings,
+                      landmarks=feats.landmarks, joints=skel.joints, bones=skel.bones,
+                      measurements=measurements, missing=missing, timings=timings,
+                      features=feats, skeleton=skel, initial_skeleton=init,
                       extra={"kind": geom.kind})
 
 

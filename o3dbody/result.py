@@ -78,6 +78,9 @@ class BodyResult:
     missing: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     files: dict = field(default_factory=dict)
+    features: object = None
+    skeleton: object = None
+    initial_skeleton: object = None
     extra: dict = field(default_factory=dict)
 
     def _pos(self, p) -> list[float]:
