@@ -624,10 +624,14 @@ def gap_apex(vertices: np.ndarray, triangles: np.ndarray, z0: float,
     ``x_seed``.  Connectivity is traced over vertical columns ``step`` apart
     (plus a column at every section vertex, so the exact contour vertex at
     the apex is hit); in each column the outside intervals are the even
-    gaps between sorted crossings.  The apex is the highest point of the
-    region's ceiling: a point ON the section contour (a surface point),
-    where the two contours bounding the gap (arm/torso or left/right leg)
-    merge.
+    gaps between sorted crossings.  The apex is where the two contours
+    bounding the gap (arm/torso or left/right leg) merge, the top of the
+    region's ceiling.  Flat or double-humped tops (MakeHuman males have two
+    1 mm humps beside the perineum) have no single highest point, so the
+    apex zone is the run of columns whose ceiling is within ``apex_tol`` of
+    the highest and the apex is the ceiling point at the zone's centre
+    column: a point ON the section contour (a surface point), at most
+    ``apex_tol`` below the gap's highest point.
 
     Returns
     -------
@@ -885,11 +889,13 @@ def bone_tip_vertex(vertices: np.ndarray, skin_coo: tuple[np.ndarray, np.ndarray
     """
     rows, bones, w = skin_coo
     b = names.index(bone)
-    best = np.full(len(vertices), -1.0)
+    # dominant bone per vertex: the last entry of each row after sorting by
+    # (row, weight, bone) -- deterministic, ties go to the higher bone index
+    order = np.lexsort((bones, w, rows))
+    r = rows[order]
+    last = np.r_[np.nonzero(np.diff(r))[0], len(r) - 1]
     dom = np.full(len(vertices), -1)
-    order = np.argsort(w, kind="stable")  # later (larger) weights overwrite
-    best[rows[order]] = w[order]
-    dom[rows[order]] = bones[order]
+    dom[r[last]] = bones[order][last]
     mine = np.nonzero(dom == b)[0]
     if len(mine) == 0:
         raise ValueError(f"no vertex is mainly skinned to {bone}")

@@ -111,6 +111,22 @@ def test_frame_and_stature(body):
         assert sign * truth["landmarks"][f"armpit_{s}"][0] > 0.05
 
 
+def test_surface_faces_plus_z_left_plus_x(body):
+    _, v, _, truth = body
+    j = truth["joints"]
+    head = v[v[:, 1] > j["neck"][1] + 0.05]
+    cz = 0.5 * (head[:, 2].max() + head[:, 2].min())
+    nose = head[np.argmax(head[:, 2])]
+    assert abs(nose[0]) < 0.01 and nose[1] < head[:, 1].max() - 0.05  # the nose, not the crown
+    feet = v[v[:, 1] < 0.03]
+    az = 0.5 * (j["ankle_left"][2] + j["ankle_right"][2])
+    assert feet[:, 2].max() - az > 2 * (az - feet[:, 2].min())  # toes forward, heels short
+    assert head[:, 2].max() - cz > 0.05
+    # the left-side limb joints are nearest to left-side (x > 0) vertices
+    hand = v[np.argmin(np.linalg.norm(v - j["wrist_left"], axis=1))]
+    assert hand[0] > 0.1
+
+
 def test_children_shorter_than_adults():
     st = {n: mh.load_body(n)[2] for n in BODIES}
     kids = [t["stature"] for t in st.values() if t["age_years"] < 18]
