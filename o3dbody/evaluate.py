@@ -485,11 +485,13 @@ def format_table(summary: Mapping[str, Any], *, markdown: bool = False) -> str:
     parts: list[str] = []
     runs = ", ".join(f"{k} {splits[k]['runs']}" for k in kinds) or "none"
     bodies = allsp.get("bodies", [])
-    title = (f"o3dbody evaluation: {len(bodies)} bod{'y' if len(bodies) == 1 else 'ies'}"
-             f" ({', '.join(bodies) or '-'}); runs: {runs}; failed: {allsp['failed']}; "
-             f"errors in mm, cells median / p90 / max; ok = within {tol:g} mm "
-             f"(missing = not ok)")
+    title = (f"o3dbody evaluation: {len(bodies)} bod{'y' if len(bodies) == 1 else 'ies'}; "
+             f"runs: {runs}; failed: {allsp['failed']}; errors in mm, cells median / p90 / "
+             f"max; ok = within {tol:g} mm (missing = not ok)")
     parts.append(f"**{title}**" if markdown else title)
+    if markdown:
+        parts.append("")
+    parts.append(f"bodies: {', '.join(bodies) or '-'}")
 
     def heading(text):
         parts.append("")
