@@ -52,6 +52,10 @@ def atomic_write(path: Path, write) -> None:
     os.close(fd)
     try:
         write(Path(tmp))
+        # mkstemp makes 0600 files; outputs get the usual umask-based mode.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -65,15 +69,59 @@ def _write_json(doc):
     return w
 
 
-def _write_cloud(points, normals):
+def _write_cloud(points, normals, parts):
+    """Cleaned body: xyz, outward normals and the per-point part label
+    (o3dbody.features.PARTS) as an int property 'part'."""
     def w(tmp: Path):
+        import numpy as np
         import open3d as o3d
 
-        pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-        pcd.normals = o3d.utility.Vector3dVector(normals)
-        if not o3d.io.write_point_cloud(str(tmp), pcd, write_ascii=False):
+        pcd = o3d.t.geometry.PointCloud(o3d.core.Tensor(np.asarray(points, np.float64)))
+        pcd.point.normals = o3d.core.Tensor(np.asarray(normals, np.float64))
+        pcd.point.part = o3d.core.Tensor(np.asarray(parts, np.int32)[:, None])
+        if not o3d.t.io.write_point_cloud(str(tmp), pcd, write_ascii=False):
             raise OutputError(f"cannot write {tmp}")
     return w
+
+
+def _write_lines(points, edges):
+    """Joints as vertices, bones as edges (PLY 'edge' elements)."""
+    def w(tmp: Path):
+        import numpy as np
+        import open3d as o3d
+
+        ls = o3d.geometry.LineSet(o3d.utility.Vector3dVector(np.asarray(points, float)),
+                                  o3d.utility.Vector2iVector(np.asarray(edges, np.int32)))
+        if not o3d.io.write_line_set(str(tmp), ls, write_ascii=True):
+            raise OutputError(f"cannot write {tmp}")
+    return w
+
+
+def write_outputs(result, out: Path) -> dict:
+    """Every output file of a run, atomically, in the input's frame and units.
+
+    Returns
+    -------
+    dict of file role -> file name (body.json's ``files``)
+    """
+    import numpy as np
+
+    files = {}
+    frame = result.frame
+    parts = (result.features.parts if result.features is not None
+             else np.full(len(result.points), -1))
+    atomic_write(out / "clean.ply", _write_cloud(result.clean.points,
+                                                 frame.directions_to_input(result.normals),
+                                                 parts))
+    files["clean"] = "clean.ply"
+    if result.joints:
+        names = list(result.joints)
+        pts = frame.to_input(np.array([result.joints[n] for n in names]))
+        edges = [(names.index(a), names.index(b)) for a, b in result.bones]
+        atomic_write(out / "skeleton.ply", _write_lines(pts, edges if edges else
+                                                        np.zeros((0, 2), int)))
+        files["skeleton"] = "skeleton.ply"
+    return files
 
 
 def run(args) -> int:
@@ -94,12 +142,10 @@ def run(args) -> int:
         raise
     try:
         out.mkdir(parents=True, exist_ok=True)
-        files = {"clean": "clean.ply"}
-        clean = result.clean
-        atomic_write(out / "clean.ply", _write_cloud(clean.points, result.frame.directions_to_input(
-            result.normals)))
-        result.files.update(files)
-        atomic_write(body_json, _write_json(result.to_json()))
+        result.files.update(write_outputs(result, out))
+        doc = result.to_json()
+        doc["input_path"] = str(src.resolve())
+        atomic_write(body_json, _write_json(doc))
     except OSError as exc:
         raise OutputError(f"cannot write to '{out}': {exc.strerror or exc}; "
                           "choose another --out folder") from None
