@@ -8,12 +8,29 @@ Hierarchy as in the paper:
   (horizontal cuts upwards from the shoulders until the perimeter stops
   changing), finger and toe tips (extreme points of their parts);
 - the six parts (head, torso, two arms, two legs) from planes through the
-  armpits (normal X), the neck and the crotch (normal Y), with the arms'
-  connectivity deciding what lies beyond an armpit plane;
+  armpits (normal X), the neck and the crotch (normal Y); below the armpits
+  the arms are told from the torso by following the horizontal sections'
+  loops down (see :func:`_segment`);
 - class II inside each part on sections perpendicular to the initial
   skeleton: chest, waist, elbows, wrists, thighs, knees, ankles;
 - class III inside the class II sub-regions: under-breast, pelvis,
   mid-upper-arms, mid-thighs, calves, forearms.
+
+Horizontal sections as a graph
+------------------------------
+All horizontal work shares one set of slabs: levels ``y_k = y0 + k * s``
+(``s`` the working spacing), each ``2 s`` thick, so consecutive slabs share
+half their points. The loops of a slab are its connected components (link
+distance ``GAP_FACTOR * s``, as :func:`o3dbody.slicing.split_loops`); two
+loops of consecutive levels are *the same branch* when they share points.
+That is the body's Reeb graph under the height function: an arm loop
+separating from the torso loop (armpit), two leg loops merging (crotch), a
+hand loop touching a thigh loop, all read off shared points, with no
+distance threshold between levels.
+
+Joint-related rules (used by :mod:`o3dbody.skeleton`) are in
+:data:`RULES`; each says which section it reads and which proportion, if
+any, was calibrated on the MakeHuman bodies (``scripts/calibrate.py``).
 
 Everything here is in the internal frame: X = subject's left, Y = up, Z =
 front, metres, and every tolerance derives from the working ``spacing``.
@@ -26,14 +43,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial import cKDTree
+from scipy.spatial import ConvexHull, cKDTree
 
-from .clean import cluster_labels
 from .errors import FeatureError
 from .result import Landmark
-from .slicing import PointSlicer, split_loops
+from .slicing import GAP_FACTOR, split_loops
 
-__all__ = ["PARTS", "FeatureResult", "find_features"]
+__all__ = ["PARTS", "RULES", "FeatureResult", "find_features"]
 
 #: Part labels of :attr:`FeatureResult.parts`.
 PARTS = {"unassigned": -1, "head": 0, "torso": 1, "arm_left": 2, "arm_right": 3,
@@ -41,24 +57,70 @@ PARTS = {"unassigned": -1, "head": 0, "torso": 1, "arm_left": 2, "arm_right": 3,
 
 SIDES = (("left", 1.0), ("right", -1.0))
 
+#: Smallest loop that counts as a limb in a horizontal slab, in points.
+MIN_BLOB = 12
+
+#: The proportions and section rules behind the joints. Fractions marked
+#: "MakeHuman" were measured on the bundled MakeHuman bodies (mean over the
+#: bodies, see scripts/calibrate.py); they are proportions of the body's own
+#: sections, not per-body fits.
+RULES = {
+    # Neck: horizontal cuts upwards from the shoulder points; once the
+    # perimeter has fallen below NECK_DROP of the shoulder-level perimeter,
+    # the first cut whose perimeter falls by less than NECK_SETTLE per unit
+    # of height is the neck section (the paper's "difference of perimeter
+    # smaller than a threshold").
+    "neck_drop": 0.6,
+    "neck_settle": 4.5,
+    # Neck joint depth inside that section, back (0) to front (1): the
+    # cervical spine lies behind the section's centre (MakeHuman).
+    "neck_depth": 0.33,
+    # Ankle: walking down the shin, the first horizontal section whose
+    # front-back depth reaches ANKLE_DEPTH times the shin's smallest depth
+    # (the section starts to run forward into the foot) is the ankle level.
+    "ankle_depth": 1.5,
+    # Knee: height between the hip and ankle joints (MakeHuman 0.49).
+    "knee_fraction": 0.49,
+}
+
 
 @dataclass(frozen=True)
 class Blob:
-    """One connected component of a slab, in the horizontal plane.
+    """One loop (connected component) of a horizontal slab.
 
     Attributes
     ----------
+    label : int
+        Its label in the slab.
     idx : (M,) int64 array
         Indices into the cloud.
     centre : (3,) float64 array
         Mean of its points.
-    xmin, xmax : float
+    xmin, xmax, zmin, zmax : float
     """
 
+    label: int
     idx: np.ndarray
     centre: np.ndarray
     xmin: float
     xmax: float
+    zmin: float
+    zmax: float
+
+    @property
+    def n(self) -> int:
+        return len(self.idx)
+
+
+@dataclass
+class _Level:
+    """A horizontal slab: sorted positions [lo, hi) and its loops."""
+
+    y: float
+    lo: int
+    hi: int
+    lab: np.ndarray        # (hi - lo,) loop label per position, -1 = noise
+    blobs: list            # Blob per label
 
 
 @dataclass(frozen=True)
@@ -74,11 +136,14 @@ class FeatureResult:
         Part label per cloud point (see :data:`PARTS`).
     levels : dict of str -> float
         Heights (internal y, metres) of the horizontal key sections: armpit
-        sections per side, crotch, neck, chest, waist, pelvis, under-breast.
+        sections per side, crotch, neck, chest, waist, pelvis, under-breast,
+        knees, ankles.
     centres : dict of str -> (3,) array
-        Centres of the key sections at the feature points (joint candidates).
+        Joint positions read from the sections at the feature points
+        (see :data:`RULES`).
     axes : dict of str -> (3,) array
-        Local axis direction of each limb section centre (unit).
+        Local axis direction of each limb segment (unit): ``upper_arm_*``,
+        ``forearm_*``, ``thigh_*``, ``shin_*``.
     """
 
     landmarks: dict
@@ -87,20 +152,6 @@ class FeatureResult:
     levels: dict = field(default_factory=dict)
     centres: dict = field(default_factory=dict)
     axes: dict = field(default_factory=dict)
-
-
-def _blobs(points: np.ndarray, idx: np.ndarray, gap: float, min_points: int = 4) -> list[Blob]:
-    """Connected components of a horizontal slab, largest first."""
-    if len(idx) < min_points:
-        return []
-    comps = split_loops(points[idx][:, [0, 2]], gap, min_points=min_points)
-    out = []
-    for c in comps:
-        sel = idx[c]
-        p = points[sel]
-        out.append(Blob(sel, p.mean(axis=0), float(p[:, 0].min()), float(p[:, 0].max())))
-    out.sort(key=lambda b: -len(b.idx))
-    return out
 
 
 def _ray_pairs(p2: np.ndarray, width: float, lo: float, hi: float):
@@ -114,192 +165,279 @@ def _ray_pairs(p2: np.ndarray, width: float, lo: float, hi: float):
 
     Returns
     -------
-    xs, zback, zfront : (C,) float arrays, for the columns hit twice
+    xs, zback, zfront : (C,) float arrays, for the columns hit at least twice
     """
     if hi < lo:
         lo, hi = hi, lo
     edges = np.arange(lo, hi + width, width)
-    col = np.digitize(p2[:, 0], edges) - 1
-    ok = (col >= 0) & (col < len(edges) - 1)
-    xs, zb, zf = [], [], []
-    for c in np.unique(col[ok]):
-        z = p2[col == c, 1]
-        if len(z) < 2:
-            continue
-        xs.append(0.5 * (edges[c] + edges[c + 1]))
-        zb.append(z.min())
-        zf.append(z.max())
-    return np.array(xs), np.array(zb), np.array(zf)
+    nc = len(edges) - 1
+    if nc < 1:
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    col = np.floor((p2[:, 0] - lo) / width).astype(np.int64)
+    ok = (col >= 0) & (col < nc)
+    col, z = col[ok], p2[ok, 1]
+    cnt = np.bincount(col, minlength=nc)
+    zb = np.full(nc, np.inf)
+    zf = np.full(nc, -np.inf)
+    np.minimum.at(zb, col, z)
+    np.maximum.at(zf, col, z)
+    hit = cnt >= 2
+    xs = 0.5 * (edges[:-1] + edges[1:])
+    return xs[hit], zb[hit], zf[hit]
+
+
+def _hull_perimeter(q2: np.ndarray) -> float:
+    """Perimeter of the convex hull of planar points (a girth that ignores
+    noise and small notches)."""
+    if len(q2) < 4:
+        return float("nan")
+    try:
+        return float(ConvexHull(q2).area)
+    except Exception:  # degenerate (collinear) slab
+        return float("nan")
 
 
 class _Body:
-    """Shared state of one feature search: the cloud, its tree and slicer."""
+    """Shared state of one feature search: the cloud and its horizontal
+    slabs (see the module docstring)."""
 
     def __init__(self, points: np.ndarray, normals: np.ndarray, spacing: float):
         self.p = points
         self.n = normals
         self.s = spacing
-        self.slicer = PointSlicer(points, normals, spacing=spacing)
-        self.horiz = self.slicer.stack([0.0, 1.0, 0.0])
-        self.y0 = float(points[:, 1].min())
-        self.top = float(points[:, 1].max())
+        self.gap = GAP_FACTOR * spacing
+        self.order = np.argsort(points[:, 1], kind="stable")
+        self.ysort = points[self.order, 1]
+        self.y0 = float(self.ysort[0])
+        self.top = float(self.ysort[-1])
         self.H = self.top - self.y0
-        self.gap = 2.5 * spacing
         self.xc = float(np.median(points[:, 0]))
-        self.tree = cKDTree(points)
+        self.step = spacing
+        self._levels: dict[int, _Level] = {}
+        self._tree = None
 
-    def slab(self, y: float, t: float | None = None) -> np.ndarray:
-        return self.horiz.slab(y, t if t is not None else 2.0 * self.s)
-
-    def blobs(self, y: float, mask: np.ndarray | None = None) -> list[Blob]:
-        idx = self.slab(y)
-        if mask is not None:
-            idx = idx[mask[idx]]
-        return _blobs(self.p, idx, self.gap)
+    @property
+    def tree(self) -> cKDTree:
+        if self._tree is None:
+            self._tree = cKDTree(self.p)
+        return self._tree
 
     def h(self, frac: float) -> float:
         return self.y0 + frac * self.H
 
+    def k_of(self, y: float) -> int:
+        return int(round((y - self.y0) / self.step))
 
-def _torso_blob(blobs: list[Blob], xc: float, H: float) -> Blob | None:
-    """The biggest blob spanning the body's centre line."""
-    cands = [b for b in blobs if b.xmin - 0.02 * H <= xc <= b.xmax + 0.02 * H]
-    return max(cands, key=lambda b: len(b.idx)) if cands else None
+    def y_of(self, k: int) -> float:
+        return self.y0 + k * self.step
+
+    def make_level(self, y: float, thickness: float | None = None, mask=None) -> _Level:
+        """The slab at height y with its loops (optionally only the points
+        where ``mask`` is true)."""
+        h = 0.5 * (2.0 * self.s if thickness is None else thickness)
+        lo = int(np.searchsorted(self.ysort, y - h, side="left"))
+        hi = int(np.searchsorted(self.ysort, y + h, side="right"))
+        idx = self.order[lo:hi]
+        lab = np.full(hi - lo, -1, np.int64)
+        blobs = []
+        if mask is not None:
+            keep = np.flatnonzero(mask[idx])
+        else:
+            keep = np.arange(hi - lo)
+        if len(keep) >= 4:
+            q = self.p[idx[keep]]
+            comps = split_loops(q[:, [0, 2]], self.gap, min_points=4)
+            for c in comps:
+                pos = keep[c]
+                lab[pos] = len(blobs)
+                pts = q[c]
+                blobs.append(Blob(len(blobs), idx[pos], pts.mean(axis=0),
+                                  float(pts[:, 0].min()), float(pts[:, 0].max()),
+                                  float(pts[:, 2].min()), float(pts[:, 2].max())))
+        return _Level(y, lo, hi, lab, blobs)
+
+    def level(self, k: int) -> _Level:
+        lv = self._levels.get(k)
+        if lv is None:
+            lv = self.make_level(self.y_of(k))
+            self._levels[k] = lv
+        return lv
+
+    @staticmethod
+    def shared(a: _Level, labels, b: _Level) -> set:
+        """Labels of b's loops that share points with a's loops `labels`."""
+        r0, r1 = max(a.lo, b.lo), min(a.hi, b.hi)
+        if r0 >= r1 or not labels:
+            return set()
+        la = a.lab[r0 - a.lo:r1 - a.lo]
+        lb = b.lab[r0 - b.lo:r1 - b.lo]
+        m = np.isin(la, list(labels)) & (lb >= 0)
+        return set(np.unique(lb[m]).tolist())
+
+    def torso_blob(self, lv: _Level) -> Blob | None:
+        """The biggest loop spanning the body's centre line."""
+        tol = 2.0 * self.s
+        cands = [b for b in lv.blobs if b.xmin - tol <= self.xc <= b.xmax + tol]
+        return max(cands, key=lambda b: b.n) if cands else None
 
 
-def _arm_separated(blobs: list[Blob], torso: Blob | None, side: float, xc: float) -> Blob | None:
-    """A blob on this side of the torso, not touching it: the arm, cut below
-    the armpit."""
-    if torso is None:
-        return None
-    out = [b for b in blobs if b is not torso and side * (b.centre[0] - xc) > 0
-           and len(b.idx) >= 6
-           and (b.xmin > torso.xmax if side > 0 else b.xmax < torso.xmin)]
-    return max(out, key=lambda b: len(b.idx)) if out else None
+def _lateral_blob(B: _Body, lv: _Level, torso: Blob, side: float) -> Blob | None:
+    """The biggest loop lying beside the torso loop on one side."""
+    out = [b for b in lv.blobs if b.label != torso.label and b.n >= MIN_BLOB
+           and (b.centre[0] > torso.xmax if side > 0 else b.centre[0] < torso.xmin)]
+    return max(out, key=lambda b: b.n) if out else None
+
+
+# --------------------------------------------------------------------------- class I
+
+
+def _find_calvaria(B: _Body, lm: dict) -> None:
+    top = B.p[B.p[:, 1] > B.top - 1.5 * B.s]
+    lm["calvaria"] = Landmark(np.array([top[:, 0].mean(), B.top, top[:, 2].mean()]), "I", 1.0)
 
 
 def _find_armpits(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -> None:
-    """Horizontal cuts from high on the torso downwards until each arm's loop
-    separates from the torso; in the last joined section, the thinnest
-    front/back ray pair between the torso and the arm is the armpit."""
-    step = B.s
-    ys = np.arange(B.h(0.86), B.h(0.55), -step)
-    state = {"left": None, "right": None}   # last joined y
-    arm_blob: dict[str, Blob] = {}
-    joined_seen = False
-    for y in ys:
-        blobs = B.blobs(y)
-        torso = _torso_blob(blobs, B.xc, B.H)
+    """Horizontal cuts from the head downwards; on each side the first cut
+    where an arm loop lies beside the torso loop (and stays apart for the
+    next cuts) is below the armpit, the cut above it is the last joined
+    section (refined by bisection). In that section the thinnest
+    front/back ray pair over the gap between torso and arm is the armpit.
+    """
+    k_hi, k_lo = B.k_of(B.h(0.93)), B.k_of(B.h(0.50))
+    found: dict[str, tuple] = {}
+    for k in range(k_hi, k_lo, -1):
+        lv = B.level(k)
+        torso = B.torso_blob(lv)
         if torso is None:
             continue
-        width = torso.xmax - torso.xmin
-        if not joined_seen:
-            # Start once the section is the shoulders: wide and in one piece.
-            if width > 0.2 * B.H and all(_arm_separated(blobs, torso, s, B.xc) is None
-                                         for _, s in SIDES):
-                joined_seen = True
-            else:
-                continue
         for name, s in SIDES:
-            if name in arm_blob:
+            if name in found:
                 continue
-            arm = _arm_separated(blobs, torso, s, B.xc)
+            arm = _lateral_blob(B, lv, torso, s)
             if arm is None:
-                state[name] = y
-            else:
-                arm_blob[name] = arm
-        if len(arm_blob) == 2:
+                continue
+            # It must stay apart from the torso for the next few cuts down.
+            labels, ok = {arm.label}, True
+            prev = lv
+            for j in range(1, 4):
+                nxt = B.level(k - j)
+                labels = B.shared(prev, labels, nxt)
+                t2 = B.torso_blob(nxt)
+                if not labels or (t2 is not None and t2.label in labels):
+                    ok = False
+                    break
+                prev = nxt
+            if ok:
+                found[name] = (k, arm, torso)
+        if len(found) == 2:
             break
     for name, s in SIDES:
         key = f"armpit_{name}"
-        if name not in arm_blob or state[name] is None:
+        if name not in found:
             missing[key] = ("the arm never separates from the torso in horizontal cuts "
                             "(arm touching the torso, or no arm/shoulder found)")
             continue
-        # Refine between the last joined and the first separated cut.
-        lo, hi = state[name] - step, state[name]
+        k, arm, torso = found[name]
+        sep = B.level(k)
+        # Bisect between the separated cut and the joined one above.
+        lo, hi = sep.y, sep.y + B.step
+        joined_lv = B.level(k + 1)
         for _ in range(3):
             mid = 0.5 * (lo + hi)
-            blobs = B.blobs(mid)
-            torso = _torso_blob(blobs, B.xc, B.H)
-            if torso is not None and _arm_separated(blobs, torso, s, B.xc) is None:
-                hi = mid
+            lv = B.make_level(mid)
+            a = B.shared(sep, {arm.label}, lv)
+            t = B.shared(sep, {torso.label}, lv)
+            if a & t:
+                hi, joined_lv = mid, lv
             else:
                 lo = mid
-        y = hi
-        blobs = B.blobs(y)
-        torso = _torso_blob(blobs, B.xc, B.H)
-        arm = arm_blob[name]
-        p2 = B.p[torso.idx][:, [0, 2]]
-        x_arm = arm.centre[0]
-        # Rays from well inside the torso (60% of its half-width just below
-        # the armpit) out to the arm's centre: the thinnest pair between is
-        # the bridge above the arm-torso gap.
-        x_in = B.xc
-        torso_below = _torso_blob(B.blobs(y - 2 * step), B.xc, B.H)
-        if torso_below is not None:
-            edge = torso_below.xmax if s > 0 else torso_below.xmin
-            x_in = B.xc + 0.6 * (edge - B.xc)
-        xs, zb, zf = _ray_pairs(p2, B.s, x_in, x_arm)
+        # The joined loop: the one holding both the arm and the torso.
+        labs = B.shared(sep, {arm.label}, joined_lv) & B.shared(sep, {torso.label}, joined_lv)
+        if not labs:
+            missing[key] = "the joined section above the armpit has no loop"
+            continue
+        jb = max((joined_lv.blobs[i] for i in labs), key=lambda b: b.n)
+        p2 = B.p[jb.idx][:, [0, 2]]
+        edge = torso.xmax if s > 0 else torso.xmin
+        inner = arm.xmin if s > 0 else arm.xmax
+        m = 3.0 * B.s
+        xs, zb, zf = _ray_pairs(p2, B.s, edge - s * m, inner + s * m)
         if len(xs) == 0:
             missing[key] = "no front/back ray pairs between torso and arm"
             continue
-        k = int(np.argmin(zf - zb))
-        thick = float(zf[k] - zb[k])
+        kk = int(np.argmin(zf - zb))
+        thick = float(zf[kk] - zb[kk])
         conf = float(np.clip(1.0 - thick / (0.1 * B.H), 0.3, 1.0))
-        lm[key] = Landmark(np.array([xs[k], y, 0.5 * (zf[k] + zb[k])]), "I", conf)
+        y = joined_lv.y
+        lm[key] = Landmark(np.array([xs[kk], y, 0.5 * (zf[kk] + zb[kk])]), "I", conf)
         levels[key] = y
-        info[f"arm_blob_{name}"] = arm
+        info[f"arm_sep_{name}"] = (k, arm.label)
 
 
-def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, arms: np.ndarray) -> None:
-    """Horizontal cuts upwards from the knees until the two leg loops merge;
-    in the first joined section the thinnest ray pair near the centre line
-    is the crotch. The arms (hands hang beside the thighs) are left out."""
-    pits = [lm[f"armpit_{n}"].position[0] for n, _ in SIDES if f"armpit_{n}" in lm]
-    reach = 0.8 * max(abs(x - B.xc) for x in pits) if pits else 0.12 * B.H
-    central = ~arms
-    step = B.s
-    ys = np.arange(B.h(0.30), B.h(0.62), step)
-    sep_y = None
-    for y in ys:
-        blobs = B.blobs(y, central)
-        big = [b for b in blobs if len(b.idx) >= 0.25 * len(blobs[0].idx)] if blobs else []
-        legs = [b for b in big if abs(b.centre[0] - B.xc) < reach]
-        if len(legs) >= 2 and (legs[0].centre[0] - B.xc) * (legs[1].centre[0] - B.xc) < 0:
-            sep_y = y
-        elif sep_y is not None:
+def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -> None:
+    """The two leg loops of the lower shins, followed upwards section by
+    section (a hand beside a thigh is another branch and never joins the
+    leg branch unless it touches it); the first section where both legs are
+    one loop is just above the crotch (refined by bisection); there the
+    thinnest ray pair over the gap between the legs is the crotch."""
+    start = None
+    for frac in (0.12, 0.15, 0.2, 0.25, 0.09):
+        k0 = B.k_of(B.h(frac))
+        lv = B.level(k0)
+        big = [b for b in lv.blobs if b.n >= MIN_BLOB]
+        left = [b for b in big if b.centre[0] > B.xc]
+        right = [b for b in big if b.centre[0] < B.xc]
+        if left and right:
+            start = (k0, {max(left, key=lambda b: b.n).label},
+                      {max(right, key=lambda b: b.n).label})
             break
-    if sep_y is None:
-        missing["crotch"] = ("the legs never show as two separate loops (legs together "
-                             "or missing)")
+    if start is None:
+        missing["crotch"] = "no two separate legs at shin height (legs together or missing)"
         return
-    lo, hi = sep_y, sep_y + step
+    k, L, R = start
+    prev = B.level(k)
+    k_end = B.k_of(B.h(0.7))
+    joined = None
+    while k < k_end:
+        k += 1
+        cur = B.level(k)
+        L2, R2 = B.shared(prev, L, cur), B.shared(prev, R, cur)
+        if not L2 or not R2:
+            missing["crotch"] = "a leg is lost in the horizontal sections below the crotch"
+            return
+        if L2 & R2:
+            joined = (k, prev, L, R)
+            break
+        prev, L, R = cur, L2, R2
+    if joined is None:
+        missing["crotch"] = "the legs never join into one section"
+        return
+    k, sep, L, R = joined
+    info["leg_sep"] = (k - 1, L, R)
+    lo, hi = sep.y, sep.y + B.step
+    jl = B.level(k)
     for _ in range(3):
         mid = 0.5 * (lo + hi)
-        blobs = B.blobs(mid, central)
-        big = [b for b in blobs if len(b.idx) >= 0.25 * len(blobs[0].idx)] if blobs else []
-        if len(big) >= 2 and (big[0].centre[0] - B.xc) * (big[1].centre[0] - B.xc) < 0:
-            lo = mid
+        lv = B.make_level(mid)
+        if B.shared(sep, L, lv) & B.shared(sep, R, lv):
+            hi, jl = mid, lv
         else:
-            hi = mid
-    y = hi
-    blobs = B.blobs(y, central)
-    if not blobs:
-        missing["crotch"] = "empty section at the crotch"
-        return
-    torso = _torso_blob(blobs, B.xc, B.H) or blobs[0]
-    p2 = B.p[torso.idx][:, [0, 2]]
-    half = 0.25 * (torso.xmax - torso.xmin)
-    xs, zb, zf = _ray_pairs(p2, B.s, B.xc - half, B.xc + half)
+            lo = mid
+    labs = B.shared(sep, L, jl) & B.shared(sep, R, jl)
+    jb = max((jl.blobs[i] for i in labs), key=lambda b: b.n)
+    inner_l = min(sep.blobs[i].xmin for i in L)
+    inner_r = max(sep.blobs[i].xmax for i in R)
+    m = 3.0 * B.s
+    p2 = B.p[jb.idx][:, [0, 2]]
+    xs, zb, zf = _ray_pairs(p2, B.s, inner_r - m, inner_l + m)
     if len(xs) == 0:
         missing["crotch"] = "no front/back ray pairs at the crotch"
         return
-    k = int(np.argmin(zf - zb))
-    thick = float(zf[k] - zb[k])
+    kk = int(np.argmin(zf - zb))
+    thick = float(zf[kk] - zb[kk])
     conf = float(np.clip(1.0 - thick / (0.1 * B.H), 0.3, 1.0))
-    lm["crotch"] = Landmark(np.array([xs[k], y, 0.5 * (zf[k] + zb[k])]), "I", conf)
-    levels["crotch"] = y
+    lm["crotch"] = Landmark(np.array([xs[kk], jl.y, 0.5 * (zf[kk] + zb[kk])]), "I", conf)
+    levels["crotch"] = jl.y
 
 
 def _find_shoulders(B: _Body, lm: dict, missing: dict) -> None:
@@ -309,9 +447,10 @@ def _find_shoulders(B: _Body, lm: dict, missing: dict) -> None:
         if pit is None:
             missing[f"shoulder_{name}"] = "needs the armpit"
             continue
-        sec = B.slicer.section(pit.position, [1.0, 0.0, 0.0], thickness=2.0 * B.s)
-        p = sec.points3d
-        p = p[(p[:, 1] > pit.position[1]) & (np.abs(p[:, 2] - pit.position[2]) < 0.1 * B.H)]
+        sel = ((np.abs(B.p[:, 0] - pit.position[0]) < B.s) & (B.p[:, 1] > pit.position[1])
+               & (np.abs(B.p[:, 2] - pit.position[2]) < 0.1 * B.H)
+               & (B.p[:, 1] < pit.position[1] + 0.15 * B.H))
+        p = B.p[sel]
         if len(p) < 5:
             missing[f"shoulder_{name}"] = "sagittal section through the armpit is empty"
             continue
@@ -322,90 +461,127 @@ def _find_shoulders(B: _Body, lm: dict, missing: dict) -> None:
 
 
 def _find_neck(B: _Body, lm: dict, missing: dict, levels: dict, centres: dict) -> None:
-    """Horizontal cuts upwards from the shoulders; stop when the perimeter
-    changes less than a threshold between consecutive cuts."""
+    """Horizontal cuts upwards from the shoulder points; once the perimeter
+    has dropped (shoulders to neck), stop at the first cut where it changes
+    less than a threshold per unit height (see :data:`RULES`)."""
     sh = [lm[f"shoulder_{n}"].position[1] for n, _ in SIDES if f"shoulder_{n}" in lm]
     if not sh:
         missing["neck"] = "needs the shoulders"
         return
-    y = float(np.mean(sh))
-    step = 2.0 * B.s
-    prev = None
-    small = 0
-    xc = B.xc
+    k = B.k_of(float(np.mean(sh)))
+    k_end = B.k_of(B.top - 0.04 * B.H)
+    ys, per, blobs = [], [], []
     found = None
-    while y < B.top - 0.06 * B.H:
-        sec = B.horiz.section(y)
-        loops = [lp for lp in sec.loops if abs(lp.centre[0] - xc) < 0.05 * B.H]
-        if loops:
-            per = loops[0].perimeter
-            if prev is not None and abs(per - prev) < 0.004 * B.H:
-                small += 1
-                if small >= 2:
-                    found = (y, loops[0])
-                    break
-            else:
-                small = 0
-            prev = per
-        y += step
+    p0 = None
+    while k < k_end:
+        lv = B.level(k)
+        b = B.torso_blob(lv)
+        k += 1
+        if b is None:
+            continue
+        P = _hull_perimeter(B.p[b.idx][:, [0, 2]])
+        if not np.isfinite(P):
+            continue
+        ys.append(lv.y)
+        per.append(P)
+        blobs.append(b)
+        if p0 is None:
+            p0 = P
+        n = len(per)
+        # central difference at n-2 once n-1 is known
+        if n >= 3 and per[n - 2] < RULES["neck_drop"] * p0:
+            slope = (per[n - 1] - per[n - 3]) / (ys[n - 1] - ys[n - 3])
+            if -slope < RULES["neck_settle"]:
+                found = n - 2
+                break
     if found is None:
         missing["neck"] = "the perimeter never settles above the shoulders"
         return
-    y, loop = found
-    c = loop.centre
-    pts = loop.points3d
-    near = pts[np.abs(pts[:, 0] - c[0]) < 2.0 * B.s]
-    front = near[np.argmax(near[:, 2])] if len(near) else pts[np.argmax(pts[:, 2])]
-    lm["neck"] = Landmark(front.copy(), "I", 0.85)
+    b = blobs[found]
+    y = ys[found]
+    q = B.p[b.idx]
+    c = q.mean(axis=0)
+    near = q[np.abs(q[:, 0] - c[0]) < 2.0 * B.s]
+    front = near[np.argmax(near[:, 2])] if len(near) else q[np.argmax(q[:, 2])]
+    lm["neck"] = Landmark(np.array([front[0], y, front[2]]), "I", 0.85)
     levels["neck"] = y
-    centres["neck"] = c.copy()
+    zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+    centres["neck"] = np.array([c[0], y, zb + RULES["neck_depth"] * (zf - zb)])
 
 
-def _find_calvaria(B: _Body, lm: dict) -> None:
-    top = B.p[B.p[:, 1] > B.top - 1.5 * B.s]
-    lm["calvaria"] = Landmark(np.array([top[:, 0].mean(), B.top, top[:, 2].mean()]), "I", 1.0)
+# --------------------------------------------------------------------------- parts
 
 
-def _arm_parts(B: _Body, lm: dict, info: dict) -> np.ndarray:
-    """Arm labels: beyond each armpit plane (normal X), the piece connected
-    to the arm's loop below the armpit (a wide hip or a foot stays out).
+def _segment(B: _Body, lm: dict, levels: dict, info: dict) -> np.ndarray:
+    """Part labels.
 
-    Returns
-    -------
-    (K,) int8 array: PARTS['arm_left'], PARTS['arm_right'] or -1
+    Above the armpits the paper's planes: beyond an armpit plane (normal X)
+    is arm, above the neck plane head. Below, each horizontal loop inherits
+    the part of the loops it shares points with in the section above,
+    starting from the arm loops just below the armpits; a loop that
+    inherits two parts (a hand touching a thigh) is split point by point by
+    the nearer part of the section above. Below the crotch plane the torso
+    part is the legs, left and right of the crotch.
     """
     p = B.p
-    arms = np.full(len(p), -1, np.int8)
-    for name, s in SIDES:
-        pit = lm.get(f"armpit_{name}")
-        blob = info.get(f"arm_blob_{name}")
-        if pit is None or blob is None:
-            continue
-        beyond = np.flatnonzero(s * (p[:, 0] - pit.position[0]) > 0)
-        lab = cluster_labels(p[beyond], B.gap)
-        pos = np.searchsorted(beyond, blob.idx)
-        pos = pos[(pos < len(beyond)) & (beyond[np.minimum(pos, len(beyond) - 1)] == blob.idx)]
-        if len(pos) == 0:
-            continue
-        arm_label = np.bincount(lab[pos]).argmax()
-        arms[beyond[lab == arm_label]] = PARTS[f"arm_{name}"]
-    return arms
-
-
-def _segment(B: _Body, lm: dict, levels: dict, arms: np.ndarray) -> np.ndarray:
-    """Part labels: planes through the armpits (normal X), the neck and the
-    crotch (normal Y); beyond an armpit plane only what connects to the
-    arm is arm (see :func:`_arm_parts`)."""
-    p = B.p
     parts = np.full(len(p), PARTS["torso"], np.int8)
-    y_crotch = levels.get("crotch", B.h(0.47))
-    y_neck = levels.get("neck", B.h(0.84))
-    legs = p[:, 1] < y_crotch
-    cx = lm["crotch"].position[0] if "crotch" in lm else B.xc
-    parts[legs & (p[:, 0] >= cx)] = PARTS["leg_left"]
-    parts[legs & (p[:, 0] < cx)] = PARTS["leg_right"]
-    parts[arms >= 0] = arms[arms >= 0]
-    parts[(p[:, 1] > y_neck) & (parts == PARTS["torso"])] = PARTS["head"]
+    y_neck = levels.get("neck")
+    seps = {name: info[f"arm_sep_{name}"] for name, _ in SIDES if f"arm_sep_{name}" in info}
+    # Above the highest armpit cut: planes.
+    for name, s in SIDES:
+        if f"armpit_{name}" not in lm:
+            continue
+        x_pit = lm[f"armpit_{name}"].position[0]
+        parts[(s * (p[:, 0] - x_pit) > 0) & (p[:, 1] >= levels[f"armpit_{name}"] - B.s)] = \
+            PARTS[f"arm_{name}"]
+    if seps:
+        k_top = max(k for k, _ in seps.values())
+        y_lim = B.y_of(k_top) + 0.5 * B.step
+        cur = None     # per-position part of the previous (upper) level
+        prev_lv = None
+        for k in range(k_top, -1, -1):
+            lv = B.level(k) if k >= 0 else None
+            if lv is None or lv.hi <= lv.lo:
+                break
+            part_pos = np.full(lv.hi - lv.lo, PARTS["torso"], np.int8)
+            lab_part = {}
+            if prev_lv is not None:
+                r0, r1 = max(prev_lv.lo, lv.lo), min(prev_lv.hi, lv.hi)
+                la = lv.lab[r0 - lv.lo:r1 - lv.lo]
+                pa = cur[r0 - prev_lv.lo:r1 - prev_lv.lo]
+                for b in lv.blobs:
+                    got = np.unique(pa[la == b.label])
+                    lab_part[b.label] = got
+            for b in lv.blobs:
+                sel = lv.lab == b.label
+                got = lab_part.get(b.label)
+                if got is None or len(got) == 0:
+                    part_pos[sel] = PARTS["torso"]
+                elif len(got) == 1:
+                    part_pos[sel] = got[0]
+                else:
+                    # split by the nearest point of the level above
+                    up_pos = np.flatnonzero(np.isin(cur, got))
+                    up_pts = p[B.order[prev_lv.lo + up_pos]][:, [0, 2]]
+                    tree = cKDTree(up_pts)
+                    _, j = tree.query(p[b.idx][:, [0, 2]])
+                    part_pos[sel] = cur[up_pos[j]]
+            for name, _ in SIDES:
+                if name in seps and seps[name][0] == k:
+                    part_pos[lv.lab == seps[name][1]] = PARTS[f"arm_{name}"]
+            # write the central half of the slab
+            ys = B.ysort[lv.lo:lv.hi]
+            core = (ys >= lv.y - 0.5 * B.step) & (ys < min(lv.y + 0.5 * B.step, y_lim))
+            parts[B.order[lv.lo:lv.hi][core]] = part_pos[core]
+            cur, prev_lv = part_pos, lv
+    y_crotch = levels.get("crotch")
+    if y_crotch is not None:
+        cx = lm["crotch"].position[0]
+        legs = (p[:, 1] < y_crotch) & (parts == PARTS["torso"])
+        parts[legs & (p[:, 0] >= cx)] = PARTS["leg_left"]
+        parts[legs & (p[:, 0] < cx)] = PARTS["leg_right"]
+    if y_neck is not None:
+        parts[(p[:, 1] > y_neck) & (parts == PARTS["torso"])] = PARTS["head"]
     return parts
 
 
@@ -415,7 +591,7 @@ def _tips(B: _Body, lm: dict, missing: dict, parts: np.ndarray) -> None:
     for name, s in SIDES:
         arm = np.flatnonzero(parts == PARTS[f"arm_{name}"])
         pit = lm.get(f"armpit_{name}")
-        if len(arm) < 20 or pit is None:
+        if len(arm) < 50 or pit is None:
             missing[f"finger_tip_{name}"] = "no arm part"
         else:
             d = np.linalg.norm(B.p[arm] - pit.position, axis=1)
@@ -428,180 +604,312 @@ def _tips(B: _Body, lm: dict, missing: dict, parts: np.ndarray) -> None:
             lm[f"toe_tip_{name}"] = Landmark(B.p[leg[np.argmax(B.p[leg, 2])]].copy(), "I", 0.9)
 
 
-def _limb_profile(B: _Body, region: np.ndarray, start: np.ndarray, end: np.ndarray,
-                  ts: np.ndarray):
-    """Sections perpendicular to the initial bone start->end.
-
-    Returns
-    -------
-    centres : (T, 3) float array (nan where no loop)
-    perims : (T,) float array
-    loops : list of Loop or None
-    """
-    axis = end - start
-    L = np.linalg.norm(axis)
-    n = axis / L
-    stack = B.slicer.stack(n, region=region, thickness=2.0 * B.s)
-    centres = np.full((len(ts), 3), np.nan)
-    perims = np.full(len(ts), np.nan)
-    loops = []
-    for i, t in enumerate(ts):
-        o = start + t * axis
-        sec = stack.section(float(o @ n))
-        best = None
-        for lp in sec.loops:
-            # The limb's loop: the one nearest the bone line.
-            d = np.linalg.norm(lp.centre - o)
-            if d < 0.08 * B.H and (best is None or d < best[0]):
-                best = (d, lp)
-        loops.append(best[1] if best else None)
-        if best:
-            centres[i] = best[1].centre
-            perims[i] = best[1].perimeter
-    return centres, perims, loops
+# --------------------------------------------------------------------------- class II / III
 
 
-def _surface_point(loop, direction: np.ndarray) -> np.ndarray:
-    """The contour point furthest along a direction from the loop centre."""
-    q = loop.points3d
-    return q[np.argmax((q - loop.centre) @ direction)].copy()
+def _line_fit(c: np.ndarray):
+    """Least-squares line through points: (point, unit direction, SSE)."""
+    m = c.mean(axis=0)
+    u, sv, vt = np.linalg.svd(c - m, full_matrices=False)
+    d = vt[0]
+    sse = float((sv[1:] ** 2).sum())
+    return m, d, sse
 
 
-# Anthropometric rules, as fractions along the limbs (Drillis & Contini
-# segment lengths, checked against the MakeHuman rig): where on the
-# shoulder-to-wrist centreline the elbow lies, where on the hip-to-ankle
-# centreline the knee lies.
-ELBOW_FRACTION = 0.56
-KNEE_FRACTION = 0.50
+def _closest_between(p1, d1, p2, d2) -> np.ndarray:
+    """Midpoint of the shortest segment between two lines."""
+    w = p1 - p2
+    a, b, c = d1 @ d1, d1 @ d2, d2 @ d2
+    d, e = d1 @ w, d2 @ w
+    den = a * c - b * b
+    if abs(den) < 1e-12:
+        return 0.5 * (p1 + p2)
+    t1 = (b * e - c * d) / den
+    t2 = (a * e - b * d) / den
+    return 0.5 * ((p1 + t1 * d1) + (p2 + t2 * d2))
+
+
+def _centreline(pts: np.ndarray, origin: np.ndarray, d: np.ndarray, t0: float, t1: float,
+                width: float, min_pts: int = 8):
+    """Centroids of the slabs perpendicular to d along [t0, t1] (metres
+    from origin). Returns (T,) t and (T, 3) centroids of non-empty slabs."""
+    t = (pts - origin) @ d
+    sel = (t >= t0) & (t < t1)
+    if not sel.any():
+        return np.zeros(0), np.zeros((0, 3))
+    b = np.floor((t[sel] - t0) / width).astype(np.int64)
+    nb = int(b.max()) + 1
+    cnt = np.bincount(b, minlength=nb)
+    sums = np.stack([np.bincount(b, pts[sel, i], minlength=nb) for i in range(3)], axis=1)
+    ok = cnt >= min_pts
+    tc = t0 + (np.arange(nb) + 0.5) * width
+    return tc[ok], sums[ok] / cnt[ok, None]
+
+
+def _perp_basis(d: np.ndarray):
+    a = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = np.cross(d, a)
+    u /= np.linalg.norm(u)
+    return u, np.cross(d, u)
+
+
+def _girths(pts: np.ndarray, origin: np.ndarray, d: np.ndarray, ts: np.ndarray,
+            thick: float, radius: float):
+    """Convex-hull girth and centroid of the slabs perpendicular to d at ts
+    (points within `radius` of the axis line)."""
+    u, v = _perp_basis(d)
+    rel = pts - origin
+    t = rel @ d
+    q2 = np.stack([rel @ u, rel @ v], axis=1)
+    g = np.full(len(ts), np.nan)
+    cen = np.full((len(ts), 3), np.nan)
+    order = np.argsort(t)
+    ts_sorted = t[order]
+    for i, tt in enumerate(ts):
+        lo = np.searchsorted(ts_sorted, tt - 0.5 * thick)
+        hi = np.searchsorted(ts_sorted, tt + 0.5 * thick)
+        sel = order[lo:hi]
+        if len(sel) < 8:
+            continue
+        q = q2[sel]
+        axis_pt = np.array([0.0, 0.0])
+        # points near the axis only (the other limb segment or the body stay out)
+        mid = np.median(q, axis=0)
+        keep = np.linalg.norm(q - mid, axis=1) < radius
+        if keep.sum() < 8:
+            continue
+        del axis_pt
+        g[i] = _hull_perimeter(q[keep])
+        cen[i] = pts[sel[keep]].mean(axis=0)
+    return g, cen
 
 
 def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
+    """Arm joints from the arm's centreline.
+
+    The centreline (centroids of slabs perpendicular to the armpit-to-finger
+    line) is fitted with two straight segments, upper arm and forearm; the
+    elbow is where they meet (the bend of the centreline). The wrist is the
+    thinnest section (convex-hull girth) perpendicular to the forearm
+    before the hand widens.
+    """
+    keys = ("elbow", "wrist", "mid_upper_arm", "forearm")
     for name, s in SIDES:
-        pit, sh, tip = (lm.get(f"{k}_{name}") for k in ("armpit", "shoulder", "finger_tip"))
-        if pit is None or sh is None or tip is None:
-            for k in ("elbow", "wrist", "mid_upper_arm", "forearm"):
-                missing[f"{k}_{name}"] = "needs the armpit, shoulder and finger tip"
+        pit, tip = lm.get(f"armpit_{name}"), lm.get(f"finger_tip_{name}")
+        if pit is None or tip is None:
+            for k in keys:
+                missing[f"{k}_{name}"] = "needs the armpit and finger tip"
             continue
-        region = parts == PARTS[f"arm_{name}"]
-        root = 0.5 * (pit.position + sh.position)
-        ts = np.linspace(0.12, 0.97, 60)
-        cen, per, loops = _limb_profile(B, region, root, tip.position, ts)
-        ok = np.isfinite(per)
-        if ok.sum() < 20:
-            for k in ("elbow", "wrist", "mid_upper_arm", "forearm"):
+        pts = B.p[parts == PARTS[f"arm_{name}"]]
+        root = pit.position
+        ax = tip.position - root
+        L = float(np.linalg.norm(ax))
+        d0 = ax / L
+        tc, cl = _centreline(pts, root, d0, 0.06 * L, 0.74 * L, 3.0 * B.s)
+        if len(cl) < 10:
+            for k in keys:
                 missing[f"{k}_{name}"] = "too few arm sections"
             continue
-        # Wrist: the narrowest section before the hand widens.
-        win = ok & (ts > 0.55) & (ts < 0.85)
-        if not win.any():
-            missing[f"wrist_{name}"] = "no sections where the wrist should be"
+        best = None
+        for j in range(3, len(cl) - 3):
+            m1, e1, s1 = _line_fit(cl[:j + 1])
+            m2, e2, s2 = _line_fit(cl[j:])
+            if best is None or s1 + s2 < best[0]:
+                best = (s1 + s2, j, m1, e1, m2, e2)
+        _, j, m1, e1, m2, e2 = best
+        if e1 @ d0 < 0:
+            e1 = -e1
+        if e2 @ d0 < 0:
+            e2 = -e2
+        elbow = _closest_between(m1, e1, m2, e2)
+        # Refine: centroids along each segment with slabs perpendicular to it.
+        for _ in range(2):
+            tu = (elbow - root) @ e1
+            t_u, c_u = _centreline(pts, root, e1, 0.15 * tu, 0.85 * tu, 3.0 * B.s)
+            tf = (tip.position - elbow) @ e2
+            t_f, c_f = _centreline(pts, elbow, e2, 0.15 * tf, 0.5 * tf, 3.0 * B.s)
+            if len(c_u) < 4 or len(c_f) < 4:
+                break
+            m1, e1n, _ = _line_fit(c_u)
+            m2, e2n, _ = _line_fit(c_f)
+            e1 = e1n if e1n @ e1 > 0 else -e1n
+            e2 = e2n if e2n @ e2 > 0 else -e2n
+            elbow = _closest_between(m1, e1, m2, e2)
+        centres[f"elbow_{name}"] = elbow
+        axes[f"upper_arm_{name}"] = e1
+        axes[f"forearm_{name}"] = e2
+        centres[f"upper_arm_line_{name}"] = m1
+        # Wrist: thinnest section perpendicular to the forearm.
+        tf = float((tip.position - elbow) @ e2)
+        ts = np.arange(0.35 * tf, 0.85 * tf, B.s)
+        g, cen = _girths(pts, elbow, e2, ts, 2.0 * B.s, 0.06 * B.H)
+        ok = np.isfinite(g)
+        if ok.sum() < 5:
+            missing[f"wrist_{name}"] = "no forearm sections"
             continue
-        iw = int(np.flatnonzero(win)[np.argmin(per[win])])
-        wrist_c = cen[iw]
-        centres[f"wrist_{name}"] = wrist_c
+        iw = int(np.flatnonzero(ok)[np.argmin(g[ok])])
+        wrist = elbow + ts[iw] * e2
+        wrist = cen[iw] if np.all(np.isfinite(cen[iw])) else wrist
+        centres[f"wrist_{name}"] = wrist
         lateral = np.array([s, 0.0, 0.0])
-        lm[f"wrist_{name}"] = Landmark(_surface_point(loops[iw], lateral), "II", 0.8)
-        # Elbow: fraction of the centreline from the arm root to the wrist.
-        good = np.flatnonzero(ok[: iw + 1])
-        line = np.vstack([root, cen[good]])
-        seg = np.linalg.norm(np.diff(line, axis=0), axis=1)
-        arc = np.concatenate([[0.0], np.cumsum(seg)])
-        target = ELBOW_FRACTION * arc[-1]
-        j = int(np.clip(np.searchsorted(arc, target), 1, len(arc) - 1))
-        ie = good[j - 1]
-        centres[f"elbow_{name}"] = cen[ie]
-        axes[f"arm_{name}"] = (tip.position - root) / np.linalg.norm(tip.position - root)
-        lm[f"elbow_{name}"] = Landmark(_surface_point(loops[ie], np.array([0, 0, -1.0])), "II",
-                                       0.7)
-        im = good[max(0, int(np.searchsorted(arc, 0.5 * target)) - 1)]
-        lm[f"mid_upper_arm_{name}"] = Landmark(_surface_point(loops[im], lateral), "III", 0.7)
-        iff = int(0.5 * (ie + iw))
-        if loops[iff] is not None:
-            lm[f"forearm_{name}"] = Landmark(_surface_point(loops[iff], lateral), "III", 0.6)
-        centres[f"arm_root_{name}"] = root
+
+        def surf(c, dirn):
+            near = pts[np.linalg.norm(pts - c, axis=1) < 0.06 * B.H]
+            if len(near) == 0:
+                return c.copy()
+            return near[np.argmax((near - c) @ dirn)].copy()
+
+        lm[f"wrist_{name}"] = Landmark(surf(wrist, lateral), "II", 0.8)
+        lm[f"elbow_{name}"] = Landmark(surf(elbow, -e1 - e2 if np.linalg.norm(e1 - e2) > 0.1
+                                            else np.array([0, 0, -1.0])), "II", 0.7)
+        mid = root + 0.5 * ((elbow - root) @ e1) * e1
+        lm[f"mid_upper_arm_{name}"] = Landmark(surf(mid, lateral), "III", 0.7)
+        lm[f"forearm_{name}"] = Landmark(surf(0.5 * (elbow + wrist), lateral), "III", 0.6)
 
 
-def _legs(B: _Body, lm, missing, parts, centres, levels) -> None:
+def _leg_profile(B: _Body, region: np.ndarray, y_from: float, y_to: float):
+    """Horizontal sections of one leg: y, centre, depth (z extent) per cut."""
+    ys = np.arange(y_from, y_to, B.s)
+    pts = B.p[region]
+    order = np.argsort(pts[:, 1])
+    py = pts[order, 1]
+    out_c = np.full((len(ys), 3), np.nan)
+    zmin = np.full(len(ys), np.nan)
+    zmax = np.full(len(ys), np.nan)
+    for i, y in enumerate(ys):
+        lo, hi = np.searchsorted(py, y - B.s), np.searchsorted(py, y + B.s)
+        if hi - lo < 8:
+            continue
+        q = pts[order[lo:hi]]
+        comps = split_loops(q[:, [0, 2]], B.gap, min_points=4)
+        if not comps:
+            continue
+        q = q[comps[0]]
+        out_c[i] = q.mean(axis=0)
+        zmin[i], zmax[i] = q[:, 2].min(), q[:, 2].max()
+    return ys, out_c, zmin, zmax
+
+
+def _legs(B: _Body, lm, missing, parts, centres, levels, axes) -> None:
+    """Leg joints on horizontal sections of each leg.
+
+    Ankle: walking down the shin, where the section's front-back depth
+    grows past ``RULES['ankle_depth']`` times the shin's smallest depth (the
+    foot begins); the joint is on the shin's axis (line through the shin
+    section centres) at that height. Knee: the section at
+    ``RULES['knee_fraction']`` of the way from the hip joint down to the
+    ankle joint; its centre. Thigh: the section just below the crotch.
+    """
     crotch = lm.get("crotch")
+    keys = ("thigh", "knee", "ankle", "mid_thigh", "calf")
     for name, s in SIDES:
-        keys = ("thigh", "knee", "ankle", "mid_thigh", "calf")
         if crotch is None:
             for k in keys:
                 missing[f"{k}_{name}"] = "needs the crotch"
             continue
         region = parts == PARTS[f"leg_{name}"]
-        leg = B.p[region]
-        if len(leg) < 50:
+        if region.sum() < 100:
             for k in keys:
                 missing[f"{k}_{name}"] = "no leg part"
             continue
         yc = crotch.position[1]
-        # Initial leg bone: centre of the thigh just below the crotch to the
-        # centre of the lower shin.
-        top_sel = np.abs(leg[:, 1] - (yc - 0.03 * B.H)) < B.s
-        low_sel = np.abs(leg[:, 1] - B.h(0.10)) < B.s
-        if top_sel.sum() < 5 or low_sel.sum() < 5:
+        ys, cen, zmin, zmax = _leg_profile(B, region, B.h(0.01), yc - 2 * B.s)
+        ok = np.isfinite(zmin)
+        depth = zmax - zmin
+        # Thigh point and section just below the crotch.
+        it = np.flatnonzero(ok & (ys < yc - 0.02 * B.H))
+        if len(it) == 0:
             for k in keys:
-                missing[f"{k}_{name}"] = "leg sections empty"
+                missing[f"{k}_{name}"] = "no thigh sections"
             continue
-        start = leg[top_sel].mean(axis=0)
-        end = leg[low_sel].mean(axis=0)
-        ts = np.linspace(0.0, 1.0, 50)
-        cen, per, loops = _limb_profile(B, region, start, end, ts)
-        ok = np.isfinite(per)
-        if ok.sum() < 15:
-            for k in keys:
-                missing[f"{k}_{name}"] = "too few leg sections"
-            continue
-        front = np.array([0, 0, 1.0])
-        i0 = int(np.flatnonzero(ok)[0])
-        lm[f"thigh_{name}"] = Landmark(_surface_point(loops[i0], front), "II", 0.8)
+        i0 = it[-1]
         centres[f"thigh_{name}"] = cen[i0]
-        # Ankle: narrowest horizontal section of the lower leg, above the foot.
-        ys = np.arange(B.h(0.035), B.h(0.12), B.s)
-        best = None
-        for y in ys:
-            blobs = [b for b in B.blobs(y, region)]
-            if not blobs:
-                continue
-            b = blobs[0]
-            w = np.ptp(B.p[b.idx][:, 2]) + np.ptp(B.p[b.idx][:, 0])
-            if best is None or w < best[0]:
-                best = (w, y, b)
-        if best is None:
-            missing[f"ankle_{name}"] = "no lower-leg sections"
+        lm[f"thigh_{name}"] = Landmark(np.array([cen[i0, 0], ys[i0], zmax[i0]]), "II", 0.8)
+        # Shin: the thinnest (front-back) sections of the lower leg.
+        shin = ok & (ys > B.h(0.05)) & (ys < B.h(0.16))
+        if shin.sum() < 5:
+            missing[f"ankle_{name}"] = "no shin sections"
             continue
-        _, ya, blob = best
-        ankle_c = B.p[blob.idx].mean(axis=0)
-        centres[f"ankle_{name}"] = ankle_c
-        pa = B.p[blob.idx]
-        lm[f"ankle_{name}"] = Landmark(pa[np.argmax(s * pa[:, 0])].copy(), "II", 0.7)
-        # Knee: fraction of the way from the hip level to the ankle.
-        hip_y = yc
-        yk = hip_y + KNEE_FRACTION * (ankle_c[1] - hip_y)
-        kb = B.blobs(yk, region)
-        if not kb:
+        ishin = np.flatnonzero(shin)
+        imin = ishin[np.argmin(depth[ishin])]
+        dmin = depth[imin]
+        below = np.flatnonzero(ok & (ys < ys[imin]))[::-1]
+        ia = None
+        for i in below:
+            if depth[i] >= RULES["ankle_depth"] * dmin:
+                ia = i
+                break
+        if ia is None:
+            missing[f"ankle_{name}"] = "the shin section never runs forward into a foot"
+            continue
+        # interpolate the crossing height between ia and the cut above
+        i1 = ia + 1
+        target = RULES["ankle_depth"] * dmin
+        if i1 < len(ys) and ok[i1] and depth[ia] != depth[i1]:
+            f = (target - depth[i1]) / (depth[ia] - depth[i1])
+            ya = ys[i1] + f * (ys[ia] - ys[i1])
+        else:
+            ya = ys[ia]
+        sax = ok & (ys >= ys[imin] - 0.02 * B.H) & (ys <= ys[imin] + 0.05 * B.H)
+        m, dline, _ = _line_fit(cen[sax]) if sax.sum() >= 3 else (cen[imin], np.array([0, 1.0, 0]), 0)
+        if dline[1] < 0:
+            dline = -dline
+        ankle = m + (ya - m[1]) / dline[1] * dline
+        centres[f"ankle_{name}"] = ankle
+        axes[f"shin_{name}"] = dline
+        levels[f"ankle_{name}"] = float(ya)
+        pa = B.p[region & (np.abs(B.p[:, 1] - ya) < B.s)]
+        if len(pa):
+            lm[f"ankle_{name}"] = Landmark(pa[np.argmax(s * pa[:, 0])].copy(), "II", 0.7)
+        # Knee at a fraction between the hip and the ankle.
+        hip = _hip_centre(B, lm, centres, name, s)
+        if hip is None:
+            missing[f"knee_{name}"] = "needs the hip"
+            continue
+        yk = hip[1] + RULES["knee_fraction"] * (ya - hip[1])
+        ik = int(np.argmin(np.abs(ys - yk)))
+        if not ok[ik]:
             missing[f"knee_{name}"] = "empty section at the knee"
             continue
-        pk = B.p[kb[0].idx]
-        centres[f"knee_{name}"] = pk.mean(axis=0)
-        lm[f"knee_{name}"] = Landmark(pk[np.argmax(pk[:, 2])].copy(), "II", 0.7)
-        ym = 0.5 * (yc + yk)
-        mb = B.blobs(ym, region)
-        if mb:
-            pm = B.p[mb[0].idx]
-            lm[f"mid_thigh_{name}"] = Landmark(pm[np.argmax(pm[:, 2])].copy(), "III", 0.6)
-        # Calf: the widest lower-leg section between knee and ankle (back point).
-        best = None
-        for y in np.arange(ya + 2 * B.s, yk - 2 * B.s, B.s):
-            cb = B.blobs(y, region)
-            if cb:
-                w = np.ptp(B.p[cb[0].idx][:, 2])
-                if best is None or w > best[0]:
-                    best = (w, cb[0])
-        if best is not None:
-            pc = B.p[best[1].idx]
-            lm[f"calf_{name}"] = Landmark(pc[np.argmin(pc[:, 2])].copy(), "III", 0.6)
+        # average the cuts around yk (smooths the centre)
+        win = ok & (np.abs(ys - yk) <= 1.5 * B.s)
+        kc = cen[win].mean(axis=0)
+        centres[f"knee_{name}"] = np.array([kc[0], yk, kc[2]])
+        levels[f"knee_{name}"] = float(yk)
+        lm[f"knee_{name}"] = Landmark(np.array([kc[0], yk, zmax[ik]]), "II", 0.7)
+        thigh_ax = hip - centres[f"knee_{name}"]
+        axes[f"thigh_{name}"] = thigh_ax / np.linalg.norm(thigh_ax)
+        im = int(np.argmin(np.abs(ys - 0.5 * (yc + yk))))
+        if ok[im]:
+            lm[f"mid_thigh_{name}"] = Landmark(np.array([cen[im, 0], ys[im], zmax[im]]),
+                                               "III", 0.6)
+        calf = np.flatnonzero(ok & (ys > ya + 2 * B.s) & (ys < yk - 2 * B.s))
+        if len(calf):
+            ic = calf[np.argmax(depth[calf])]
+            lm[f"calf_{name}"] = Landmark(np.array([cen[ic, 0], ys[ic], zmin[ic]]), "III", 0.6)
+
+
+def _hip_centre(B: _Body, lm, centres, name, s):
+    """Femoral head: placeholder filled by :func:`_hips` (cached)."""
+    return centres.get(f"hip_{name}")
+
+
+def _hips(B: _Body, lm, missing, parts, centres, levels) -> None:
+    """Hip joints (femoral heads) from the thigh section below the crotch
+    and the torso section above it (see :data:`RULES`)."""
+    crotch = lm.get("crotch")
+    if crotch is None:
+        return
+    yc = crotch.position[1]
+    for name, s in SIDES:
+        region = parts == PARTS[f"leg_{name}"]
+        q = B.p[region & (np.abs(B.p[:, 1] - (yc - 0.03 * B.H)) < B.s)]
+        if len(q) < 8:
+            missing[f"hip_{name}"] = "no thigh section below the crotch"
+            continue
+        c = q.mean(axis=0)
+        x0 = crotch.position[0]
+        centres[f"hip_{name}"] = np.array([x0 + 1.0 * (c[0] - x0), yc + 0.045 * B.H, c[2]])
 
 
 def _torso(B: _Body, lm, missing, parts, centres, levels) -> None:
@@ -613,11 +921,11 @@ def _torso(B: _Body, lm, missing, parts, centres, levels) -> None:
     torso = parts == PARTS["torso"]
     y_pit = min(levels[f"armpit_{n}"] for n, _ in SIDES if f"armpit_{n}" in levels)
     y_cr = levels["crotch"]
-    ys = np.arange(y_cr + 2 * B.s, y_pit - B.s, B.s)
+    ys = np.arange(y_cr + 2 * B.s, y_pit, B.s)
     prof = []
     for y in ys:
-        blobs = B.blobs(y, torso)
-        tb = _torso_blob(blobs, B.xc, B.H)
+        lv = B.make_level(y, mask=torso)
+        tb = B.torso_blob(lv)
         if tb is None:
             prof.append(None)
             continue
@@ -636,19 +944,15 @@ def _torso(B: _Body, lm, missing, parts, centres, levels) -> None:
     back_z = np.array([prof[i][1][:, 2].max() for i in valid])
     front_z = np.array([prof[i][2][:, 2].max() for i in valid])
     span = y_pit - y_cr
-    # Chest: most forward front point in the upper third of the torso.
     up = yv > y_pit - 0.35 * span
     ic = int(np.flatnonzero(up)[np.argmax(front_z[up])])
-    # Waist: back part's maximal Z (the small of the back) between chest and crotch.
     mid = (yv < yv[ic]) & (yv > y_cr + 0.25 * span)
     if not mid.any():
         missing["waist"] = "no torso sections between chest and crotch"
         return
     iw = int(np.flatnonzero(mid)[np.argmax(back_z[mid])])
-    # Pelvis: back part's minimal Z (the buttocks) between waist and crotch.
     low = (yv < yv[iw]) & (yv > y_cr)
     ip = int(np.flatnonzero(low)[np.argmin(back_z[low])]) if low.any() else None
-    # Under-breast: steepest fall of the front profile below the chest.
     ub = (yv < yv[ic]) & (yv > yv[iw])
     for key, i, cls, pick in (("chest", ic, "II", "front"), ("waist", iw, "II", "back"),
                               ("pelvis", ip, "III", "back")):
@@ -702,18 +1006,18 @@ def find_features(points: np.ndarray, normals: np.ndarray, spacing: float) -> Fe
     info: dict = {}
     _find_calvaria(B, lm)
     _find_armpits(B, lm, missing, levels, info)
-    arms = _arm_parts(B, lm, info)
-    _find_crotch(B, lm, missing, levels, arms >= 0)
+    _find_crotch(B, lm, missing, levels, info)
     if "crotch" not in lm and not any(k.startswith("armpit") for k in lm):
         raise FeatureError("neither armpits nor crotch found: the arms touch the torso and "
                            "the legs are together, or the body is incomplete; scan in an "
                            "A-pose with feet apart")
     _find_shoulders(B, lm, missing)
     _find_neck(B, lm, missing, levels, centres)
-    parts = _segment(B, lm, levels, arms)
+    parts = _segment(B, lm, levels, info)
     _tips(B, lm, missing, parts)
     _torso(B, lm, missing, parts, centres, levels)
+    _hips(B, lm, missing, parts, centres, levels)
     _arms(B, lm, missing, parts, centres, axes)
-    _legs(B, lm, missing, parts, centres, levels)
+    _legs(B, lm, missing, parts, centres, levels, axes)
     return FeatureResult(landmarks=lm, missing=missing, parts=parts, levels=levels,
                          centres=centres, axes=axes)

@@ -114,11 +114,8 @@ def build_skeleton(f: FeatureResult) -> Skeleton:
             j[f"hand_tip_{n}"] = lm[f"finger_tip_{n}"].position.copy()
         if f"toe_tip_{n}" in lm:
             j[f"toe_{n}"] = lm[f"toe_tip_{n}"].position.copy()
-        cr, th = lm.get("crotch"), c.get(f"thigh_{n}")
-        if cr is not None and th is not None:
-            x0 = cr.position[0]
-            j[f"hip_{n}"] = np.array([x0 + HIP_OUT * (th[0] - x0),
-                                      cr.position[1] + HIP_UP * stature, th[2]])
+        if f"hip_{n}" in c:
+            j[f"hip_{n}"] = np.asarray(c[f"hip_{n}"], float).copy()
     for name in JOINTS:
         if name not in j:
             missing[name] = "its feature point or section was not found"
