@@ -280,11 +280,24 @@ class _Body:
         cands = [b for b in lv.blobs if b.xmin - tol <= self.xc <= b.xmax + tol]
         return max(cands, key=lambda b: b.n) if cands else None
 
+    def torso_pieces(self, lv: _Level) -> list:
+        """All loops spanning the centre line: the torso ring, or its front
+        and back arcs where a scan left holes at the sides."""
+        tol = 2.0 * self.s
+        big = self.torso_blob(lv)
+        if big is None:
+            return []
+        return [b for b in lv.blobs if b.xmin - tol <= self.xc <= b.xmax + tol
+                and (b is big or b.n >= MIN_BLOB)]
 
-def _lateral_blob(B: _Body, lv: _Level, torso: Blob, side: float) -> Blob | None:
-    """The biggest loop lying beside the torso loop on one side."""
-    out = [b for b in lv.blobs if b.label != torso.label and b.n >= MIN_BLOB
-           and (b.centre[0] > torso.xmax if side > 0 else b.centre[0] < torso.xmin)]
+
+def _lateral_blob(B: _Body, lv: _Level, pieces: list, side: float) -> Blob | None:
+    """The biggest loop lying beside the torso loops on one side."""
+    labs = {b.label for b in pieces}
+    xmax = max(b.xmax for b in pieces)
+    xmin = min(b.xmin for b in pieces)
+    out = [b for b in lv.blobs if b.label not in labs and b.n >= MIN_BLOB
+           and (b.centre[0] > xmax if side > 0 else b.centre[0] < xmin)]
     return max(out, key=lambda b: b.n) if out else None
 
 
@@ -307,8 +320,8 @@ def _find_armpits(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -
     found: dict[str, tuple] = {}
     for k in range(k_hi, k_lo, -1):
         lv = B.level(k)
-        torso = B.torso_blob(lv)
-        if torso is None:
+        torso = B.torso_pieces(lv)
+        if not torso:
             continue
         for name, s in SIDES:
             if name in found:
@@ -322,8 +335,8 @@ def _find_armpits(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -
             for j in range(1, 4):
                 nxt = B.level(k - j)
                 labels = B.shared(prev, labels, nxt)
-                t2 = B.torso_blob(nxt)
-                if not labels or (t2 is not None and t2.label in labels):
+                t2 = {b.label for b in B.torso_pieces(nxt)}
+                if not labels or labels & t2:
                     ok = False
                     break
                 prev = nxt
@@ -338,29 +351,46 @@ def _find_armpits(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -
                             "(arm touching the torso, or no arm/shoulder found)")
             continue
         k, arm, torso = found[name]
-        sep = B.level(k)
+        # Follow the arm and torso branches up to the first cut holding both.
+        # (A scan's torso ring may open at the sides under the arm: an arm
+        # loop reaching the centre line has joined the torso too.)
+        sep, A, T, ksep = B.level(k), {arm.label}, {b.label for b in torso}, k
+        joined_lv = None
+        for j in range(1, 12):
+            cur = B.level(k + j)
+            A2, T2 = B.shared(sep, A, cur), B.shared(sep, T, cur)
+            if not A2 or not T2:
+                break
+            if A2 & T2 or any(cur.blobs[i].xmin <= B.xc <= cur.blobs[i].xmax for i in A2):
+                joined_lv = cur
+                break
+            sep, A, T, ksep = cur, A2, T2, k + j
+        if joined_lv is None:
+            missing[key] = "the arm loop never joins the torso loop above the armpit"
+            continue
+        arm_sep = max((sep.blobs[i] for i in A), key=lambda b: b.n)
+        torso_sep = [sep.blobs[i] for i in T]
         # Bisect between the separated cut and the joined one above.
-        lo, hi = sep.y, sep.y + B.step
-        joined_lv = B.level(k + 1)
+        lo, hi = sep.y, joined_lv.y
         for _ in range(3):
             mid = 0.5 * (lo + hi)
             lv = B.make_level(mid)
-            a = B.shared(sep, {arm.label}, lv)
-            t = B.shared(sep, {torso.label}, lv)
-            if a & t:
+            a_lab = B.shared(sep, A, lv)
+            if a_lab & B.shared(sep, T, lv) or any(
+                    lv.blobs[i].xmin <= B.xc <= lv.blobs[i].xmax for i in a_lab):
                 hi, joined_lv = mid, lv
             else:
                 lo = mid
         # The joined loop: the one holding both the arm and the torso.
-        labs = B.shared(sep, {arm.label}, joined_lv) & B.shared(sep, {torso.label}, joined_lv)
-        if not labs:
-            missing[key] = "the joined section above the armpit has no loop"
-            continue
+        labs = B.shared(sep, A, joined_lv)
+        arm, torso = arm_sep, torso_sep
         jb = max((joined_lv.blobs[i] for i in labs), key=lambda b: b.n)
         p2 = B.p[jb.idx][:, [0, 2]]
-        edge = torso.xmax if s > 0 else torso.xmin
+        edge = max(b.xmax for b in torso) if s > 0 else min(b.xmin for b in torso)
         inner = arm.xmin if s > 0 else arm.xmax
         m = 3.0 * B.s
+        if s * (inner - edge) < 0:      # apart in depth only: around the midpoint
+            edge = inner = 0.5 * (edge + inner)
         xs, zb, zf = _ray_pairs(p2, B.s, edge - s * m, inner + s * m)
         if len(xs) == 0:
             missing[key] = "no front/back ray pairs between torso and arm"
@@ -371,7 +401,7 @@ def _find_armpits(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -
         y = joined_lv.y
         lm[key] = Landmark(np.array([xs[kk], y, 0.5 * (zf[kk] + zb[kk])]), "I", conf)
         levels[key] = y
-        info[f"arm_sep_{name}"] = (k, arm.label)
+        info[f"arm_sep_{name}"] = (ksep, arm.label)
 
 
 def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -> None:
