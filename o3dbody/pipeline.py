@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ from .read import InputGeometry, geometry_from_arrays, read_geometry, sample_sur
 from .result import BodyResult
 from .skeleton import build_skeleton, initial_skeleton
 
-__all__ = ["process", "load_input", "MESH_SAMPLES"]
+__all__ = ["process", "intake", "Intake", "load_input", "MESH_SAMPLES"]
 
 #: Points sampled on a mesh for the point path (about 2 per working voxel).
 MESH_SAMPLES = 160_000
@@ -67,6 +68,69 @@ def _mesh_to_cloud(geom: InputGeometry, seed: int):
     return pts, nrm, tri
 
 
+@dataclass(frozen=True)
+class Intake:
+    """What the intake stages (read, clean, orient) hand to the rest.
+
+    Attributes
+    ----------
+    geom : InputGeometry
+        As read, input frame and units.
+    triangles : (M, 3) int64 array or None
+        The mesh's largest component (meshes only), for exact slicing.
+    clean : CleanCloud
+        Cleaned body, input frame and units.
+    frame : Frame
+    points : (K, 3) float64 array
+        The cleaned points in the internal paper frame, metres.
+    normals : (K, 3) float64 array
+        Their outward normals, internal frame.
+    stature : float
+        Metres.
+    timings : dict of str -> float
+        Seconds for 'read', 'clean', 'orient'.
+    """
+
+    geom: InputGeometry
+    triangles: np.ndarray | None
+    clean: CleanCloud
+    frame: Frame
+    points: np.ndarray
+    normals: np.ndarray
+    stature: float
+    timings: dict
+
+
+def intake(source, *, up: str | None = None, front: str | None = None,
+           units: str | None = None, seed: int = 0) -> Intake:
+    """Read, clean and orient one body (the stages before feature points).
+
+    Parameters are those of :func:`process` (``up``/``front``/``units`` None
+    detects). Raises the same typed errors.
+    """
+    timings = {}
+    t0 = time.perf_counter()
+    geom = load_input(source)
+    timings["read"] = time.perf_counter() - t0
+    t = time.perf_counter()
+    tri = None
+    if geom.kind == "mesh":
+        pts, nrm, tri = _mesh_to_cloud(geom, seed)
+        clean = clean_cloud(pts, nrm, seed=seed)
+    else:
+        clean = clean_cloud(geom.vertices, geom.normals, seed=seed)
+    timings["clean"] = time.perf_counter() - t
+    t = time.perf_counter()
+    frame = detect_frame(clean, up=up, front=front, units=units)
+    internal = frame.to_internal(clean.points)
+    normals = clean.normals @ frame.rotation.T
+    check_standing_human(internal, clean.voxel * frame.scale)
+    timings["orient"] = time.perf_counter() - t
+    return Intake(geom=geom, triangles=tri, clean=clean, frame=frame, points=internal,
+                  normals=normals, stature=_stature(geom, tri, frame, internal, clean),
+                  timings=timings)
+
+
 def process(source, *, up: str | None = None, front: str | None = None,
             units: str | None = None, resolution: int = 16, seed: int = 0) -> BodyResult:
     """Run the pipeline on one body.
@@ -93,26 +157,9 @@ def process(source, *, up: str | None = None, front: str | None = None,
     units = None if units in (None, "auto") else units
     if resolution < 8 or resolution % 4:
         raise ValueError(f"resolution must be a multiple of 4, at least 8; got {resolution}")
-    timings = {}
-    t0 = time.perf_counter()
-    geom = load_input(source)
-    timings["read"] = time.perf_counter() - t0
-
-    t = time.perf_counter()
-    tri = None
-    if geom.kind == "mesh":
-        pts, nrm, tri = _mesh_to_cloud(geom, seed)
-        clean = clean_cloud(pts, nrm, seed=seed)
-    else:
-        clean = clean_cloud(geom.vertices, geom.normals, seed=seed)
-    timings["clean"] = time.perf_counter() - t
-
-    t = time.perf_counter()
-    frame = detect_frame(clean, up=up, front=front, units=units)
-    internal = frame.to_internal(clean.points)
-    normals = clean.normals @ frame.rotation.T
-    check_standing_human(internal, clean.voxel * frame.scale)
-    timings["orient"] = time.perf_counter() - t
+    it = intake(source, up=up, front=front, units=units, seed=seed)
+    geom, clean, frame, internal, normals = it.geom, it.clean, it.frame, it.points, it.normals
+    timings = dict(it.timings)
 
     t = time.perf_counter()
     feats = find_features(internal, normals, clean.voxel * frame.scale)
@@ -122,7 +169,7 @@ def process(source, *, up: str | None = None, front: str | None = None,
     init = initial_skeleton(feats)
     timings["skeleton"] = time.perf_counter() - t
 
-    measurements = {"stature": _stature(geom, tri, frame, internal, clean)}
+    measurements = {"stature": it.stature}
     missing = {**feats.missing, **{f"joint:{k}": v for k, v in skel.missing.items()}}
     return BodyResult(input=Path(geom.path).name if geom.path else None, kind=geom.kind,
                       frame=frame, clean=clean, points=internal, normals=normals,
