@@ -5,6 +5,22 @@ size, itself a fixed fraction of the body's robust extent, so the same code
 works in metres, centimetres or millimetres before the units are known.
 Filters report what they kept (indices into the raw input), never lose
 provenance.
+
+Thresholds (``v`` = working voxel = robust extent / ``VOXELS_PER_HEIGHT``,
+about 5 mm on an adult):
+
+==========================  =============================================
+floor RANSAC inlier band     2.5 v (final cut at max(3 sigma, 0.6 v))
+statistical outliers         mean distance to 15 neighbours > mean + 3 std
+radius outliers              fewer than 4 neighbours within 2.5 v
+clusters                     neighbour links shorter than 3 v
+normals                      PCA of up to 24 neighbours within 4 v
+visibility (orientation)     z-buffer pixels of 2.5 v, depth tolerance 3 v
+==========================  =============================================
+
+The heavy steps run at working density only (about 80 k points for a whole
+body, whatever the raw count), and one neighbour query serves the outlier
+filters, the clustering and the normal orientation.
 """
 
 from __future__ import annotations
@@ -20,6 +36,7 @@ from .errors import GeometryError, NotHumanError
 
 __all__ = [
     "VOXELS_PER_HEIGHT",
+    "REASONS",
     "CleanCloud",
     "robust_extent",
     "voxel_downsample",
@@ -27,12 +44,22 @@ __all__ = [
     "remove_outliers",
     "cluster_labels",
     "estimate_outward_normals",
+    "orient_normals_outward",
+    "pca_normals",
     "clean_cloud",
 ]
 
 #: Working density: the body's height spans this many voxels (about 5 mm on
 #: an adult), fine enough for 1 cm landmarks, coarse enough for speed.
 VOXELS_PER_HEIGHT = 360
+
+#: Reason codes of :attr:`CleanCloud.reason` (per raw point).
+REASONS = {0: "body", 1: "floor", 2: "outliers", 3: "stray_clusters"}
+
+# Neighbours per point of the shared query (the point itself included).
+_K = 16
+# Raw points beyond which the voxel keys are computed in chunks.
+_CHUNK = 1 << 21
 
 
 @dataclass(frozen=True)
@@ -53,7 +80,15 @@ class CleanCloud:
         ``a x + b y + c z + d = 0`` with unit normal pointing to the body, when
         a floor was found.
     removed : dict
-        Counts of raw points removed per reason.
+        Counts of raw points removed per reason ('floor', 'outliers',
+        'stray_clusters').
+    reason : (N,) int8 array or None
+        Per raw input point, why it was dropped (:data:`REASONS`; 0 = kept).
+    n_raw : int
+        Number of raw input points.
+    normal_confidence : (K,) float32 array or None
+        Per point, how sure the outward sign is, in [0, 1] (0: decided only
+        from neighbours).
     """
 
     points: np.ndarray
@@ -62,11 +97,23 @@ class CleanCloud:
     kept: np.ndarray
     floor_plane: np.ndarray | None
     removed: dict = field(default_factory=dict)
+    reason: np.ndarray | None = None
+    n_raw: int = 0
+    normal_confidence: np.ndarray | None = None
+
+
+def _stride(n: int, cap: int) -> int:
+    return max(1, -(-n // cap))
 
 
 def robust_extent(points: np.ndarray) -> float:
-    """Largest axis-aligned extent ignoring the outer 0.5 % of points per side."""
-    lo, hi = np.percentile(points, [0.5, 99.5], axis=0)
+    """Largest axis-aligned extent ignoring the outer 0.5 % of points per side.
+
+    Above a million points a regular subsample is used (same answer within
+    noise, bounded memory).
+    """
+    sub = points[:: _stride(len(points), 1_000_000)]
+    lo, hi = np.percentile(sub, [0.5, 99.5], axis=0)
     return float((hi - lo).max())
 
 
@@ -86,12 +133,20 @@ def voxel_downsample(points: np.ndarray, voxel: float):
     inverse : (N,) int64 array
         Voxel index of every input point.
     """
-    keys = np.floor((points - points.min(axis=0)) / voxel).astype(np.int64)
-    dims = keys.max(axis=0) + 1
-    flat = (keys[:, 0] * dims[1] + keys[:, 1]) * dims[2] + keys[:, 2]
+    lo = points.min(axis=0)
+    dims = np.floor((points.max(axis=0) - lo) / voxel).astype(np.int64) + 1
+    if float(dims[0]) * float(dims[1]) * float(dims[2]) >= 2.0 ** 62:
+        raise GeometryError(f"voxel size {voxel:g} is too small for an extent of "
+                            f"{np.ptp(points, axis=0).max():g}")
+    flat = np.empty(len(points), np.int64)
+    for s in range(0, len(points), _CHUNK):
+        k = np.floor((points[s:s + _CHUNK] - lo) / voxel).astype(np.int64)
+        np.minimum(k, dims - 1, out=k)
+        flat[s:s + _CHUNK] = (k[:, 0] * dims[1] + k[:, 1]) * dims[2] + k[:, 2]
     _, inverse, counts = np.unique(flat, return_inverse=True, return_counts=True)
+    del flat
     inverse = inverse.ravel()
-    centres = np.zeros((len(counts), 3))
+    centres = np.empty((len(counts), 3))
     for d in range(3):
         centres[:, d] = np.bincount(inverse, weights=points[:, d], minlength=len(counts))
     return centres / counts[:, None], inverse
@@ -100,14 +155,31 @@ def voxel_downsample(points: np.ndarray, voxel: float):
 def segment_floor(points: np.ndarray, voxel: float, seed: int = 0):
     """Find a floor or platform plane under the body.
 
-    Only a large plane at one end of the body counts, with (nearly) all other
-    points on one side of it: a flat back or thigh never satisfies both.
+    RANSAC proposes planes: the largest plane of a regular subsample (at
+    most 12 k points), then the largest near each end of each principal
+    axis (12 % of its length). Each is refitted by least squares on all its
+    inliers and the first accepted only if (nearly) everything
+    else lies on one side of it, its inliers span a wide area, and either
+
+    - it is at the feet end of a standing body: the rest varies most along
+      the plane's normal, is not wider across the plane than 1.1 times its
+      height above it, and at least 30 % of the inliers lie
+      outside the outline of the feet (the points up to 15 % of the height
+      above it) projected onto it, or
+    - a body lies on it: it holds at least 10 % of the points and at least
+      30 % of them lie outside the outline of the whole body projected
+      onto it.
+
+    A flat back, thigh or sole fails: the body reaches past it, not far
+    beyond it, or it lies within the body's own outline.
 
     Parameters
     ----------
     points : (K, 3) float array
         Working-density cloud.
     voxel : float
+    seed : int
+        RANSAC seed.
 
     Returns
     -------
@@ -118,61 +190,188 @@ def segment_floor(points: np.ndarray, voxel: float, seed: int = 0):
     """
     import open3d as o3d
 
-    none = np.zeros(len(points), bool), None
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    sub = points[:: _stride(len(points), 12_000)]
+    # Candidate point sets: the whole cloud (a booth floor is usually its
+    # largest plane), then each end of each principal axis (a small platform
+    # is only the largest plane near the feet).
+    cen = sub.mean(axis=0)
+    axes = np.linalg.eigh(np.cov((sub - cen).T))[1].T[::-1]
+    subsets = [sub]
+    for ax in axes:
+        t = (sub - cen) @ ax
+        lo, hi = np.percentile(t, [1.0, 99.0])
+        subsets += [sub[t < lo + 0.12 * (hi - lo)], sub[t > hi - 0.12 * (hi - lo)]]
     o3d.utility.random.seed(seed)
-    try:
-        plane, inliers = pcd.segment_plane(distance_threshold=2.5 * voxel, ransac_n=3,
-                                           num_iterations=400, probability=0.9999)
-    except RuntimeError:
-        return none
-    inl = np.asarray(inliers, dtype=np.int64)
-    if len(inl) < 0.02 * len(points):
-        return none
+    for cand in subsets:
+        if len(cand) < 50:
+            continue
+        pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cand))
+        try:
+            plane, inliers = pcd.segment_plane(distance_threshold=2.5 * voxel, ransac_n=3,
+                                               num_iterations=400, probability=0.9999)
+        except RuntimeError:
+            continue
+        if len(inliers) < 0.02 * len(sub):
+            continue
+        found = _accept_floor(points, np.asarray(plane, float), voxel)
+        if found is not None:
+            return found
+    return np.zeros(len(points), bool), None
+
+
+def _accept_floor(points: np.ndarray, plane: np.ndarray, voxel: float):
+    """The floor tests of :func:`segment_floor` for one RANSAC plane."""
+    inl = np.abs(points @ plane[:3] + plane[3]) < 2.5 * voxel
+    if inl.sum() < 10:
+        return None
     # Refit on the inliers by least squares: RANSAC's 3-point plane is noisy.
     q = points[inl]
     c = q.mean(axis=0)
-    n = np.linalg.svd(q - c, full_matrices=False)[2][2]
+    basis = np.linalg.svd(q - c, full_matrices=False)[2]
+    n = basis[2]
     d = (points - c) @ n
     rest = np.abs(d) > 4 * voxel
-    if not rest.any():
-        return none
+    if rest.sum() < 10:
+        return None
     side = np.sign(np.median(d[rest]))
     n, d = n * side, d * side
-    # Floor: at the feet end, the whole body above it (a platform's sides may
-    # hang a little below), the inliers spanning a wide area. A flat back or
-    # thigh fails: the body reaches past it, or not far beyond it.
-    height = np.percentile(d, 99.9)
-    # Outliers and flying pixels may lie anywhere (a few %); body parts
-    # beyond the plane would be many more.
-    if height < 0.5 * robust_extent(points) or np.mean(d < -0.1 * height) > 0.05:
-        return none
-    span = np.ptp(q - c, axis=0)
-    if np.sort(span)[-2] < 0.2 * height:
-        return none
+    # The whole body on one side (a platform's sides may hang a little below):
+    # outliers and flying pixels may lie anywhere (a few %); body parts beyond
+    # the plane would be many more.
+    height = np.percentile(d, 99.0)
+    if height <= 0 or np.mean(d < -0.1 * height) > 0.05:
+        return None
+    # The inliers span a wide area in both directions.
+    uv = (q - c) @ basis[:2].T
+    if np.ptp(uv, axis=0).min() < 0.2 * height:
+        return None
+    body_uv = (points[d > 6 * voxel] - c) @ basis[:2].T
+    cell = 4 * voxel
+    # At the feet end of a standing body: the rest is spread most along
+    # the plane's normal, taller than wide (arms spread at most about as
+    # wide as the stature), and the floor reaches beyond the outline of the
+    # feet (a sole lies within it).
+    feet = (d > 6 * voxel) & (d < 0.15 * height)
+    standing = (_along_main_axis(points[d > 6 * voxel], n)
+                and _dense_extent(body_uv, cell) <= 1.1 * height
+                and _outside_outline(uv, (points[feet] - c) @ basis[:2].T, cell) >= 0.3)
+    # Under a body lying on it (or several people): a large share of the
+    # points, most of them outside the outline of everything above it.
+    if not standing and (len(q) < 0.1 * len(points)
+                         or _outside_outline(uv, body_uv, cell) < 0.3):
+        return None
     sigma = 1.4826 * np.median(np.abs(d[np.abs(d) < 2.5 * voxel]))
     thr = max(3.0 * sigma, 0.6 * voxel)
-    mask = d < thr
-    return mask, np.append(n, -n @ c)
+    return d < thr, np.append(n, -n @ c)
+
+
+def _along_main_axis(points: np.ndarray, normal: np.ndarray) -> bool:
+    """Whether the points vary along `normal` at least 80 % as much as along
+    their principal axis (a standing body over its floor, arms spread or
+    not)."""
+    if len(points) < 10:
+        return False
+    c = points - points.mean(axis=0)
+    cov = c.T @ c
+    return bool(normal @ cov @ normal >= 0.8 * np.linalg.eigvalsh(cov)[-1])
+
+
+def _dense_cells(uv: np.ndarray, cell: float, lo: np.ndarray, shape) -> np.ndarray:
+    """Grid of the cells holding at least 4 of the points (stray flying
+    pixels do not count)."""
+    ij = ((uv - lo) / cell).astype(np.int64)
+    count = np.zeros(tuple(shape), np.int32)
+    np.add.at(count, (ij[:, 0], ij[:, 1]), 1)
+    return count >= 4
+
+
+def _dense_extent(uv: np.ndarray, cell: float) -> float:
+    """Extent of the dense cells of 2-D points along their principal axis
+    (1-99 %)."""
+    if len(uv) < 10:
+        return 0.0
+    lo = uv.min(axis=0)
+    shape = ((uv.max(axis=0) - lo) / cell).astype(np.int64) + 1
+    if shape[0] * shape[1] > 4_000_000:
+        cell = float(np.sqrt(shape[0] * shape[1] / 4_000_000.0)) * cell
+        shape = ((uv.max(axis=0) - lo) / cell).astype(np.int64) + 1
+    ij = np.argwhere(_dense_cells(uv, cell, lo, shape)) * cell
+    if len(ij) < 2:
+        return 0.0
+    ij = ij - ij.mean(axis=0)
+    axis = np.linalg.eigh(ij.T @ ij)[1][:, -1]
+    lo_, hi_ = np.percentile(ij @ axis, [1.0, 99.0])
+    return float(hi_ - lo_)
+
+
+def _outside_outline(plane_uv: np.ndarray, body_uv: np.ndarray, cell: float) -> float:
+    """Fraction of plane points outside the (dilated) outline of the body
+    projected onto the plane (cells of `cell` holding at least 4 points)."""
+    from scipy.ndimage import binary_dilation
+
+    if len(body_uv) == 0:
+        return 1.0
+    lo = np.minimum(plane_uv.min(axis=0), body_uv.min(axis=0))
+    ij_b = ((body_uv - lo) / cell).astype(np.int64)
+    ij_p = ((plane_uv - lo) / cell).astype(np.int64)
+    shape = np.maximum(ij_b.max(axis=0), ij_p.max(axis=0)) + 1
+    if shape[0] * shape[1] > 4_000_000:
+        return 0.0
+    grid = binary_dilation(_dense_cells(body_uv, cell, lo, shape), iterations=2)
+    return float(np.mean(~grid[ij_p[:, 0], ij_p[:, 1]]))
+
+
+def _knn(points: np.ndarray, k: int = _K):
+    """k nearest neighbours (the point itself first), distances and indices."""
+    tree = cKDTree(points)
+    k = min(k, len(points))
+    dist, idx = tree.query(points, k=k, workers=-1)
+    return dist, idx
+
+
+def _outlier_keep(dist: np.ndarray, voxel: float) -> np.ndarray:
+    """Statistical (mean neighbour distance > mean + 3 std) and radius (fewer
+    than 5 points, itself included, within 2.5 voxels) outlier tests."""
+    mean_d = dist[:, 1:].mean(axis=1)
+    keep = mean_d <= mean_d.mean() + 3.0 * mean_d.std()
+    if dist.shape[1] >= 5:
+        keep &= dist[:, 4] <= 2.5 * voxel
+    else:
+        keep[:] = False
+    return keep
 
 
 def remove_outliers(points: np.ndarray, voxel: float) -> np.ndarray:
     """Statistical and radius outlier removal at working density.
 
+    A point is an outlier when the mean distance to its 15 nearest neighbours
+    exceeds the cloud's mean by 3 standard deviations, or when fewer than 4
+    other points lie within ``2.5 * voxel`` (Open3D's
+    ``remove_statistical_outlier(16, 3.0)`` and
+    ``remove_radius_outlier(5, 2.5 * voxel)``, sharing one KD-tree query).
+
+    Parameters
+    ----------
+    points : (K, 3) float array
+    voxel : float
+
     Returns
     -------
     keep : (K,) bool array
     """
-    import open3d as o3d
+    dist, _ = _knn(points)
+    return _outlier_keep(dist, voxel)
 
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    _, ind = pcd.remove_statistical_outlier(nb_neighbors=16, std_ratio=3.0)
-    keep = np.zeros(len(points), bool)
-    keep[np.asarray(ind, dtype=np.int64)] = True
-    _, ind = pcd.remove_radius_outlier(nb_points=5, radius=2.5 * voxel)
-    radius_keep = np.zeros(len(points), bool)
-    radius_keep[np.asarray(ind, dtype=np.int64)] = True
-    return keep & radius_keep
+
+def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Connected components of a graph on n nodes with edges a-b, labelled by
+    decreasing size (0 = largest)."""
+    graph = coo_matrix((np.ones(len(a), bool), (a, b)), shape=(n, n))
+    _, lab = connected_components(graph, directed=False)
+    order = np.argsort(-np.bincount(lab), kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return rank[lab]
 
 
 def cluster_labels(points: np.ndarray, eps: float) -> np.ndarray:
@@ -186,21 +385,140 @@ def cluster_labels(points: np.ndarray, eps: float) -> np.ndarray:
     """
     tree = cKDTree(points)
     pairs = tree.query_pairs(eps, output_type="ndarray")
-    k = len(points)
-    graph = coo_matrix((np.ones(len(pairs), bool), (pairs[:, 0], pairs[:, 1])), shape=(k, k))
-    _, lab = connected_components(graph, directed=False)
+    return _components(len(points), pairs[:, 0], pairs[:, 1])
+
+
+def _knn_components(alive: np.ndarray, dist: np.ndarray, idx: np.ndarray,
+                    eps: float) -> np.ndarray:
+    """Components of the alive points linked by kNN edges shorter than eps.
+
+    Returns labels of the alive points (in order), 0 = largest.
+    """
+    from scipy.sparse import csr_matrix
+
+    sub = np.flatnonzero(alive)
+    pos = np.full(len(alive), -1, np.int64)
+    pos[sub] = np.arange(len(sub))
+    d, j = dist[sub, 1:], idx[sub, 1:]
+    ok = (d < eps) & alive[j]
+    # Row-major boolean indexing keeps the rows grouped: a CSR matrix as is.
+    indptr = np.concatenate([[0], np.cumsum(ok.sum(axis=1))])
+    graph = csr_matrix((np.ones(int(indptr[-1]), np.int8), pos[j[ok]].astype(np.int32),
+                        indptr.astype(np.int32)), shape=(len(sub), len(sub)))
+    _, lab = connected_components(graph, directed=True, connection="weak")
     order = np.argsort(-np.bincount(lab), kind="stable")
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     return rank[lab]
 
 
-def estimate_outward_normals(points: np.ndarray, voxel: float,
-                             hint: np.ndarray | None = None) -> np.ndarray:
-    """PCA normals, flipped to point away from the local interior.
+def _fibonacci_sphere(n: int) -> np.ndarray:
+    i = np.arange(n) + 0.5
+    phi = np.arccos(1.0 - 2.0 * i / n)
+    theta = np.pi * (1.0 + 5.0 ** 0.5) * i
+    return np.c_[np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)]
 
-    The local interior is the centroid of the points within a limb-sized
-    ball: on the cylinder-like parts of a body it lies inside the surface.
+
+def _visibility_votes(points: np.ndarray, normals: np.ndarray, voxel: float,
+                      n_views: int = 40, pixel: float = 2.5, tol: float = 3.0):
+    """Sum over orthographic views from all around of n . view for the views
+    in which the point is the frontmost surface (a z-buffer of 2.5-voxel
+    pixels, 3-voxel depth tolerance). Outward normals face the viewers that
+    see them.
+
+    Returns
+    -------
+    score : (K,) float64 array
+    seen : (K,) int64 array
+        Number of views that see the point.
+    """
+    q = points - points.mean(axis=0)
+    score = np.zeros(len(q))
+    seen = np.zeros(len(q), np.int64)
+    cell = pixel * voxel
+    for d in _fibonacci_sphere(n_views):
+        a = np.cross(d, [1.0, 0, 0] if abs(d[0]) < 0.9 else [0, 1.0, 0])
+        a /= np.linalg.norm(a)
+        b = np.cross(d, a)
+        u = np.floor(q @ a / cell).astype(np.int64)
+        w = np.floor(q @ b / cell).astype(np.int64)
+        u -= u.min()
+        w -= w.min()
+        key = u * (w.max() + 1) + w
+        depth = q @ d
+        zbuf = np.full(int(key.max()) + 1, -np.inf)
+        np.maximum.at(zbuf, key, depth)
+        vis = depth >= zbuf[key] - tol * voxel
+        score[vis] += normals[vis] @ d
+        seen += vis
+    return score, seen
+
+
+def orient_normals_outward(points: np.ndarray, normals: np.ndarray, voxel: float,
+                           neighbours: np.ndarray | None = None):
+    """Flip unoriented normals to point out of the body.
+
+    Each point votes with the views (40 directions around the body) in
+    which it is the frontmost surface: an outward normal faces the viewer.
+    Points no view sees (deep in the armpit, between the fingers, inside
+    the mouth) and points whose vote is weak take the sign that agrees with
+    their confidently oriented neighbours, propagated along the kNN graph.
+
+    Parameters
+    ----------
+    points : (K, 3) float array
+    normals : (K, 3) float array
+        Unit normals, arbitrary sign.
+    voxel : float
+    neighbours : (K, k) int array, optional
+        Neighbour indices per point (-1 or K for none); computed if absent.
+
+    Returns
+    -------
+    normals : (K, 3) float64 array
+    confidence : (K,) float32 array
+        Mean |n . view| over the views that see the point with the majority
+        sign, 0 for points decided from their neighbours.
+    """
+    k = len(points)
+    if neighbours is None:
+        _, neighbours = _knn(points, 11)
+        neighbours = neighbours[:, 1:]
+    nb = np.where((neighbours >= 0) & (neighbours < k), neighbours, k)
+    score, seen = _visibility_votes(points, normals, voxel)
+    conf = np.where(seen > 0, np.abs(score) / np.maximum(seen, 1), 0.0)
+    sign = np.sign(score)
+    known = (seen > 0) & (conf > 0.05)
+    sign[~known] = 0.0
+    # Agreement between neighbouring normals (0 for padding).
+    npad = np.vstack([normals, np.zeros((1, 3))])
+    align = np.einsum("ij,ikj->ik", normals, npad[nb])
+    for _ in range(200):
+        spad = np.append(sign, 0.0)
+        vote = (spad[nb] * align).sum(axis=1)
+        new = (~known) & (vote != 0)
+        if not new.any():
+            break
+        sign[new] = np.sign(vote[new])
+        known |= new
+    # A few smoothing sweeps: a point outvoted by its neighbours flips
+    # (isolated mistakes where a view saw through a gap in the surface).
+    for _ in range(3):
+        spad = np.append(sign, 0.0)
+        vote = (spad[nb] * align).sum(axis=1)
+        flip = (np.sign(vote) == -sign) & (np.abs(vote) > 0.6 * nb.shape[1])
+        if not flip.any():
+            break
+        sign[flip] *= -1.0
+        conf[flip] = 0.0
+    sign[sign == 0] = 1.0
+    return normals * sign[:, None], conf.astype(np.float32)
+
+
+def estimate_outward_normals(points: np.ndarray, voxel: float,
+                             hint: np.ndarray | None = None,
+                             neighbours: np.ndarray | None = None) -> np.ndarray:
+    """PCA normals, oriented out of the body.
 
     Parameters
     ----------
@@ -208,34 +526,111 @@ def estimate_outward_normals(points: np.ndarray, voxel: float,
     voxel : float
     hint : (K, 3) float array, optional
         Normals the scanner exported; when given they decide the sign.
+    neighbours : (K, k) int array, optional
+        Neighbour indices per point, the point itself first (-1 for none);
+        computed (k = 24) if absent.
 
     Returns
     -------
     (K, 3) float64 array of unit normals
     """
-    import open3d as o3d
+    return _estimate_outward_normals(points, voxel, hint, neighbours)[0]
 
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=4 * voxel, max_nn=24))
-    nrm = np.asarray(pcd.normals).copy()
+
+def _smallest_eigenvectors(cov: np.ndarray) -> np.ndarray:
+    """Unit eigenvector of the smallest eigenvalue of each symmetric 3x3
+    matrix (closed form: trigonometric eigenvalues, then the largest cross
+    product of two rows of ``A - lambda I``).
+
+    Parameters
+    ----------
+    cov : (K, 3, 3) float array
+
+    Returns
+    -------
+    (K, 3) float64 array
+    """
+    a00, a11, a22 = cov[:, 0, 0], cov[:, 1, 1], cov[:, 2, 2]
+    a01, a02, a12 = cov[:, 0, 1], cov[:, 0, 2], cov[:, 1, 2]
+    q = (a00 + a11 + a22) / 3.0
+    p1 = a01 ** 2 + a02 ** 2 + a12 ** 2
+    p2 = (a00 - q) ** 2 + (a11 - q) ** 2 + (a22 - q) ** 2 + 2.0 * p1
+    p = np.sqrt(p2 / 6.0)
+    ps = np.where(p > 0, p, 1.0)
+    b00, b11, b22 = (a00 - q) / ps, (a11 - q) / ps, (a22 - q) / ps
+    b01, b02, b12 = a01 / ps, a02 / ps, a12 / ps
+    det = (b00 * (b11 * b22 - b12 ** 2) - b01 * (b01 * b22 - b12 * b02)
+           + b02 * (b01 * b12 - b11 * b02))
+    phi = np.arccos(np.clip(det / 2.0, -1.0, 1.0)) / 3.0
+    lam = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
+    r0 = np.stack([a00 - lam, a01, a02], axis=1)
+    r1 = np.stack([a01, a11 - lam, a12], axis=1)
+    r2 = np.stack([a02, a12, a22 - lam], axis=1)
+    cands = np.stack([np.cross(r0, r1), np.cross(r0, r2), np.cross(r1, r2)], axis=1)
+    norms = np.einsum("kci,kci->kc", cands, cands)
+    best = np.argmax(norms, axis=1)
+    v = cands[np.arange(len(cov)), best]
+    n = np.sqrt(norms[np.arange(len(cov)), best])
+    out = np.zeros_like(v)
+    good = n > 0
+    out[good] = v[good] / n[good, None]
+    out[~good] = (0.0, 0.0, 1.0)
+    return out
+
+
+def pca_normals(points: np.ndarray, neighbours: np.ndarray,
+                weights: np.ndarray | None = None) -> np.ndarray:
+    """Unoriented normals: the least-variance direction of each neighbourhood.
+
+    Parameters
+    ----------
+    points : (K, 3) float array
+    neighbours : (K, k) int array
+        Indices into ``points`` (the point itself may be included).
+    weights : (K, k) float or bool array, optional
+        0 drops a neighbour.
+
+    Returns
+    -------
+    (K, 3) float64 array of unit normals, arbitrary sign
+    """
+    q = points[neighbours] - points[:, None, :]
+    if weights is None:
+        weights = np.ones(neighbours.shape)
+    w = np.asarray(weights, np.float64)
+    ws = np.maximum(w.sum(axis=1), 1e-300)
+    m = np.einsum("kn,knj->kj", w, q) / ws[:, None]
+    q -= m[:, None, :]
+    q *= np.sqrt(w)[..., None]
+    cov = np.einsum("kni,knj->kij", q, q)
+    return _smallest_eigenvectors(cov)
+
+
+def _estimate_outward_normals(points, voxel, hint=None, neighbours=None, dist=None):
+    if neighbours is None:
+        dist, neighbours = _knn(points, 24)
+    w = (neighbours >= 0) & (neighbours < len(points))
+    if dist is not None:
+        w &= dist < 4.0 * voxel
+    w[:, 0] = True
+    nrm = pca_normals(points, np.where(w, neighbours, 0), w)
     if hint is not None:
-        sign = np.sign(np.einsum("ij,ij->i", nrm, hint))
-    else:
-        tree = cKDTree(points)
-        # ~8 cm on an adult: about a limb's radius.
-        _, idx = tree.query(points, k=48, distance_upper_bound=16 * voxel, workers=-1)
-        valid = idx < len(points)
-        safe = np.where(valid, idx, 0)
-        cnt = valid.sum(axis=1)
-        cen = (points[safe] * valid[..., None]).sum(axis=1) / cnt[:, None]
-        sign = np.sign(np.einsum("ij,ij->i", nrm, points - cen))
-    sign[sign == 0] = 1.0
-    return nrm * sign[:, None]
+        dot = np.einsum("ij,ij->i", nrm, hint)
+        sign = np.sign(dot)
+        sign[sign == 0] = 1.0
+        hn = np.linalg.norm(hint, axis=1)
+        conf = np.abs(dot) / np.maximum(hn, 1e-300)
+        return nrm * sign[:, None], conf.astype(np.float32)
+    return orient_normals_outward(points, nrm, voxel, neighbours[:, 1:11])
 
 
 def clean_cloud(points: np.ndarray, normals: np.ndarray | None = None,
                 seed: int = 0) -> CleanCloud:
     """Clean a raw scan: floor, outliers, flying pixels, stray clusters.
+
+    Steps, all at working density (one voxel-averaged point per occupied
+    voxel): floor plane (RANSAC), statistical + radius outliers, the largest
+    connected cluster as the subject, PCA normals oriented outwards.
 
     Parameters
     ----------
@@ -258,46 +653,56 @@ def clean_cloud(points: np.ndarray, normals: np.ndarray | None = None,
         Two or more people-sized clusters.
     """
     extent = robust_extent(points)
+    if not extent > 0:
+        raise GeometryError("the input's points are (almost) all in one place; "
+                            "give a whole-body scan")
     voxel = extent / VOXELS_PER_HEIGHT
     work, inverse = voxel_downsample(points, voxel)
-    removed: dict[str, int] = {}
-    alive = np.ones(len(work), bool)
+    reason_w = np.zeros(len(work), np.int8)
 
     floor_mask, plane = segment_floor(work, voxel, seed=seed)
-    alive &= ~floor_mask
-    if plane is not None:
-        removed["floor"] = int(floor_mask[inverse].sum())
-    idx = np.flatnonzero(alive)
-    keep = remove_outliers(work[idx], voxel)
-    out_w = np.zeros(len(work), bool)
-    out_w[idx[~keep]] = True
-    removed["outliers"] = int(out_w[inverse].sum())
-    alive &= ~out_w
-
-    idx = np.flatnonzero(alive)
+    reason_w[floor_mask] = 1
+    idx = np.flatnonzero(~floor_mask)
     if len(idx) < 200:
+        raise GeometryError("almost nothing is left after removing the floor; "
+                            "the input holds no dense body surface")
+    rest = work[idx]
+    dist, nbr = _knn(rest)
+    keep = _outlier_keep(dist, voxel)
+    reason_w[idx[~keep]] = 2
+    if keep.sum() < 200:
         raise GeometryError("almost nothing is left after removing floor and outliers; "
                             "the input holds no dense body surface")
-    lab = cluster_labels(work[idx], 3.0 * voxel)
+    lab = _knn_components(keep, dist, nbr, 3.0 * voxel)
     sizes = np.bincount(lab)
+    alive_rest = np.flatnonzero(keep)
     if len(sizes) > 1 and sizes[1] > 0.3 * sizes[0]:
-        cen = [work[idx[lab == i]].mean(axis=0) for i in (0, 1)]
+        cen = [rest[alive_rest[lab == i]].mean(axis=0) for i in (0, 1)]
         if np.linalg.norm(cen[0] - cen[1]) > 0.1 * extent:
             raise NotHumanError("the scan holds two or more separate people-sized objects; "
                                 "crop it to one person")
-    stray = np.zeros(len(work), bool)
-    stray[idx[lab != 0]] = True
-    removed["stray_clusters"] = int(stray[inverse].sum())
-    alive &= ~stray
+    body_rest = alive_rest[lab == 0]
+    reason_w[idx[alive_rest[lab != 0]]] = 3
 
-    wk = np.flatnonzero(alive)
-    body = work[wk]
+    body = rest[body_rest]
+    # Neighbours among the body points, from the shared query.
+    pos = np.full(len(rest), -1, np.int64)
+    pos[body_rest] = np.arange(len(body_rest))
+    nb = pos[nbr[body_rest]]
     hint = None
     if normals is not None:
         hint = np.zeros((len(work), 3))
-        np.add.at(hint, inverse, normals)
-        hint = hint[wk]
-    nrm = estimate_outward_normals(body, voxel, hint)
-    kept = np.flatnonzero(alive[inverse])
+        for d in range(3):
+            hint[:, d] = np.bincount(inverse, weights=normals[:, d], minlength=len(work))
+        hint = hint[idx[body_rest]]
+    nrm, nconf = _estimate_outward_normals(body, voxel, hint, nb, dist[body_rest])
+
+    reason = reason_w[inverse]
+    kept = np.flatnonzero(reason == 0)
+    counts = np.bincount(reason, minlength=4)
+    removed = {"outliers": int(counts[2]), "stray_clusters": int(counts[3])}
+    if plane is not None:
+        removed = {"floor": int(counts[1]), **removed}
     return CleanCloud(points=body, normals=nrm, voxel=voxel, kept=kept,
-                      floor_plane=plane, removed=removed)
+                      floor_plane=plane, removed=removed, reason=reason,
+                      n_raw=len(points), normal_confidence=nconf)

@@ -59,7 +59,7 @@ def symmetry_error(points: np.ndarray, tree: cKDTree, normal: np.ndarray) -> flo
     c = points.mean(axis=0)
     d = (points - c) @ normal
     mirrored = points - 2.0 * d[:, None] * normal
-    dist, _ = tree.query(mirrored, workers=-1)
+    dist, _ = tree.query(mirrored)
     # Trimmed: noise and a raised hand should not decide it.
     return float(np.mean(np.sort(dist)[: int(0.9 * len(dist))]))
 
@@ -232,6 +232,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         raise FrameError(f"--up {up} and --front {front} are not perpendicular; "
                          "give two different axes")
     floor_n = clean.floor_plane[:3] if clean.floor_plane is not None else None
+    up_from_floor = False
 
     if up_v is None and front_v is not None:
         # Lateral and up both lie in the plane perpendicular to front.
@@ -242,6 +243,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         conf["up"] = float(np.clip(strength / 1.0, 0, 1))
     elif up_v is None and floor_n is not None:
         up_v = _unit(floor_n)
+        up_from_floor = True
         conf["up"] = 0.99
     elif up_v is None:
         lateral, _, _ = _best_lateral(pts, tree, list(evecs))
@@ -258,8 +260,12 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
     h = (pts - c) @ up_v
     horiz = (pts - c) - np.outer(h, up_v)
     if np.ptp(h) < 0.6 * np.linalg.norm(np.ptp(horiz, axis=0)):
-        raise NotHumanError("the body lies down (it is longer across the floor than upwards); "
-                            "o3dbody needs a standing subject, or pass --up along the body")
+        if up is not None or up_from_floor:
+            raise NotHumanError("the body lies down (it is longer across the floor than "
+                                "upwards); o3dbody needs a standing subject, or pass --up "
+                                "along the body")
+        raise NotHumanError("the object is not elongated like a standing body (a partial scan, "
+                            "or not a person?); give a whole-body scan of one standing person")
 
     if front_v is None:
         lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, up_v), up_v)
