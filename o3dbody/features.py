@@ -81,6 +81,35 @@ RULES = {
     "ankle_depth": 1.5,
     # Knee: height between the hip and ankle joints (MakeHuman 0.49).
     "knee_fraction": 0.49,
+    # Hip (femoral head): above the crotch by HIP_UP of the stature; laterally
+    # at the centre of the thigh section just below the crotch (HIP_THIGH_DROP
+    # of the stature below it); in depth at HIP_DEPTH of that thigh section
+    # from its back (MakeHuman: 0.053, 0.285).
+    "hip_up": 0.053,
+    "hip_thigh_drop": 0.03,
+    "hip_depth": 0.285,
+    # Shoulder (gleno-humeral): at SHOULDER_HEIGHT of the way from the
+    # armpit up to the shoulder point; laterally on the upper arm's axis (the
+    # line through its section centres) at that height; in depth at
+    # SHOULDER_DEPTH of the sagittal section through the armpit, from its
+    # back (MakeHuman: 0.57, 0.54).
+    "shoulder_height": 0.57,
+    "shoulder_depth": 0.54,
+    # Spine joints on horizontal torso sections at the body's centre line:
+    # chest (upper thoracic) at the armpit level; waist (lumbar) at
+    # WAIST_LEVEL of the way from the crotch up to the armpits; depths from
+    # the back (MakeHuman: 0.526; 0.22, 0.19).
+    "chest_depth": 0.22,
+    "waist_level": 0.526,
+    "waist_depth": 0.19,
+    # Pelvis: between the hip joints, raised by PELVIS_UP of the stature
+    # (MakeHuman 0.006).
+    "pelvis_up": 0.006,
+    # Toe joint (ball of the foot): TOE_FRACTION of the way from the ankle
+    # joint to the toe tip (horizontally), TOE_HEIGHT of the stature above
+    # the sole (MakeHuman 0.33, 0.023).
+    "toe_fraction": 0.33,
+    "toe_height": 0.023,
 }
 
 
@@ -769,6 +798,9 @@ def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
         axes[f"upper_arm_{name}"] = e1
         axes[f"forearm_{name}"] = e2
         centres[f"upper_arm_line_{name}"] = m1
+        sh = _shoulder_joint(B, lm, name, m1, e1)
+        if sh is not None:
+            centres[f"shoulder_{name}"] = sh
         # Wrist: thinnest section perpendicular to the forearm.
         tf = float((tip.position - elbow) @ e2)
         ts = np.arange(0.35 * tf, 0.85 * tf, B.s)
@@ -795,6 +827,22 @@ def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
         mid = root + 0.5 * ((elbow - root) @ e1) * e1
         lm[f"mid_upper_arm_{name}"] = Landmark(surf(mid, lateral), "III", 0.7)
         lm[f"forearm_{name}"] = Landmark(surf(0.5 * (elbow + wrist), lateral), "III", 0.6)
+
+
+def _shoulder_joint(B: _Body, lm, name, m1, e1):
+    """Gleno-humeral centre (see :data:`RULES`)."""
+    pit, top = lm.get(f"armpit_{name}"), lm.get(f"shoulder_{name}")
+    if pit is None or top is None:
+        return None
+    a, b = pit.position, top.position
+    y = a[1] + RULES["shoulder_height"] * (b[1] - a[1])
+    x = m1[0] + (y - m1[1]) / e1[1] * e1[0] if abs(e1[1]) > 0.3 else a[0]
+    q = B.p[(np.abs(B.p[:, 0] - a[0]) < B.s) & (np.abs(B.p[:, 1] - y) < B.s)
+            & (np.abs(B.p[:, 2] - a[2]) < 0.1 * B.H)]
+    if len(q) < 4:
+        return None
+    zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+    return np.array([x, y, zb + RULES["shoulder_depth"] * (zf - zb)])
 
 
 def _leg_profile(B: _Body, region: np.ndarray, y_from: float, y_to: float):
@@ -891,6 +939,11 @@ def _legs(B: _Body, lm, missing, parts, centres, levels, axes) -> None:
         pa = B.p[region & (np.abs(B.p[:, 1] - ya) < B.s)]
         if len(pa):
             lm[f"ankle_{name}"] = Landmark(pa[np.argmax(s * pa[:, 0])].copy(), "II", 0.7)
+        tip = lm.get(f"toe_tip_{name}")
+        if tip is not None:
+            toe = ankle + RULES["toe_fraction"] * (tip.position - ankle)
+            toe[1] = B.y0 + RULES["toe_height"] * B.H
+            centres[f"toe_{name}"] = toe
         # Knee at a fraction between the hip and the ankle.
         hip = _hip_centre(B, lm, centres, name, s)
         if hip is None:
@@ -926,20 +979,43 @@ def _hip_centre(B: _Body, lm, centres, name, s):
 
 def _hips(B: _Body, lm, missing, parts, centres, levels) -> None:
     """Hip joints (femoral heads) from the thigh section below the crotch
-    and the torso section above it (see :data:`RULES`)."""
+    (see :data:`RULES`)."""
     crotch = lm.get("crotch")
     if crotch is None:
         return
     yc = crotch.position[1]
     for name, s in SIDES:
         region = parts == PARTS[f"leg_{name}"]
-        q = B.p[region & (np.abs(B.p[:, 1] - (yc - 0.03 * B.H)) < B.s)]
+        q = B.p[region & (np.abs(B.p[:, 1] - (yc - RULES["hip_thigh_drop"] * B.H)) < B.s)]
         if len(q) < 8:
             missing[f"hip_{name}"] = "no thigh section below the crotch"
             continue
+        comps = split_loops(q[:, [0, 2]], B.gap, min_points=4)
+        q = q[comps[0]] if comps else q
         c = q.mean(axis=0)
-        x0 = crotch.position[0]
-        centres[f"hip_{name}"] = np.array([x0 + 1.0 * (c[0] - x0), yc + 0.045 * B.H, c[2]])
+        zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+        centres[f"hip_{name}"] = np.array([c[0], yc + RULES["hip_up"] * B.H,
+                                           zb + RULES["hip_depth"] * (zf - zb)])
+
+
+def _spine(B: _Body, lm, missing, parts, centres, levels) -> None:
+    """Chest, waist and pelvis joints (see :data:`RULES`)."""
+    pits = [levels[f"armpit_{n}"] for n, _ in SIDES if f"armpit_{n}" in levels]
+    if not pits or "crotch" not in levels:
+        return
+    y_pit, y_cr = float(np.mean(pits)), levels["crotch"]
+    body = (parts != PARTS["arm_left"]) & (parts != PARTS["arm_right"])
+    for key, y, f in (("chest", y_pit, RULES["chest_depth"]),
+                      ("waist", y_cr + RULES["waist_level"] * (y_pit - y_cr),
+                       RULES["waist_depth"])):
+        q = B.p[body & (np.abs(B.p[:, 1] - y) < B.s) & (np.abs(B.p[:, 0] - B.xc) < 0.012 * B.H)]
+        if len(q) < 4:
+            continue
+        zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+        centres[f"{key}_joint"] = np.array([float(np.median(q[:, 0])), y, zb + f * (zf - zb)])
+    if "hip_left" in centres and "hip_right" in centres:
+        m = 0.5 * (centres["hip_left"] + centres["hip_right"])
+        centres["pelvis_joint"] = m + np.array([0.0, RULES["pelvis_up"] * B.H, 0.0])
 
 
 def _torso(B: _Body, lm, missing, parts, centres, levels) -> None:
@@ -1047,6 +1123,7 @@ def find_features(points: np.ndarray, normals: np.ndarray, spacing: float) -> Fe
     _tips(B, lm, missing, parts)
     _torso(B, lm, missing, parts, centres, levels)
     _hips(B, lm, missing, parts, centres, levels)
+    _spine(B, lm, missing, parts, centres, levels)
     _arms(B, lm, missing, parts, centres, axes)
     _legs(B, lm, missing, parts, centres, levels, axes)
     return FeatureResult(landmarks=lm, missing=missing, parts=parts, levels=levels,

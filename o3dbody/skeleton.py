@@ -2,19 +2,29 @@
 points (paper section 2.3), bones linking them in one tree rooted at the
 pelvis.
 
-Two joints are not section centres but centres of rotation, placed the way
-an animator would:
+The joint positions are read off the sections by :mod:`o3dbody.features`
+(``FeatureResult.centres``); the rule behind each, and the proportions
+calibrated on the MakeHuman bodies, are listed in
+:data:`o3dbody.features.RULES`:
 
-- ``shoulder_*`` (gleno-humeral): between the armpit and the shoulder point
-  in height (``SHOULDER_HEIGHT`` of the way up), on the arm's axis laterally
-  (the armpit's x moved out by ``SHOULDER_OUT`` of the armpit-to-shoulder
-  height) and at the depth of the arm root;
-- ``hip_*`` (femoral head): above the crotch by ``HIP_UP`` of the stature,
-  at ``HIP_OUT`` times the lateral offset of the thigh section's centre just
-  below the crotch, at the thigh centre's depth.
-
-The fractions were measured on the MakeHuman rig (scripts/calibrate.py
-prints them); they are anatomical proportions, not per-body fits.
+- ``elbow_*``: where the two straight segments fitted to the arm's
+  centreline (section centres) meet — the bend of the arm;
+- ``wrist_*``: centre of the thinnest section perpendicular to the forearm;
+- ``knee_*``: centre of the leg's horizontal section at a fraction of the
+  hip-to-ankle height;
+- ``ankle_*``: on the shin's axis where the section starts to run forward
+  into the foot;
+- ``shoulder_*`` (gleno-humeral centre of rotation): on the upper arm's
+  axis, between the armpit and shoulder points in height, at a fraction of
+  the sagittal section's depth;
+- ``hip_*`` (femoral head): above the crotch, over the centre of the thigh
+  section, at a fraction of its depth;
+- ``neck``: in the section where the perimeter settles (base of the neck);
+- ``chest``, ``waist``: on the torso's centre line at the armpit level and
+  at a fraction of the crotch-to-armpit height; ``pelvis`` between the hips;
+- ``toe_*`` (ball of the foot): a fraction of the way from the ankle joint
+  to the toe tip; ``head_top``, ``hand_tip_*``: the calvaria and finger
+  tip points.
 """
 
 from __future__ import annotations
@@ -26,11 +36,6 @@ import numpy as np
 from .features import SIDES, FeatureResult
 
 __all__ = ["Skeleton", "build_skeleton", "initial_skeleton", "BONES", "JOINTS"]
-
-SHOULDER_HEIGHT = 0.45
-SHOULDER_OUT = 0.10
-HIP_UP = 0.045
-HIP_OUT = 1.0
 
 #: parent -> child, one tree rooted at the pelvis.
 BONES = [("pelvis", "waist"), ("waist", "chest"), ("chest", "neck"), ("neck", "head_top")]
@@ -95,27 +100,16 @@ def build_skeleton(f: FeatureResult) -> Skeleton:
     missing: dict[str, str] = {}
     if "calvaria" in lm:
         j["head_top"] = lm["calvaria"].position.copy()
-    for k in ("neck", "chest", "waist", "pelvis"):
-        if k in c:
-            j[k] = np.asarray(c[k], float).copy()
-    stature = lm["calvaria"].position[1] - 0.0 if "calvaria" in lm else 1.7
-    for n, s in SIDES:
-        pit, sh = lm.get(f"armpit_{n}"), lm.get(f"shoulder_{n}")
-        if pit is not None and sh is not None:
-            a, b = pit.position, sh.position
-            dy = b[1] - a[1]
-            root = c.get(f"arm_root_{n}", 0.5 * (a + b))
-            j[f"shoulder_{n}"] = np.array([a[0] + s * SHOULDER_OUT * dy,
-                                           a[1] + SHOULDER_HEIGHT * dy, root[2]])
-        for k in ("elbow", "wrist", "knee", "ankle"):
+    for k, src in (("neck", "neck"), ("chest", "chest_joint"), ("waist", "waist_joint"),
+                   ("pelvis", "pelvis_joint")):
+        if src in c:
+            j[k] = np.asarray(c[src], float).copy()
+    for n, _ in SIDES:
+        for k in ("shoulder", "elbow", "wrist", "hip", "knee", "ankle", "toe"):
             if f"{k}_{n}" in c:
                 j[f"{k}_{n}"] = np.asarray(c[f"{k}_{n}"], float).copy()
         if f"finger_tip_{n}" in lm:
             j[f"hand_tip_{n}"] = lm[f"finger_tip_{n}"].position.copy()
-        if f"toe_tip_{n}" in lm:
-            j[f"toe_{n}"] = lm[f"toe_tip_{n}"].position.copy()
-        if f"hip_{n}" in c:
-            j[f"hip_{n}"] = np.asarray(c[f"hip_{n}"], float).copy()
     for name in JOINTS:
         if name not in j:
             missing[name] = "its feature point or section was not found"
