@@ -431,6 +431,7 @@ def _find_armpits(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -
         lm[key] = Landmark(np.array([xs[kk], y, 0.5 * (zf[kk] + zb[kk])]), "I", conf)
         levels[key] = y
         info[f"arm_sep_{name}"] = (ksep, arm.label)
+        info[f"pit_gap_{name}"] = (edge - s * m, inner + s * m, sep.y)
 
 
 def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -> None:
@@ -497,9 +498,52 @@ def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) ->
     conf = float(np.clip(1.0 - thick / (0.1 * B.H), 0.3, 1.0))
     lm["crotch"] = Landmark(np.array([xs[kk], jl.y, 0.5 * (zf[kk] + zb[kk])]), "I", conf)
     levels["crotch"] = jl.y
+    info["crotch_gap"] = (inner_r - m, inner_l + m, sep.y)
 
 
-def _find_shoulders(B: _Body, lm: dict, missing: dict) -> None:
+def _apex(B: _Body, z0: float, xlo: float, xhi: float, ylo: float, yhi: float):
+    """Apex of a gap in the coronal section ``|z - z0| < s``: the highest
+    downward-facing surface point (normal's y below -0.5) over the gap's x
+    range. None when the section holds no such point."""
+    p, n = B.p, B.n
+    sel = ((np.abs(p[:, 2] - z0) < B.s) & (p[:, 0] >= min(xlo, xhi))
+           & (p[:, 0] <= max(xlo, xhi)) & (p[:, 1] >= ylo) & (p[:, 1] <= yhi)
+           & (n[:, 1] < -0.5))
+    if sel.sum() < 3:
+        return None
+    q = p[sel]
+    top = np.sort(q[:, 1])[-2]          # second highest: one stray point is not the apex
+    near = q[q[:, 1] >= top - B.s]
+    return np.array([float(near[:, 0].mean()), float(top), z0])
+
+
+def _refine_gap_points(B: _Body, lm: dict, levels: dict, centres: dict, info: dict) -> None:
+    """The contract's armpit and crotch: the apex of the gap in the coronal
+    plane through the shoulder (hip) joints. The paper's section and ray
+    pair give the gap's level and its x range; the apex is searched just
+    around them (see :func:`_apex`); the paper's ray-pair points stay in
+    ``centres`` as ``armpit_*_raypair`` and ``crotch_raypair``."""
+    for name, s in SIDES:
+        key = f"armpit_{name}"
+        z0 = centres.get(f"shoulder_depth_{name}")
+        if key not in lm or z0 is None or f"pit_gap_{name}" not in info:
+            continue
+        x0, x1, ysep = info[f"pit_gap_{name}"]
+        a = _apex(B, z0, x0, x1, ysep - 0.01 * B.H, ysep + 0.06 * B.H)
+        centres[f"{key}_raypair"] = lm[key].position.copy()
+        if a is not None:
+            lm[key] = Landmark(a, "I", lm[key].confidence)
+    if "crotch" in lm and "crotch_gap" in info and all(
+            f"hip_{n}" in centres for n, _ in SIDES):
+        z0 = 0.5 * (centres["hip_left"][2] + centres["hip_right"][2])
+        x0, x1, ysep = info["crotch_gap"]
+        a = _apex(B, z0, x0, x1, ysep - 0.01 * B.H, ysep + 0.06 * B.H)
+        centres["crotch_raypair"] = lm["crotch"].position.copy()
+        if a is not None:
+            lm["crotch"] = Landmark(a, "I", lm["crotch"].confidence)
+
+
+def _find_shoulders(B: _Body, lm: dict, missing: dict, centres: dict) -> None:
     """Sagittal cut (normal X) through each armpit: its highest point."""
     for name, s in SIDES:
         pit = lm.get(f"armpit_{name}")
@@ -517,6 +561,13 @@ def _find_shoulders(B: _Body, lm: dict, missing: dict) -> None:
         near = p[p[:, 1] > top[1] - B.s]
         pos = np.array([pit.position[0], near[:, 1].max(), near[:, 2].mean()])
         lm[f"shoulder_{name}"] = Landmark(pos, "I", 0.9)
+        # depth of the gleno-humeral centre: the sagittal section at its height
+        y = pit.position[1] + RULES["shoulder_height"] * (pos[1] - pit.position[1])
+        q = p[np.abs(p[:, 1] - y) < B.s]
+        if len(q) >= 4:
+            zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+            centres[f"shoulder_depth_{name}"] = zb + RULES["shoulder_depth"] * (zf - zb)
+            centres[f"shoulder_height_{name}"] = y
 
 
 def _find_neck(B: _Body, lm: dict, missing: dict, levels: dict, centres: dict) -> None:
@@ -798,7 +849,7 @@ def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
         axes[f"upper_arm_{name}"] = e1
         axes[f"forearm_{name}"] = e2
         centres[f"upper_arm_line_{name}"] = m1
-        sh = _shoulder_joint(B, lm, name, m1, e1)
+        sh = _shoulder_joint(B, lm, centres, name, m1, e1)
         if sh is not None:
             centres[f"shoulder_{name}"] = sh
         # Wrist: thinnest section perpendicular to the forearm.
@@ -829,20 +880,15 @@ def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
         lm[f"forearm_{name}"] = Landmark(surf(0.5 * (elbow + wrist), lateral), "III", 0.6)
 
 
-def _shoulder_joint(B: _Body, lm, name, m1, e1):
-    """Gleno-humeral centre (see :data:`RULES`)."""
-    pit, top = lm.get(f"armpit_{name}"), lm.get(f"shoulder_{name}")
-    if pit is None or top is None:
+def _shoulder_joint(B: _Body, lm, centres, name, m1, e1):
+    """Gleno-humeral centre (see :data:`RULES`): height and depth from the
+    sagittal section through the armpit, x on the upper arm's axis."""
+    z, y = centres.get(f"shoulder_depth_{name}"), centres.get(f"shoulder_height_{name}")
+    if z is None:
         return None
-    a, b = pit.position, top.position
-    y = a[1] + RULES["shoulder_height"] * (b[1] - a[1])
-    x = m1[0] + (y - m1[1]) / e1[1] * e1[0] if abs(e1[1]) > 0.3 else a[0]
-    q = B.p[(np.abs(B.p[:, 0] - a[0]) < B.s) & (np.abs(B.p[:, 1] - y) < B.s)
-            & (np.abs(B.p[:, 2] - a[2]) < 0.1 * B.H)]
-    if len(q) < 4:
-        return None
-    zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
-    return np.array([x, y, zb + RULES["shoulder_depth"] * (zf - zb)])
+    pit = centres.get(f"armpit_{name}_raypair", lm[f"armpit_{name}"].position)
+    x = m1[0] + (y - m1[1]) / e1[1] * e1[0] if abs(e1[1]) > 0.3 else pit[0]
+    return np.array([x, y, z])
 
 
 def _leg_profile(B: _Body, region: np.ndarray, y_from: float, y_to: float):
@@ -1117,12 +1163,13 @@ def find_features(points: np.ndarray, normals: np.ndarray, spacing: float) -> Fe
         raise FeatureError("neither armpits nor crotch found: the arms touch the torso and "
                            "the legs are together, or the body is incomplete; scan in an "
                            "A-pose with feet apart")
-    _find_shoulders(B, lm, missing)
+    _find_shoulders(B, lm, missing, centres)
     _find_neck(B, lm, missing, levels, centres)
     parts = _segment(B, lm, levels, info)
     _tips(B, lm, missing, parts)
     _torso(B, lm, missing, parts, centres, levels)
     _hips(B, lm, missing, parts, centres, levels)
+    _refine_gap_points(B, lm, levels, centres, info)
     _spine(B, lm, missing, parts, centres, levels)
     _arms(B, lm, missing, parts, centres, axes)
     _legs(B, lm, missing, parts, centres, levels, axes)
