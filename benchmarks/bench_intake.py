@@ -5,9 +5,10 @@
     python benchmarks/bench_intake.py --sweep       # acceptance sweep, all bodies
     python benchmarks/bench_intake.py --sweep --bodies 2 --frames 6 --resolution 120 160
 
-Timing: a simulated raw booth scan of about 250 k and 1 M points is written
-to a binary PLY; a fresh child process reads, cleans and orients it and
-reports wall time per stage and its peak resident memory (``ru_maxrss``),
+Timing: a simulated raw booth scan of about 250 k and 1 M points (an adult
+body) is written to a binary PLY; a fresh child process reads, cleans and
+orients it and reports wall time per stage and its peak resident memory
+(``VmHWM``),
 together with its resident memory right after importing o3dbody and Open3D
 (the floor no intake can go below).
 
@@ -41,6 +42,15 @@ UNIT_NAMES = ("m", "cm", "mm")
 
 
 def _rss_mb() -> float:
+    """Peak resident memory of this process image (VmHWM; unlike ru_maxrss
+    it does not inherit the parent's peak across fork + exec)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
@@ -50,38 +60,22 @@ def _current_rss_mb() -> float:
 
 
 # --------------------------------------------------------------------------
-# intake as the pipeline runs it (o3dbody.pipeline.process, first stages)
+# intake as the pipeline runs it
 
 def intake(source, *, up=None, front=None, units=None, seed=0):
-    """read -> (mesh: sample) -> clean -> orient -> stature, timed.
+    """:func:`o3dbody.pipeline.intake`, as a dict with a total time.
 
     Returns
     -------
     dict with geom, clean, frame, internal, stature (m), timings (s)
     """
-    from o3dbody.clean import clean_cloud
-    from o3dbody.orient import check_standing_human, detect_frame
-    from o3dbody.pipeline import _mesh_to_cloud, _stature, load_input
+    from o3dbody.pipeline import intake as run
 
     t0 = time.perf_counter()
-    geom = load_input(source)
-    t1 = time.perf_counter()
-    tri = None
-    if geom.kind == "mesh":
-        pts, nrm, tri = _mesh_to_cloud(geom, seed)
-        clean = clean_cloud(pts, nrm, seed=seed)
-    else:
-        clean = clean_cloud(geom.vertices, geom.normals, seed=seed)
-    t2 = time.perf_counter()
-    frame = detect_frame(clean, up=up, front=front, units=units)
-    internal = frame.to_internal(clean.points)
-    check_standing_human(internal, clean.voxel * frame.scale)
-    t3 = time.perf_counter()
-    stature = _stature(geom, tri, frame, internal, clean)
-    return {"geom": geom, "clean": clean, "frame": frame, "internal": internal,
-            "stature": stature, "tri": tri,
-            "timings": {"read": t1 - t0, "clean": t2 - t1, "orient": t3 - t2,
-                        "total": t3 - t0}}
+    it = run(source, up=up, front=front, units=units, seed=seed)
+    timings = {**it.timings, "total": time.perf_counter() - t0}
+    return {"geom": it.geom, "clean": it.clean, "frame": it.frame, "internal": it.points,
+            "stature": it.stature, "tri": it.triangles, "timings": timings}
 
 
 # --------------------------------------------------------------------------
@@ -116,20 +110,38 @@ def _load_mesh(path):
     return np.asarray(m.vertices).copy(), np.asarray(m.triangles).copy()
 
 
+def _timing_body():
+    paths = _body_paths()
+    for p in paths:
+        if p.stem == "m_avg":
+            return p
+    return paths[0]
+
+
 def timing(repeat: int) -> None:
     import open3d as o3d
 
     from o3dbody.synthetic import random_config, simulate_scan
 
-    v, t = _load_mesh(_body_paths()[0])
-    sizes = {"250k": (240, 320), "1M": (480, 640)}
-    print(f"machine: {os.cpu_count()} cores; body {_body_paths()[0].name}")
+    body = _timing_body()
+    v, t = _load_mesh(body)
+    print(f"machine: {os.cpu_count()} cores; body {body.name}")
     with tempfile.TemporaryDirectory() as tmp:
-        for name, res in sizes.items():
+        for name, target in (("250k", 250_000), ("1M", 1_000_000)):
+            # Sensor resolution scaled until the scan holds about `target` points.
+            res = (240, 320)
+            for _ in range(3):
+                n = len(simulate_scan(v, t, random_config(1, resolution=res,
+                                                          with_surface_distance=False)).points)
+                f = np.sqrt(target / n)
+                if abs(f - 1) < 0.03:
+                    break
+                res = (int(round(res[0] * f)), int(round(res[1] * f)))
             scan = simulate_scan(v, t, random_config(1, resolution=res, with_surface_distance=False))
             path = Path(tmp) / f"scan_{name}.ply"
             pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(scan.points))
             o3d.io.write_point_cloud(str(path), pcd)
+            del scan, pcd
             runs = []
             for _ in range(repeat):
                 proc = subprocess.run([sys.executable, __file__, "--child", str(path)],
@@ -137,11 +149,11 @@ def timing(repeat: int) -> None:
                 runs.append(json.loads(proc.stdout.strip().splitlines()[-1]))
             best = min(runs, key=lambda r: r["total"])
             med = float(np.median([r["total"] for r in runs]))
-            print(f"{name:>5}: {best['n']} points -> {best['working']} working; "
-                  f"intake best {best['total']:.2f} s / median {med:.2f} s "
-                  f"(read {best['read']:.2f}, clean {best['clean']:.2f}, "
+            print(f"{name:>5}: {best['n']} points (sensors {res[0]}x{res[1]}) -> "
+                  f"{best['working']} working; intake best {best['total']:.2f} s / median "
+                  f"{med:.2f} s (read {best['read']:.2f}, clean {best['clean']:.2f}, "
                   f"orient {best['orient']:.2f}); peak RSS {max(r['peak_mb'] for r in runs):.0f} MB "
-                  f"(after imports {best['baseline_mb']:.0f} MB)")
+                  f"(after imports {best['baseline_mb']:.0f} MB)", flush=True)
 
 
 # --------------------------------------------------------------------------
