@@ -530,17 +530,21 @@ def _refine_gap_points(B: _Body, lm: dict, levels: dict, centres: dict, info: di
             continue
         x0, x1, ysep = info[f"pit_gap_{name}"]
         a = _apex(B, z0, x0, x1, ysep - 0.01 * B.H, ysep + 0.06 * B.H)
-        centres[f"{key}_raypair"] = lm[key].position.copy()
-        if a is not None:
-            lm[key] = Landmark(a, "I", lm[key].confidence)
+        raw = lm[key].position.copy()
+        centres[f"{key}_raypair"] = raw
+        if a is None:       # apex unseen (a scan's shadow): the ray pair on that plane
+            a = np.array([raw[0], raw[1], z0])
+        lm[key] = Landmark(a, "I", lm[key].confidence)
     if "crotch" in lm and "crotch_gap" in info and all(
             f"hip_{n}" in centres for n, _ in SIDES):
         z0 = 0.5 * (centres["hip_left"][2] + centres["hip_right"][2])
         x0, x1, ysep = info["crotch_gap"]
         a = _apex(B, z0, x0, x1, ysep - 0.01 * B.H, ysep + 0.06 * B.H)
-        centres["crotch_raypair"] = lm["crotch"].position.copy()
-        if a is not None:
-            lm["crotch"] = Landmark(a, "I", lm["crotch"].confidence)
+        raw = lm["crotch"].position.copy()
+        centres["crotch_raypair"] = raw
+        if a is None:
+            a = np.array([raw[0], raw[1], z0])
+        lm["crotch"] = Landmark(a, "I", lm["crotch"].confidence)
 
 
 def _find_shoulders(B: _Body, lm: dict, missing: dict, centres: dict) -> None:

@@ -26,12 +26,15 @@ from .clean import CleanCloud
 from .errors import FrameError, NotHumanError
 from .frame import UNIT_SCALE, Frame, axis_vector
 
-__all__ = ["UNIT_RANGES", "symmetry_error", "detect_units", "detect_frame",
+__all__ = ["UNIT_RANGES", "OVERRIDE_STATURE", "symmetry_error", "detect_units", "detect_frame",
            "check_standing_human"]
 
 #: Plausible statures per unit: a small child (0.5 m) to a very tall adult
 #: (2.6 m). Disjoint by a factor > 10, so never ambiguous.
 UNIT_RANGES = {"m": (0.45, 2.6), "cm": (45.0, 260.0), "mm": (450.0, 2600.0)}
+#: Statures (m) an explicit ``--units`` may give; beyond them the override
+#: contradicts the data and is refused.
+OVERRIDE_STATURE = (0.2, 3.0)
 
 
 def _unit(v):
@@ -106,6 +109,12 @@ def detect_units(height: float, units: str | None = None) -> tuple[str, float]:
     if units is not None:
         if units not in UNIT_SCALE:
             raise FrameError(f"units must be one of m cm mm, got {units!r}")
+        metres = height * UNIT_SCALE[units]
+        if not OVERRIDE_STATURE[0] <= metres <= OVERRIDE_STATURE[1]:
+            guess = next((u for u, (lo, hi) in UNIT_RANGES.items() if lo <= height <= hi), None)
+            hint = f"; it looks like {guess} (drop --units or pass --units {guess})" if guess else ""
+            raise FrameError(f"--units {units} makes the body {metres:.3g} m tall, not a person"
+                             f"{hint}")
         return units, 1.0
     for u, (lo, hi) in UNIT_RANGES.items():
         if lo <= height <= hi:
@@ -113,8 +122,8 @@ def detect_units(height: float, units: str | None = None) -> tuple[str, float]:
             mid = np.sqrt(lo * hi) * 1.5
             conf = float(np.clip(1.0 - abs(np.log(height / mid)) / np.log(hi / lo), 0.5, 1.0))
             return u, conf
-    raise FrameError(f"a body {height:g} units tall fits neither m, cm nor mm; "
-                     "pass --units m|cm|mm")
+    raise FrameError(f"a body {height:g} units tall fits neither m, cm nor mm "
+                     "(0.45-2.6 m); pass --units m|cm|mm")
 
 
 def _end_area(h, planar, frac, cell):
@@ -173,9 +182,10 @@ def check_standing_human(internal: np.ndarray, voxel_m: float) -> None:
     height = np.ptp(y)
     width, depth = np.ptp(x), np.ptp(z)
     if height < 2.0 * depth or height < 0.9 * width * 0.75:
-        raise NotHumanError(f"the object is {height:.2f} x {width:.2f} x {depth:.2f} "
-                            "(height x width x depth), not shaped like a standing person; "
-                            "give a whole-body scan of one standing person")
+        raise NotHumanError(f"the object is {height:.2f} x {width:.2f} x {depth:.2f} m "
+                            "(height x width x depth), not shaped like a standing person "
+                            "(a partial scan, or an object?); give a whole-body scan of one "
+                            "standing person")
     # Legs: somewhere between 8% and 35% of the height the section is two
     # separate loops of similar size.
     from .clean import cluster_labels
@@ -240,7 +250,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         up_v = _unit(np.cross(front_v, lateral))
         s, strength = _up_sign(pts, up_v, 4 * clean.voxel)
         up_v = up_v * s
-        conf["up"] = float(np.clip(strength / 1.0, 0, 1))
+        conf["up"] = float(np.clip(strength / 0.4, 0, 1))
     elif up_v is None and floor_n is not None:
         up_v = _unit(floor_n)
         up_from_floor = True
@@ -253,7 +263,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         up_v = _unit(v[:, -1])
         s, strength = _up_sign(pts, up_v, 4 * clean.voxel)
         up_v = up_v * s
-        conf["up"] = float(np.clip(strength / 1.0, 0, 1))
+        conf["up"] = float(np.clip(strength / 0.4, 0, 1))
     else:
         conf["up"] = 1.0
 

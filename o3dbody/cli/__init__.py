@@ -23,7 +23,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import render as render_cmd
     from . import run as run_cmd
+    from . import view as view_cmd
 
     p = _Parser(prog="o3dbody",
                 description="Feature points, skeleton and sweep surface of human meshes "
@@ -32,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"o3dbody {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     run_cmd.add_parser(sub)
+    view_cmd.add_parser(sub)
+    render_cmd.add_parser(sub)
     return p
 
 
