@@ -567,8 +567,8 @@ def _find_shoulders(B: _Body, lm: dict, missing: dict, centres: dict) -> None:
         lm[f"shoulder_{name}"] = Landmark(pos, "I", 0.9)
         # depth of the gleno-humeral centre: the sagittal section at its height
         y = pit.position[1] + RULES["shoulder_height"] * (pos[1] - pit.position[1])
-        q = p[np.abs(p[:, 1] - y) < B.s]
-        if len(q) >= 4:
+        q = p[np.abs(p[:, 1] - y) < 2.0 * B.s]
+        if len(q) >= 2 and np.ptp(q[:, 2]) > 0.02 * B.H:
             zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
             centres[f"shoulder_depth_{name}"] = zb + RULES["shoulder_depth"] * (zf - zb)
             centres[f"shoulder_height_{name}"] = y
