@@ -501,20 +501,46 @@ def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) ->
     info["crotch_gap"] = (inner_r - m, inner_l + m, sep.y)
 
 
-def _apex(B: _Body, z0: float, xlo: float, xhi: float, ylo: float, yhi: float):
-    """Apex of a gap in the coronal section ``|z - z0| < s``: the highest
-    downward-facing surface point (normal's y below -0.5) over the gap's x
-    range. None when the section holds no such point."""
+def _apex(B: _Body, z0: float, xlo: float, xhi: float, ylo: float, yhi: float,
+          side: float):
+    """Apex of a gap in the coronal section ``|z - z0| < s``, over the gap's
+    x range: the highest point of its ceiling (a downward-facing surface
+    point, normal's y below -0.5) or, where the gap closes into a crease
+    (surfaces closer than the link distance), the highest pair of facing
+    walls (normals along +-X pointing at each other, less than 3 spacings
+    apart). `side` is +1 when the outer wall (arm, left leg) lies at larger
+    x. None when the section holds neither."""
     p, n = B.p, B.n
-    sel = ((np.abs(p[:, 2] - z0) < B.s) & (p[:, 0] >= min(xlo, xhi))
-           & (p[:, 0] <= max(xlo, xhi)) & (p[:, 1] >= ylo) & (p[:, 1] <= yhi)
-           & (n[:, 1] < -0.5))
-    if sel.sum() < 3:
+    sel = np.flatnonzero((np.abs(p[:, 2] - z0) < B.s) & (p[:, 0] >= min(xlo, xhi))
+                         & (p[:, 0] <= max(xlo, xhi)) & (p[:, 1] >= ylo) & (p[:, 1] <= yhi))
+    if len(sel) < 3:
         return None
-    q = p[sel]
-    top = np.sort(q[:, 1])[-2]          # second highest: one stray point is not the apex
-    near = q[q[:, 1] >= top - B.s]
-    return np.array([float(near[:, 0].mean()), float(top), z0])
+    q, nq = p[sel], n[sel]
+    cands = []
+    down = q[nq[:, 1] < -0.5]
+    if len(down) >= 2:
+        top = np.sort(down[:, 1])[-2]          # one stray point is not the apex
+        near = down[down[:, 1] >= top - B.s]
+        cands.append((float(top), float(near[:, 0].mean())))
+    inner = q[side * nq[:, 0] > 0.5]           # wall facing outwards (torso, right leg)
+    outer = q[side * nq[:, 0] < -0.5]          # wall facing back at it (arm, left leg)
+    if len(inner) and len(outer):
+        d, j = cKDTree(outer[:, :2]).query(inner[:, :2], distance_upper_bound=3.0 * B.s)
+        ok = np.isfinite(d)
+        if ok.any():
+            a, b = inner[ok], outer[j[ok]]
+            facing = side * (b[:, 0] - a[:, 0]) > 0
+            if facing.sum() >= 2:
+                a, b = a[facing], b[facing]
+                ys = 0.5 * (a[:, 1] + b[:, 1])
+                order = np.argsort(ys)
+                top = ys[order[-2]]
+                i = order[-2]
+                cands.append((float(top), float(0.5 * (a[i, 0] + b[i, 0]))))
+    if not cands:
+        return None
+    y, x = max(cands)
+    return np.array([x, y, z0])
 
 
 def _refine_gap_points(B: _Body, lm: dict, levels: dict, centres: dict, info: dict) -> None:
@@ -529,7 +555,7 @@ def _refine_gap_points(B: _Body, lm: dict, levels: dict, centres: dict, info: di
         if key not in lm or z0 is None or f"pit_gap_{name}" not in info:
             continue
         x0, x1, ysep = info[f"pit_gap_{name}"]
-        a = _apex(B, z0, x0, x1, ysep - 0.01 * B.H, ysep + 0.06 * B.H)
+        a = _apex(B, z0, x0, x1, ysep - 0.01 * B.H, ysep + 0.06 * B.H, s)
         raw = lm[key].position.copy()
         centres[f"{key}_raypair"] = raw
         if a is None:       # apex unseen (a scan's shadow): the ray pair on that plane
@@ -539,7 +565,7 @@ def _refine_gap_points(B: _Body, lm: dict, levels: dict, centres: dict, info: di
             f"hip_{n}" in centres for n, _ in SIDES):
         z0 = 0.5 * (centres["hip_left"][2] + centres["hip_right"][2])
         x0, x1, ysep = info["crotch_gap"]
-        a = _apex(B, z0, x0, x1, ysep - 0.01 * B.H, ysep + 0.06 * B.H)
+        a = _apex(B, z0, x0, x1, ysep - 0.01 * B.H, ysep + 0.06 * B.H, 1.0)
         raw = lm["crotch"].position.copy()
         centres["crotch_raypair"] = raw
         if a is None:
