@@ -143,13 +143,48 @@ def voxel_downsample(points: np.ndarray, voxel: float):
         k = np.floor((points[s:s + _CHUNK] - lo) / voxel).astype(np.int64)
         np.minimum(k, dims - 1, out=k)
         flat[s:s + _CHUNK] = (k[:, 0] * dims[1] + k[:, 1]) * dims[2] + k[:, 2]
-    _, inverse, counts = np.unique(flat, return_inverse=True, return_counts=True)
+    inverse, counts = _group(flat)
     del flat
-    inverse = inverse.ravel()
     centres = np.empty((len(counts), 3))
     for d in range(3):
         centres[:, d] = np.bincount(inverse, weights=points[:, d], minlength=len(counts))
     return centres / counts[:, None], inverse
+
+
+def _group(keys: np.ndarray):
+    """Group equal integer keys in key order: ``np.unique(keys,
+    return_inverse=True, return_counts=True)`` without its slow argsort.
+
+    The point index is packed below the key, so one plain (radix) sort of
+    int64 values orders both. Consumes `keys` (overwritten).
+
+    Returns
+    -------
+    inverse : (N,) int64 array
+    counts : (K,) int64 array
+    """
+    n = len(keys)
+    if n == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    if int(keys.max()) + 1 >= (2 ** 62) // n:
+        _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+        return inverse.ravel(), counts
+    packed = keys
+    packed *= n
+    packed += np.arange(n, dtype=np.int64)
+    packed.sort()
+    order = packed % n
+    packed //= n
+    new = np.empty(n, bool)
+    new[0] = True
+    np.not_equal(packed[1:], packed[:-1], out=new[1:])
+    del packed
+    gid = np.cumsum(new)
+    gid -= 1
+    del new
+    inverse = np.empty(n, np.int64)
+    inverse[order] = gid
+    return inverse, np.bincount(gid)
 
 
 def segment_floor(points: np.ndarray, voxel: float, seed: int = 0):

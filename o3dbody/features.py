@@ -56,6 +56,7 @@ PARTS = {"unassigned": -1, "head": 0, "torso": 1, "arm_left": 2, "arm_right": 3,
          "leg_left": 4, "leg_right": 5}
 
 SIDES = (("left", 1.0), ("right", -1.0))
+_PENDING = -2
 
 #: Smallest loop that counts as a limb in a horizontal slab, in points.
 MIN_BLOB = 12
@@ -683,7 +684,7 @@ def _segment(B: _Body, lm: dict, levels: dict, info: dict) -> np.ndarray:
             lv = B.level(k) if k >= 0 else None
             if lv is None or lv.hi <= lv.lo:
                 break
-            part_pos = np.full(lv.hi - lv.lo, PARTS["torso"], np.int8)
+            part_pos = np.full(lv.hi - lv.lo, _PENDING, np.int8)   # noise points too
             lab_part = {}
             if prev_lv is not None:
                 r0, r1 = max(prev_lv.lo, lv.lo), min(prev_lv.hi, lv.hi)
@@ -691,12 +692,14 @@ def _segment(B: _Body, lm: dict, levels: dict, info: dict) -> np.ndarray:
                 pa = cur[r0 - prev_lv.lo:r1 - prev_lv.lo]
                 for b in lv.blobs:
                     got = np.unique(pa[la == b.label])
-                    lab_part[b.label] = got
+                    lab_part[b.label] = got[got != _PENDING]
             for b in lv.blobs:
                 sel = lv.lab == b.label
                 got = lab_part.get(b.label)
-                if got is None or len(got) == 0:
+                if got is None:
                     part_pos[sel] = PARTS["torso"]
+                elif len(got) == 0:
+                    part_pos[sel] = _PENDING      # a new piece: decided below
                 elif len(got) == 1:
                     part_pos[sel] = got[0]
                 else:
@@ -714,6 +717,15 @@ def _segment(B: _Body, lm: dict, levels: dict, info: dict) -> np.ndarray:
             core = (ys >= lv.y - 0.5 * B.step) & (ys < min(lv.y + 0.5 * B.step, y_lim))
             parts[B.order[lv.lo:lv.hi][core]] = part_pos[core]
             cur, prev_lv = part_pos, lv
+        # Pieces that appear from nowhere going down (a finger the scan cut
+        # off, the lower rim of a hole) take the part of the nearest point.
+        pend = np.flatnonzero(parts == _PENDING)
+        if len(pend):
+            done = np.flatnonzero(parts != _PENDING)
+            d, j = cKDTree(p[done]).query(p[pend], distance_upper_bound=0.05 * B.H)
+            ok = np.isfinite(d)
+            parts[pend[ok]] = parts[done[j[ok]]]
+            parts[pend[~ok]] = PARTS["torso"]
     y_crotch = levels.get("crotch")
     if y_crotch is not None:
         cx = lm["crotch"].position[0]
