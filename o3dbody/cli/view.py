@@ -1,0 +1,53 @@
+"""``o3dbody view INPUT_OR_OUTDIR``: the body's layers in the Open3D viewer."""
+
+from __future__ import annotations
+
+from .run import AXIS_CHOICES
+
+
+def add_common(p) -> None:
+    """Arguments ``view`` and ``render`` share."""
+    p.add_argument("input", metavar="INPUT_OR_OUTDIR",
+                   help="a folder written by 'o3dbody run' (with body.json), or an input mesh/"
+                        "scan (then the pipeline runs in memory; nothing is written)")
+    p.add_argument("--up", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
+                   help="input files only: head-wards axis, auto (default) or x -x y -y z -z")
+    p.add_argument("--front", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
+                   help="input files only: axis the subject faces, auto (default) or x -x ...")
+    p.add_argument("--units", default="auto", choices=("auto", "m", "cm", "mm"),
+                   help="input files only: input units (default auto)")
+    p.add_argument("--no-raw", action="store_true",
+                   help="do not read the raw input (faster for big scans)")
+    p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
+
+
+def add_parser(sub) -> None:
+    from ..viewer import DEFAULT_LAYERS, KEYS, TITLES
+
+    keys = "\n".join(f"  {k}  {TITLES[n]}" + ("" if n in DEFAULT_LAYERS else " (starts hidden)")
+                     for k, n in KEYS.items())
+    import argparse
+
+    p = sub.add_parser(
+        "view", help="show the layers of a body in the Open3D viewer (needs a display)",
+        description="Open the Open3D viewer on a body: raw input, cleaned points coloured by "
+                    "part, landmarks by class, joints (green), bones, wire frame, sweep. Keys:\n"
+                    + keys + "\n  0  next view (front, side, back, top)\n"
+                    "Without a display it exits with code 8; use 'o3dbody render --png'.",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_common(p)
+    p.add_argument("--view", default="front", choices=("front", "side", "back", "top"),
+                   help="initial camera (default front)")
+    p.add_argument("--width", type=int, default=960, help="window width (default 960)")
+    p.add_argument("--height", type=int, default=1080, help="window height (default 1080)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..viewer import check_display, load_scene, show
+
+    check_display()  # before any work: fail fast, one line, exit 8
+    scene = load_scene(args.input, up=args.up, front=args.front, units=args.units,
+                       with_raw=not args.no_raw)
+    show(scene, width=args.width, height=args.height, view=args.view)
+    return 0
