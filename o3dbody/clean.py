@@ -364,13 +364,23 @@ def _knn(points: np.ndarray, k: int = _K):
     return dist, idx
 
 
-def _outlier_keep(dist: np.ndarray, voxel: float) -> np.ndarray:
+def _link_scale(dist: np.ndarray, voxel: float) -> float:
+    """The working cloud's point spacing: the voxel, or more when the raw
+    scan is sparser than the voxel grid (the median distance to the 4th
+    neighbour is about 1.2 voxels on a densely sampled surface)."""
+    if dist.shape[1] < 5:
+        return voxel
+    return voxel * max(1.0, float(np.median(dist[:, 4])) / (1.2 * voxel))
+
+
+def _outlier_keep(dist: np.ndarray, voxel: float, link: float | None = None) -> np.ndarray:
     """Statistical (mean neighbour distance > mean + 3 std) and radius (fewer
-    than 5 points, itself included, within 2.5 voxels) outlier tests."""
+    than 5 points, itself included, within 2.5 link scales) outlier tests."""
+    link = voxel if link is None else link
     mean_d = dist[:, 1:].mean(axis=1)
     keep = mean_d <= mean_d.mean() + 3.0 * mean_d.std()
     if dist.shape[1] >= 5:
-        keep &= dist[:, 4] <= 2.5 * voxel
+        keep &= dist[:, 4] <= 2.5 * link
     else:
         keep[:] = False
     return keep
@@ -703,12 +713,13 @@ def clean_cloud(points: np.ndarray, normals: np.ndarray | None = None,
                             "the input holds no dense body surface")
     rest = work[idx]
     dist, nbr = _knn(rest)
-    keep = _outlier_keep(dist, voxel)
+    link = _link_scale(dist, voxel)
+    keep = _outlier_keep(dist, voxel, link)
     reason_w[idx[~keep]] = 2
     if keep.sum() < 200:
         raise GeometryError("almost nothing is left after removing floor and outliers; "
                             "the input holds no dense body surface")
-    lab = _knn_components(keep, dist, nbr, 3.0 * voxel)
+    lab = _knn_components(keep, dist, nbr, 3.0 * link)
     sizes = np.bincount(lab)
     alive_rest = np.flatnonzero(keep)
     if len(sizes) > 1 and sizes[1] > 0.3 * sizes[0]:
