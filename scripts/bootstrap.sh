@@ -11,6 +11,11 @@ have_lib() { ldconfig -p 2>/dev/null | grep -q "$1"; }
 have_lib 'libusb-1.0.so.0' || need+=(libusb-1.0-0)
 have_lib 'libGL.so.1' || need+=(libgl1)
 have_lib 'libEGL.so.1' || need+=(libegl1)
+# Headless rendering (o3dbody render): Mesa's EGL vendor library and its
+# software rasteriser (swrast/llvmpipe DRI driver) behind libEGL.
+have_lib 'libEGL_mesa.so.0' || need+=(libegl-mesa0)
+compgen -G '/usr/lib/*/dri/swrast_dri.so' >/dev/null || compgen -G '/usr/lib*/dri/swrast_dri.so' >/dev/null \
+  || need+=(libgl1-mesa-dri)
 have_lib 'libgomp.so.1' || need+=(libgomp1)
 "$PY" -c 'import ensurepip, venv' 2>/dev/null || need+=(python3-venv)
 if [ ${#need[@]} -gt 0 ]; then
