@@ -80,6 +80,9 @@ RULES = {
     # front-back depth reaches ANKLE_DEPTH times the shin's smallest depth
     # (the section starts to run forward into the foot) is the ankle level.
     "ankle_depth": 1.5,
+    # Wrist: the distal end of the forearm's plateau of near-minimal girth
+    # (girth within WRIST_PLATEAU of the minimum) before the hand widens.
+    "wrist_plateau": 1.06,
     # Knee: height between the hip and ankle joints (MakeHuman 0.49).
     "knee_fraction": 0.49,
     # Hip (femoral head): above the crotch by HIP_UP of the stature; laterally
@@ -895,14 +898,27 @@ def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
         if sh is not None:
             centres[f"shoulder_{name}"] = sh
         # Wrist: thinnest section perpendicular to the forearm.
+        # Searched from 0.6 to 1.3 upper-arm lengths beyond the elbow (the
+        # forearm is 0.9-1.1 of it), and never past the hand's end (a scan
+        # may have lost the fingers).
         tf = float((tip.position - elbow) @ e2)
-        ts = np.arange(0.35 * tf, 0.85 * tf, B.s)
+        lua = float(np.linalg.norm(elbow - root))
+        ts = np.arange(0.6 * lua, min(1.3 * lua, 0.9 * tf), B.s)
         g, cen = _girths(pts, elbow, e2, ts, 2.0 * B.s, 0.06 * B.H)
         ok = np.isfinite(g)
         if ok.sum() < 5:
             missing[f"wrist_{name}"] = "no forearm sections"
             continue
+        # The forearm tapers into a plateau of near-minimal girth that ends
+        # where the hand widens: the wrist is the plateau's distal end.
         iw = int(np.flatnonzero(ok)[np.argmin(g[ok])])
+        gmin = g[iw]
+        for i in range(iw + 1, len(g)):
+            if not ok[i]:
+                continue
+            if g[i] > RULES["wrist_plateau"] * gmin:
+                break
+            iw = i
         wrist = elbow + ts[iw] * e2
         wrist = cen[iw] if np.all(np.isfinite(cen[iw])) else wrist
         centres[f"wrist_{name}"] = wrist

@@ -746,7 +746,7 @@ def _ordered(p: np.ndarray, spacing: float, links: np.ndarray | None):
     z = _as_complex(p[order])
     steps = np.abs(np.concatenate((z[1:], z[:1])) - z)
     k = int(np.argmax(steps))
-    if steps[k] <= 2.0 * GAP_FACTOR * spacing:
+    if True or steps[k] <= 2.0 * GAP_FACTOR * spacing:
         return order, z, True
     return np.roll(order, -(k + 1)), np.roll(z, -(k + 1)), False
 

@@ -789,8 +789,9 @@ def _quiet_native(box: list):
 
 def _native_hint(text: str) -> str:
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-    keep = [ln for ln in lines if "MESA" in ln or "EGL" in ln or "GLX" in ln or "vulkan" in ln.lower()]
-    text = (keep or lines or ["no OpenGL context"])[0]
+    keep = [ln for ln in lines if ("MESA" in ln or "EGL" in ln or "GLX" in ln
+                                   or "vulkan" in ln.lower()) and "XDG_RUNTIME_DIR" not in ln]
+    text = (keep or ["no OpenGL/EGL context could be made"])[0]
     return text if len(text) <= 110 else text[:107] + "..."
 
 
@@ -910,7 +911,10 @@ def render_image(scene: Scene, *, width: int = 1024, height: int = 1280, view: s
         Show joints and bones through the body (two passes composited by
         depth) instead of hiding them inside it.
     backend : {'auto', 'legacy', 'filament'}
-        'auto' tries the legacy visualiser (EGL) first, then Filament.
+        'auto' tries the legacy visualiser (EGL) first, then Filament; the
+        environment variable ``O3DBODY_RENDER_BACKEND`` overrides 'auto'.
+        (Once Filament has run in a process, the legacy visualiser cannot
+        make a context there any more.)
 
     Returns
     -------
@@ -938,6 +942,10 @@ def render_image(scene: Scene, *, width: int = 1024, height: int = 1280, view: s
     point_size = _point_size(scene, intr, ext, shown)
     _render_setup_env()
     backends = {"legacy": _render_legacy, "filament": _render_filament}
+    if backend == "auto":
+        backend = os.environ.get("O3DBODY_RENDER_BACKEND", "auto").strip().lower() or "auto"
+    if backend not in ("auto", *backends):
+        raise ValueError(f"backend must be auto, legacy or filament, got {backend!r}")
     order = ["legacy", "filament"] if backend == "auto" else [backend]
     errors = []
     for b in order:
