@@ -535,9 +535,16 @@ def orient_normals_outward(points: np.ndarray, normals: np.ndarray, voxel: float
     sign = np.sign(score)
     known = (seen > 0) & (conf > 0.05)
     sign[~known] = 0.0
-    # Agreement between neighbouring normals (0 for padding).
+    # Agreement between neighbouring normals (0 for padding), weighted by
+    # how tangential the link is: a neighbour across a thin wall (the other
+    # side of a lip, an ear, a finger) sits along the normal, not beside it.
     npad = np.vstack([normals, np.zeros((1, 3))])
     align = np.einsum("ij,ikj->ik", normals, npad[nb])
+    ppad = np.vstack([points, points[:1]])
+    off = ppad[nb] - points[:, None, :]
+    off_n = np.linalg.norm(off, axis=2)
+    across = np.abs(np.einsum("ij,ikj->ik", normals, off)) / np.maximum(off_n, 1e-300)
+    align *= np.clip(1.0 - across, 0.0, 1.0) ** 2
     for _ in range(200):
         spad = np.append(sign, 0.0)
         vote = (spad[nb] * align).sum(axis=1)
@@ -551,7 +558,7 @@ def orient_normals_outward(points: np.ndarray, normals: np.ndarray, voxel: float
     for _ in range(3):
         spad = np.append(sign, 0.0)
         vote = (spad[nb] * align).sum(axis=1)
-        flip = (np.sign(vote) == -sign) & (np.abs(vote) > 0.6 * nb.shape[1])
+        flip = (np.sign(vote) == -sign) & (np.abs(vote) > 0.4 * nb.shape[1])
         if not flip.any():
             break
         sign[flip] *= -1.0

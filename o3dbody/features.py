@@ -902,7 +902,7 @@ def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
         # forearm is 0.9-1.1 of it), and never past the hand's end (a scan
         # may have lost the fingers).
         tf = float((tip.position - elbow) @ e2)
-        lua = float(np.linalg.norm(elbow - root))
+        lua = float(np.linalg.norm(elbow - centres.get(f"shoulder_{name}", root)))
         ts = np.arange(0.6 * lua, min(1.3 * lua, 0.9 * tf), B.s)
         g, cen = _girths(pts, elbow, e2, ts, 2.0 * B.s, 0.06 * B.H)
         ok = np.isfinite(g)

@@ -709,8 +709,10 @@ def _star_boundary(s: np.ndarray, c: complex, spacing: float) -> bool:
     return bool(back.max() < spacing)
 
 
-def _order(p: np.ndarray, spacing: float, links: np.ndarray | None = None) -> np.ndarray:
-    """Order band points along their loop.
+def _order(p: np.ndarray, spacing: float,
+           links: np.ndarray | None = None) -> tuple[np.ndarray, str]:
+    """Order band points along their loop; also how: 'angle', 'boundary' or
+    'tree'.
 
     1. star-shaped band (cheap test): by angle about the mean;
     2. else, if the loop encloses a region (raster fill): by angle if that
@@ -719,34 +721,47 @@ def _order(p: np.ndarray, spacing: float, links: np.ndarray | None = None) -> np
     3. else (an open arc, a patch): along the longest path of the MST.
     """
     if len(p) < 4:
-        return _angular_order(p)
+        return _angular_order(p), "angle"
     order = _star_order(p, spacing)
     if order is not None:
-        return order
+        return order, "angle"
     gap = GAP_FACTOR * spacing
     if links is None:
         links = cKDTree(p).query_pairs(gap, output_type="ndarray")
     s = _raster_spine(p, links, gap)
     if s is None:
-        return _spine_order(p, spacing)
+        return _spine_order(p, spacing), "tree"
     if _star_boundary(s, complex(*p.mean(axis=0)), spacing):
-        return _angular_order(p)
-    return _project_order(p, s)
+        return _angular_order(p), "boundary"
+    return _project_order(p, s), "boundary"
 
 
 def _ordered(p: np.ndarray, spacing: float, links: np.ndarray | None):
     """Order, rotated to start after the hole if the loop is an open arc,
-    and whether it is closed.
+    the ordered points (complex) and whether the loop is closed.
 
-    A hole in the data (e.g. a scanner shadow) splits no component but leaves
-    one step along the order longer than twice the link distance (steps
-    across a noisy band reach about one link distance).
+    A hole in the data (e.g. a scanner shadow) splits no component but
+    leaves an arc: a loop ordered along a tree (it encloses nothing) ends
+    where the last step is longer than the link distance; an angularly
+    ordered one has an empty sector wider than twice the link distance at
+    its mean radius. A loop that encloses a region is closed.
     """
-    order = _order(p, spacing, links)
+    order, how = _order(p, spacing, links)
     z = _as_complex(p[order])
-    steps = np.abs(np.concatenate((z[1:], z[:1])) - z)
-    k = int(np.argmax(steps))
-    if True or steps[k] <= 2.0 * GAP_FACTOR * spacing:
+    gap = GAP_FACTOR * spacing
+    if how == "boundary":
+        return order, z, True
+    nxt = np.concatenate((z[1:], z[:1]))
+    if how == "tree":
+        steps = np.abs(nxt - z)
+        k = int(np.argmax(steps))
+        hole = steps[k] > gap
+    else:
+        d = z - z.mean()
+        turn = np.angle(np.concatenate((d[1:], d[:1])) / d) % (2 * np.pi)
+        k = int(np.argmax(turn))
+        hole = turn[k] * np.abs(d).mean() > 2.0 * gap
+    if not hole:
         return order, z, True
     return np.roll(order, -(k + 1)), np.roll(z, -(k + 1)), False
 
