@@ -963,10 +963,6 @@ def _leg_profile(B: _Body, region: np.ndarray, y_from: float, y_to: float):
         if hi - lo < 8:
             continue
         q = pts[order[lo:hi]]
-        comps = split_loops(q[:, [0, 2]], B.gap, min_points=4)
-        if not comps:
-            continue
-        q = q[comps[0]]
         out_c[i] = q.mean(axis=0)
         zmin[i], zmax[i] = q[:, 2].min(), q[:, 2].max()
     return ys, out_c, zmin, zmax
@@ -998,6 +994,9 @@ def _legs(B: _Body, lm, missing, parts, centres, levels, axes) -> None:
         ys, cen, zmin, zmax = _leg_profile(B, region, B.h(0.01), yc - 2 * B.s)
         ok = np.isfinite(zmin)
         depth = zmax - zmin
+        # 3-cut running median: one cut grazing a hole does not make a shin
+        dpad = np.concatenate([[depth[0]], depth, [depth[-1]]])
+        depth = np.nanmedian(np.stack([dpad[:-2], dpad[1:-1], dpad[2:]]), axis=0)
         # Thigh point and section just below the crotch.
         it = np.flatnonzero(ok & (ys < yc - 0.02 * B.H))
         if len(it) == 0:
