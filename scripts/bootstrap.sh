@@ -33,7 +33,13 @@ if [ ! -x "$VENV/bin/python" ]; then
   echo "o3dbody setup: creating $VENV with $PY"
   "$PY" -m venv "$VENV"
 fi
-"$VENV/bin/python" -m pip install -q --upgrade pip 2>&1 | grep -v 'is ignored' || true
-"$VENV/bin/python" -m pip install -q -e '.[test]' 2>&1 | grep -v -e 'is ignored' -e '^ *$' || true
+# pip's chatter goes to a log, shown only when the install fails.
+log="$VENV/pip-install.log"
+if ! { "$VENV/bin/python" -m pip install --upgrade pip &&
+       "$VENV/bin/python" -m pip install -e '.[test]'; } >"$log" 2>&1; then
+  cat "$log" >&2
+  echo "o3dbody setup: pip install failed (log above, also in $log)" >&2
+  exit 1
+fi
 "$VENV/bin/python" -c 'import open3d, o3dbody' 
 touch "$VENV/.o3dbody-installed"
