@@ -638,7 +638,7 @@ def _raster_spine(p: np.ndarray, links: np.ndarray, gap: float) -> np.ndarray | 
     bnd = _boundary(filled)
     if bnd is None or len(bnd) < 8:
         return None
-    return lo + (bnd + 0.5) * cell              # pixel (i, j) is centred at (i + 0.5, j + 0.5) cells
+    return lo + (bnd + 0.5) * cell              # pixel (i, j) is centred at (i + 0.5, j + 0.5)
 
 
 def _project_order(p: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -847,54 +847,44 @@ def _kernel(sigma: float) -> np.ndarray:
     return ker
 
 
-def _zsmooth(z: np.ndarray, sigma: float, closed: bool = True) -> np.ndarray:
-    m = len(z)
-    sigma = min(float(sigma), m / 8.0)
-    if sigma < 0.5 or m < 5:
-        return z.copy()
-    ker = _kernel(sigma)
-    h = len(ker) // 2
-    if h >= m:
-        return z.copy()
-    if closed:                      # circular: pad with the other end
-        padded = np.concatenate((z[m - h:], z, z[:h]))
-    else:                           # odd reflection keeps the ends' position and slope
-        padded = np.concatenate((2 * z[0] - z[h:0:-1], z, 2 * z[-1] - z[-2:-h - 2:-1]))
-    # symmetric kernel, so convolution == correlation; complex samples filter
-    # u and v in one call
-    return np.convolve(padded, ker, mode="valid")
-
-
-def _zsmooth_w(z: np.ndarray, w: np.ndarray, sigma: float, closed: bool = True) -> np.ndarray:
-    """Weighted twiced-Gaussian smoothing: ``S(z) + S(z - S(z))`` with the
-    normalized convolution ``S(x) = g * (w x) / g * w``."""
-    m = len(z)
-    sigma = min(float(sigma), m / 8.0)
-    if sigma < 0.5 or m < 5:
-        return z.copy()
-    s8 = round(sigma * 8) / 8.0
-    h = int(np.ceil(3.0 * s8))
-    if h >= m:
-        return z.copy()
-    k = np.arange(-h, h + 1, dtype=np.float64)
-    g = np.exp(-0.5 * (k / s8) ** 2)
-
-    def pad(x):
-        if closed:
-            return np.concatenate((x[m - h:], x, x[:h]))
-        return np.concatenate((x[h:0:-1], x, x[-2:-h - 2:-1]))
-
-    def pad_odd(x):
-        if closed:
-            return np.concatenate((x[m - h:], x, x[:h]))
+def _pad(x: np.ndarray, h: int, closed: bool, odd: bool) -> np.ndarray:
+    """Pad a sequence by ``h`` at both ends: circularly for a closed contour,
+    by reflection for an open one (odd reflection keeps the ends' position
+    and slope; even for weights)."""
+    if closed:
+        return np.concatenate((x[len(x) - h:], x, x[:h]))
+    if odd:
         return np.concatenate((2 * x[0] - x[h:0:-1], x, 2 * x[-1] - x[-2:-h - 2:-1]))
+    return np.concatenate((x[h:0:-1], x, x[-2:-h - 2:-1]))
 
-    den = np.convolve(pad(w), g, mode="valid")
+
+def _zsmooth(z: np.ndarray, sigma: float, closed: bool = True,
+             w: np.ndarray | None = None) -> np.ndarray:
+    """Twiced-Gaussian smoothing of complex samples ``z`` (M,), sigma in
+    samples (capped at M / 8).
+
+    Unweighted: one convolution with ``2 g - g * g``. With weights ``w``
+    (M,): Tukey's twicing ``S(z) + S(z - S(z))`` of the normalized
+    convolution ``S(x) = g * (w x) / g * w``. Complex samples filter u and v
+    in one call; the kernels are symmetric, so convolution is correlation.
+    """
+    m = len(z)
+    sigma = min(float(sigma), m / 8.0)
+    if sigma < 0.5 or m < 5:
+        return z.copy()
+    if w is None:
+        ker = _kernel(sigma)
+        h = len(ker) // 2
+        if h >= m - 1:                      # too short to pad (a speck of 5-7 points)
+            return z.copy()
+        return np.convolve(_pad(z, h, closed, True), ker, mode="valid")
+    h = int(np.ceil(3.0 * sigma))
+    g = np.exp(-0.5 * (np.arange(-h, h + 1) / sigma) ** 2)
+    wp = _pad(w, h, closed, False)
+    den = np.convolve(wp, g, mode="valid")
     den = np.maximum(den, 1e-12 * den.max())
-    s1 = np.convolve(pad_odd(z) * pad(w), g, mode="valid") / den
-    r = z - s1
-    s2 = np.convolve(pad(r) * pad(w), g, mode="valid") / den
-    return s1 + s2
+    s1 = np.convolve(_pad(z, h, closed, True) * wp, g, mode="valid") / den
+    return s1 + np.convolve(_pad(z - s1, h, closed, False) * wp, g, mode="valid") / den
 
 
 def smooth_contour(points2d, sigma: float) -> np.ndarray:
@@ -902,11 +892,11 @@ def smooth_contour(points2d, sigma: float) -> np.ndarray:
 
     Circular convolution with a *twiced* Gaussian, ``2 G - G * G`` (Tukey's
     twicing: smooth, then add back the smoothed residual). A plain Gaussian
-    of width ``s`` shrinks a circle of radius ``R`` by ``s**2 / (2 R)`` (0.5 %
-    on a 25 mm wrist with ``s`` = 5 mm); the twiced one passes low
-    frequencies to fourth order (gain ``1 - (s / R)**4 / 4``) while it still
-    removes the zig-zag across the band that would otherwise inflate the
-    perimeter.
+    of arc width ``s`` shrinks a circle of radius ``R`` by ``s**2 / (2 R**2)``
+    (2 % on a 25 mm wrist with ``s`` = 5 mm); the twiced one passes low
+    frequencies to fourth order (gain ``1 - (s / R)**4 / 4``: 0.04 %) while
+    it still removes the zig-zag across the band that would otherwise
+    inflate the perimeter.
 
     Parameters
     ----------
@@ -969,10 +959,7 @@ def _point_loop(p2: np.ndarray, comp: np.ndarray, spacing: float, origin, basis,
     # quarter of the loop's equivalent radius (the twiced kernel then shrinks
     # a circle by < 0.1 %)
     s_len = min(max(SMOOTH_FACTOR * noise, spacing), length / (2.0 * np.pi * 4.0))
-    if weights is None:
-        zs = _zsmooth(z, s_len * per_len, closed)
-    else:
-        zs = _zsmooth_w(z, weights[comp[order]], s_len * per_len, closed)
+    zs = _zsmooth(z, s_len * per_len, closed, None if weights is None else weights[comp[order]])
     return _make_loop(comp[order], zs, _zresidual(z, zs)[0], origin, basis)
 
 
