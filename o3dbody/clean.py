@@ -15,7 +15,7 @@ statistical outliers         mean distance to 15 neighbours > mean + 3 std
 radius outliers              fewer than 4 neighbours within 2.5 v
 clusters                     neighbour links shorter than 3 v
 normals                      PCA of up to 24 neighbours within 4 v
-visibility (orientation)     z-buffer pixels of 2.5 v, depth tolerance 3 v
+visibility (orientation)     z-buffer pixels of 2.5 v, depth tolerance 2 v
 ==========================  =============================================
 
 The heavy steps run at working density only (about 80 k points for a whole
@@ -465,10 +465,10 @@ def _fibonacci_sphere(n: int) -> np.ndarray:
 
 
 def _visibility_votes(points: np.ndarray, normals: np.ndarray, voxel: float,
-                      n_views: int = 40, pixel: float = 2.5, tol: float = 3.0):
+                      n_views: int = 40, pixel: float = 2.5, tol: float = 2.0):
     """Sum over orthographic views from all around of n . view for the views
     in which the point is the frontmost surface (a z-buffer of 2.5-voxel
-    pixels, 3-voxel depth tolerance). Outward normals face the viewers that
+    pixels, 2-voxel depth tolerance). Outward normals face the viewers that
     see them.
 
     Returns
@@ -670,6 +670,12 @@ def _estimate_outward_normals(points, voxel, hint=None, neighbours=None, dist=No
         dot = np.einsum("ij,ij->i", nrm, hint)
         sign = np.sign(dot)
         sign[sign == 0] = 1.0
+        # A mesh wound inside out (or a scanner exporting inward normals):
+        # on a body about 80 % of outward normals point away from the
+        # centroid; fewer than half means the hints point in.
+        away = np.einsum("ij,ij->i", nrm * sign[:, None], points - points.mean(axis=0)) > 0
+        if away.mean() < 0.5:
+            sign = -sign
         hn = np.linalg.norm(hint, axis=1)
         conf = np.abs(dot) / np.maximum(hn, 1e-300)
         return nrm * sign[:, None], conf.astype(np.float32)

@@ -209,6 +209,21 @@ class _CapturedStderr:
         self._tmp.close()
         return False
 
+    def error(self) -> str:
+        """The first captured line reporting an error, or ''."""
+        for line in self.text.splitlines():
+            low = line.lower()
+            if "error" in low or "unexpected end" in low:
+                return self._clean(line)
+        return ""
+
+    @staticmethod
+    def _clean(line: str) -> str:
+        import re
+
+        line = re.sub(r"\x1b\[[0-9;]*m", "", line).strip()
+        return line.replace("[Open3D WARNING] ", "").replace("[Open3D ERROR] ", "")[:160]
+
     def first_line(self) -> str:
         import re
 
@@ -225,6 +240,8 @@ def _read_mesh(path: Path):
     with _CapturedStderr() as cap, o3d.utility.VerbosityContextManager(
             o3d.utility.VerbosityLevel.Error):
         mesh = o3d.io.read_triangle_mesh(str(path), enable_post_processing=False)
+    if cap.error():
+        raise ReadError(f"input '{path.name}' is corrupt ({cap.error()}); re-export it")
     v = np.asarray(mesh.vertices, dtype=np.float64)
     t = np.asarray(mesh.triangles, dtype=np.int64)
     return v, t, cap.first_line()
@@ -240,6 +257,8 @@ def _read_cloud(path: Path):
             o3d.utility.VerbosityLevel.Error):
         pcd = o3d.io.read_point_cloud(str(path), format=fmt, remove_nan_points=False,
                                       remove_infinite_points=False)
+    if cap.error():
+        raise ReadError(f"input '{path.name}' is corrupt ({cap.error()}); re-export it")
     v = np.asarray(pcd.points, dtype=np.float64)
     n = np.asarray(pcd.normals, dtype=np.float64) if pcd.has_normals() else None
     if len(v) == 0 and suffix in (".xyz", ".xyzn", ".pts"):
