@@ -1,0 +1,203 @@
+"""Feature points and skeleton against the MakeHuman truth (data/bodies).
+
+Fast: two bodies through ``o3dbody.process`` (one of them rotated into a
+millimetre, z-up scanner frame), plus synthetic stick bodies for the
+"missing with a reason" paths. Tolerances are a few times the measured
+errors (see the module docstring of :mod:`o3dbody.features`), loose enough
+for platform noise, tight enough to catch a wrong part or a broken rule.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import o3dbody
+from o3dbody import makehuman as mh
+from o3dbody.errors import FeatureError
+from o3dbody.features import PARTS, RULES, find_features
+from o3dbody.read import geometry_from_arrays
+from o3dbody.skeleton import BONES, JOINTS, build_skeleton
+
+SIDES = ("left", "right")
+#: per-joint tolerance (mm) on the bundled meshes
+TOL = {"elbow": 40, "wrist": 25, "knee": 35, "ankle": 30, "shoulder": 40, "hip": 45,
+       "neck": 30, "armpit": 30, "crotch": 30}
+
+
+def _group(name: str) -> str:
+    return name.split("_")[0]
+
+
+def _errors(result, truth, scale=1000.0):
+    """mm errors of the contract joints and the armpit/crotch landmarks, in
+    the input frame."""
+    fr = result.frame
+    out = {}
+    for k, v in truth["joints"].items():
+        if _group(k) in TOL and k in result.joints:
+            out[k] = float(np.linalg.norm(fr.to_input(result.joints[k]) - np.asarray(v))) * scale
+    for k in ("armpit_left", "armpit_right", "crotch"):
+        if k in result.landmarks:
+            out[k] = float(np.linalg.norm(fr.to_input(result.landmarks[k].position)
+                                          - np.asarray(truth["landmarks"][k]))) * scale
+    return out
+
+
+@pytest.fixture(scope="module", params=["m_avg", "f_heavy_abd50_leg8"])
+def processed(request):
+    v, t, truth = mh.load_body(request.param)
+    return request.param, o3dbody.process(geometry_from_arrays(v, t)), truth
+
+
+def test_every_joint_and_class_one_point(processed):
+    name, r, truth = processed
+    assert set(JOINTS) <= set(r.joints), f"{name}: missing {set(JOINTS) - set(r.joints)}"
+    for k in ("calvaria", "neck", "crotch") + tuple(
+            f"{p}_{s}" for p in ("armpit", "shoulder", "finger_tip", "toe_tip") for s in SIDES):
+        assert k in r.landmarks, f"{name}: no {k} ({r.missing.get(k)})"
+    # one tree rooted at the pelvis
+    children = [c for _, c in r.bones]
+    assert len(children) == len(set(children)) == len(JOINTS) - 1
+    assert "pelvis" not in children
+
+
+def test_joints_near_truth(processed):
+    name, r, truth = processed
+    err = _errors(r, truth)
+    bad = {k: round(e) for k, e in err.items() if e > TOL[_group(k)]}
+    assert not bad, f"{name}: joints beyond tolerance (mm): {bad}"
+    assert np.median(list(err.values())) < 15.0, f"{name}: median {np.median(list(err.values()))}"
+
+
+def test_parts_are_plausible(processed):
+    name, r, truth = processed
+    parts = r.features.parts
+    p = r.points
+    for s, sign in (("left", 1), ("right", -1)):
+        arm = p[parts == PARTS[f"arm_{s}"]]
+        leg = p[parts == PARTS[f"leg_{s}"]]
+        assert len(arm) > 1000 and len(leg) > 3000
+        assert np.all(sign * arm[:, 0] > 0), f"{name}: {s} arm crosses the centre line"
+        assert leg[:, 1].max() < r.landmarks["calvaria"].position[1] * 0.6
+        tip = r.landmarks[f"finger_tip_{s}"].position
+        assert np.linalg.norm(tip - r.joints[f"wrist_{s}"]) < 0.3
+
+
+def test_rotated_millimetre_input():
+    """A z-up, yawed, millimetre copy of a body gives the same joints."""
+    v, t, truth = mh.load_body("c_girl_8y")
+    a = np.radians(37.0)
+    # paper frame (Y up) -> z up, then a yaw about z, metres -> mm, shifted
+    to_zup = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
+    yaw = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1.0]])
+    R = yaw @ to_zup
+    off = np.array([1200.0, -400.0, 35.0])
+    vm = v @ R.T * 1000.0 + off
+    r = o3dbody.process(geometry_from_arrays(vm, t))
+    assert r.frame.units == "mm"
+    assert set(JOINTS) <= set(r.joints)
+    moved = {"joints": {k: (np.asarray(p) @ R.T * 1000.0 + off).tolist()
+                        for k, p in truth["joints"].items()},
+             "landmarks": {k: (np.asarray(p) @ R.T * 1000.0 + off).tolist()
+                           for k, p in truth["landmarks"].items() if p is not None}}
+    err = _errors(r, moved, scale=1.0)
+    bad = {k: round(e) for k, e in err.items() if e > TOL[_group(k)]}
+    assert not bad, f"rotated mm input: beyond tolerance (mm): {bad}"
+
+
+# --------------------------------------------------------------------------- synthetic
+
+
+def _cylinder(c, r, y0, y1, spacing, rz=None):
+    """Points and outward normals on a vertical (elliptic) tube."""
+    rz = r if rz is None else rz
+    n_a = max(8, int(2 * np.pi * max(r, rz) / spacing))
+    ys = np.arange(y0, y1, spacing)
+    a = np.linspace(0, 2 * np.pi, n_a, endpoint=False)
+    A, Y = np.meshgrid(a, ys)
+    x = c[0] + r * np.cos(A)
+    z = c[1] + rz * np.sin(A)
+    n = np.stack([np.cos(A) / r, np.zeros_like(A), np.sin(A) / rz], -1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    pts, nrm = [np.stack([x, Y, z], -1).reshape(-1, 3)], [n.reshape(-1, 3)]
+    # end caps (discs), normals along -Y / +Y
+    g = np.arange(-max(r, rz), max(r, rz) + spacing, spacing)
+    gx, gz = np.meshgrid(g, g)
+    disc = (gx / r) ** 2 + (gz / rz) ** 2 < 1.0
+    for yy, sign in ((y0, -1.0), (y1, 1.0)):
+        q = np.stack([c[0] + gx[disc], np.full(disc.sum(), yy), c[1] + gz[disc]], -1)
+        pts.append(q)
+        nrm.append(np.tile([0.0, sign, 0.0], (len(q), 1)))
+    return np.vstack(pts), np.vstack(nrm)
+
+
+def _stick_body(arm_gap: float, leg_gap: float, spacing: float = 0.005):
+    """A crude standing body of tubes: torso, neck, head, vertical arms at
+    `arm_gap` from the torso, legs `leg_gap` apart. Points inside another
+    tube are dropped, so the surface is one closed skin where tubes touch."""
+    tubes = [((0.0, 0.0), 0.16, 0.80, 1.42, 0.10),      # torso
+             ((0.0, 0.0), 0.06, 1.40, 1.52, 0.06),      # neck
+             ((0.0, 0.02), 0.09, 1.50, 1.72, 0.10)]     # head
+    ax = 0.16 + arm_gap + 0.045
+    tubes += [((s * ax, 0.0), 0.045, 0.72, 1.40, 0.045) for s in (1, -1)]
+    lx = 0.5 * leg_gap + 0.075
+    tubes += [((s * lx, 0.0), 0.075, 0.02, 0.84, 0.075) for s in (1, -1)]
+    # shoulders: a box of tube joining torso top and arms
+    tubes += [((0.0, 0.0), ax + 0.045, 1.38, 1.44, 0.10)]
+    pts, nrm = [], []
+    for c, r, y0, y1, rz in tubes:
+        p, n = _cylinder(c, r, y0, y1, spacing, rz)
+        pts.append(p)
+        nrm.append(n)
+    p, n = np.vstack(pts), np.vstack(nrm)
+    inside = np.zeros(len(p), bool)
+    for c, r, y0, y1, rz in tubes:
+        d = ((p[:, 0] - c[0]) / r) ** 2 + ((p[:, 2] - c[1]) / rz) ** 2
+        inside |= (d < 0.97) & (p[:, 1] > y0 + 0.25 * spacing) & (p[:, 1] < y1 - 0.25 * spacing)
+    return p[~inside], n[~inside], spacing
+
+
+def test_arms_glued_to_torso_are_missing_with_reason():
+    p, n, s = _stick_body(arm_gap=0.0, leg_gap=0.06)
+    f = find_features(p, n, s)
+    for side in SIDES:
+        assert f"armpit_{side}" not in f.landmarks
+        assert "never separates" in f.missing[f"armpit_{side}"]
+        assert f"elbow_{side}" in f.missing and f"elbow_{side}" not in f.landmarks
+    assert "crotch" in f.landmarks
+    sk = build_skeleton(f)
+    assert "shoulder_left" in sk.missing and "shoulder_left" not in sk.joints
+    assert all(b[0] in sk.joints and b[1] in sk.joints for b in sk.bones)
+
+
+def test_separated_stick_body_finds_class_one():
+    p, n, s = _stick_body(arm_gap=0.05, leg_gap=0.06)
+    f = find_features(p, n, s)
+    for side, sign in (("left", 1), ("right", -1)):
+        pit = f.landmarks[f"armpit_{side}"].position
+        # the gap's apex: between torso (0.16) and arm (0.21), under the shoulder block
+        assert 0.155 < sign * pit[0] < 0.215
+        assert 1.33 < pit[1] < 1.40
+    cr = f.landmarks["crotch"].position
+    assert abs(cr[0]) < 0.02 and 0.78 < cr[1] < 0.86
+
+
+def test_no_key_points_raises():
+    p, n, s = _stick_body(arm_gap=0.0, leg_gap=0.0)
+    with pytest.raises(FeatureError):
+        find_features(p, n, s)
+
+
+def test_deterministic():
+    p, n, s = _stick_body(arm_gap=0.05, leg_gap=0.06)
+    a, b = find_features(p, n, s), find_features(p, n, s)
+    assert a.landmarks.keys() == b.landmarks.keys()
+    for k in a.landmarks:
+        assert np.array_equal(a.landmarks[k].position, b.landmarks[k].position)
+    assert np.array_equal(a.parts, b.parts)
+
+
+def test_rules_are_proportions():
+    assert all(isinstance(v, float) and 0.0 < v < 5.0 for v in RULES.values())
+    assert {("pelvis", "hip_left"), ("shoulder_left", "elbow_left")} <= set(BONES)
