@@ -931,6 +931,9 @@ def render_image(scene: Scene, *, width: int = 1024, height: int = 1280, view: s
     names = [n for n in (layers if layers is not None else
                          [lay.name for lay in scene.layers if lay.visible]) if n in LAYERS]
     shown = [n for n in names if not scene.layer(n).empty]
+    if names and not shown:
+        raise RenderError(f"nothing to draw: layer(s) {', '.join(names)} are empty for this body; "
+                          f"available: {', '.join(scene.available) or 'none'}")
     width, height = int(width), int(height)
     intr, ext = camera(scene, view, width, height, layers=shown or None)
     if xray:
@@ -1035,6 +1038,7 @@ def key_map_text(scene: Scene) -> str:
         rows.append(f"  {lay.key}  {state}  {lay.title}{count}")
     rows.append("  0       next view (front, side, back, top)")
     rows.append("  +/-     point size    H  Open3D's help    Q/Esc  quit")
+    rows.append("  (joints lie inside the body: press 2 to hide the points and see them)")
     return "\n".join(rows)
 
 

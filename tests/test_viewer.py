@@ -228,6 +228,8 @@ def test_render_cli_errors(run_out, tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["render", str(out), "--png", str(tmp_path / "x.png"), "--layers", "skin"])
     assert e.value.code == 2 and "unknown layer" in _one_line(capsys.readouterr().err)
+    code = main(["render", str(out), "--png", str(tmp_path / "x.png"), "--layers", "sweep"])
+    assert code == 8 and "nothing to draw" in _one_line(capsys.readouterr().err)
     code = main(["render", str(tmp_path), "--png", str(tmp_path / "x.png")])
     assert code == 3 and "body.json" in _one_line(capsys.readouterr().err)
     assert not (tmp_path / "x.png").exists()

@@ -8,17 +8,7 @@ import os
 from pathlib import Path
 
 from ..errors import OutputError
-from .view import add_common
-
-
-def _size(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"image size must be an integer, got {text!r}") from None
-    if not 16 <= n <= 8192:
-        raise argparse.ArgumentTypeError(f"image size must be in 16..8192 pixels, got {n}")
-    return n
+from .view import add_common, image_size
 
 
 def _layers(text: str):
@@ -39,8 +29,8 @@ def add_parser(sub) -> None:
                     "no display needed). Joints and bones show through the body.")
     add_common(p)
     p.add_argument("--png", required=True, metavar="FILE", help="PNG file to write")
-    p.add_argument("--width", type=_size, default=1024, help="image width (default 1024)")
-    p.add_argument("--height", type=_size, default=1280, help="image height (default 1280)")
+    p.add_argument("--width", type=image_size, default=1024, help="image width (default 1024)")
+    p.add_argument("--height", type=image_size, default=1280, help="image height (default 1280)")
     p.add_argument("--view", default="front", choices=("front", "side", "back", "top"),
                    help="camera: front (default; facing the subject), side (from its left), "
                         "back, top")

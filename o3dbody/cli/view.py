@@ -5,6 +5,19 @@ from __future__ import annotations
 from .run import AXIS_CHOICES
 
 
+def image_size(text: str) -> int:
+    """argparse type of --width/--height."""
+    import argparse
+
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"image size must be an integer, got {text!r}") from None
+    if not 16 <= n <= 8192:
+        raise argparse.ArgumentTypeError(f"image size must be in 16..8192 pixels, got {n}")
+    return n
+
+
 def add_common(p) -> None:
     """Arguments ``view`` and ``render`` share."""
     p.add_argument("input", metavar="INPUT_OR_OUTDIR",
@@ -30,16 +43,16 @@ def add_parser(sub) -> None:
 
     p = sub.add_parser(
         "view", help="show the layers of a body in the Open3D viewer (needs a display)",
-        description="Open the Open3D viewer on a body: raw input, cleaned points coloured by "
-                    "part, landmarks by class, joints (green), bones, wire frame, sweep. Keys:\n"
-                    + keys + "\n  0  next view (front, side, back, top)\n"
+        description="Open the Open3D viewer on a body: raw input, cleaned points coloured\n"
+                    "by part, landmarks by class, joints (green), bones, wire frame, sweep.\n"
+                    "Keys:\n" + keys + "\n  0  next view (front, side, back, top)\n"
                     "Without a display it exits with code 8; use 'o3dbody render --png'.",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     add_common(p)
     p.add_argument("--view", default="front", choices=("front", "side", "back", "top"),
                    help="initial camera (default front)")
-    p.add_argument("--width", type=int, default=960, help="window width (default 960)")
-    p.add_argument("--height", type=int, default=1080, help="window height (default 1080)")
+    p.add_argument("--width", type=image_size, default=960, help="window width (default 960)")
+    p.add_argument("--height", type=image_size, default=1080, help="window height (default 1080)")
     p.set_defaults(func=run)
 
 
