@@ -139,7 +139,7 @@ class Layer:
         return not self.geometries
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Scene:
     """A body's layers and the frame to look at them in.
 
