@@ -586,6 +586,13 @@ def scene_from_result(result, *, raw=None, source: str = "") -> Scene:
     # Later stages (wire frame, sweep) keep internal-frame geometry like the
     # joints; accept an open3d geometry or anything with the arrays.
     w = getattr(result, "wireframe", None)
+    if w is not None and hasattr(w, "sections"):  # o3dbody.wireframe.WireFrame
+        try:
+            from .wireframe import wireframe_lines
+
+            w = wireframe_lines(w)
+        except Exception:  # noqa: BLE001 - a layer to show, never a reason to fail
+            w = None
     w = _arrays_of(w, "points", "lines") or _arrays_of(w, "points", "edges")
     if w is not None and len(w[1]):
         wire = (frame.to_input(w[0].reshape(-1, 3)), w[1])
