@@ -1,0 +1,578 @@
+"""Multi-resolution sweep surface (paper section 3.2): one closed triangle
+mesh over the wire frame, whose vertex count and triangle list depend only
+on the resolution and the section density, never on the body.
+
+Contours
+    Every section gets exactly ``resolution`` vertices (a multiple of 4):
+    four quadrants around the section centre, bounded by the principal axis
+    ``Dp = N x Az`` and the second in-plane axis, each split into
+    ``resolution / 4`` equal arc lengths (fig. 8). Vertex ``q * N/4`` lies on
+    an axis, so linking the ``Dp`` vertices (0 and N/2) of all sections
+    draws the front-view silhouette (fig. 9). A split axis (the clipped
+    rings at the openings) gets two vertices, the ends of its two arcs.
+
+Surfaces
+    Consecutive sections of a part are tiled regularly (quad strips, one
+    fixed diagonal). Parts are joined by transition strips between loops of
+    different vertex counts, matched by polar angle (fig. 11c):
+
+    * shoulder: the trunk's opening loop Ln (armpit, the front and back ends
+      of the clipped rings, shoulder point) and the arm's armhole section;
+    * crotch: the trunk's bottom section with one extra vertex, the crotch
+      point, between its front and back turning points, which splits it into
+      two loops (fig. 12); each is joined to its thigh's top section;
+    * ankle: the leg's opening loop Lf (the clipped rings' ends across the
+      instep) and the foot's first section.
+
+    Caps (head top, hands, heels, toes) reduce the ring size towards a pole
+    (N, then about N sin(psi) for polar angles psi = 90 ... 0 degrees in
+    N/4 steps, multiples of 4) so no fan has thin apex angles; their
+    vertices are where rays from inside the cap meet the body's surface.
+
+Fixed combinatorics
+    The paper matches vertices by their measured polar angles and improves
+    the strip by edge exchange. Doing either per body would give each body
+    its own triangle list and break the vertex correspondence between
+    bodies, so both are done once, on the vertices' *nominal* polar angles
+    (their parameter positions: ``2 pi i / N`` on a section, known fractions
+    on the opening loops): :func:`sweep_topology` is a function of
+    ``(resolution, density)`` only.
+
+Everything is in the internal frame (metres); the caller maps the vertices
+to the input's frame (``Frame.to_input``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .wireframe import (ANGLES, PART_LABEL, PART_NAMES, WireFrame, WireSection, _slerp_dir,
+                        _unit, section_plan)
+
+__all__ = [
+    "DEFAULT_RESOLUTION",
+    "SweepSurface",
+    "SweepLayout",
+    "sweep_layout",
+    "sweep_topology",
+    "build_sweep",
+    "sample_section",
+    "check_resolution",
+]
+
+#: Vertices per section by default.
+DEFAULT_RESOLUTION = 16
+
+_TH = np.arange(ANGLES) * (2.0 * np.pi / ANGLES)
+
+
+def check_resolution(resolution) -> int:
+    """Validate a resolution: a multiple of 4, at least 8 (at most 256)."""
+    try:
+        n = int(resolution)
+    except (TypeError, ValueError):
+        raise ValueError(f"resolution must be an integer multiple of 4, got {resolution!r}")
+    if n != resolution or n < 8 or n % 4 or n > 256:
+        raise ValueError(f"resolution must be a multiple of 4 between 8 and 256, got {resolution!r}")
+    return n
+
+
+# --------------------------------------------------------------------------- layout
+
+
+@dataclass(frozen=True)
+class SweepLayout:
+    """Vertex numbering and triangles of the sweep surface (body independent).
+
+    Attributes
+    ----------
+    resolution : int
+    density : float
+    n_sections : int
+        Planar sections (rings) of the wire frame.
+    ring_start : (S,) int64
+        First vertex id of each section's ring; its columns ``0..N-1`` follow,
+        then one extra vertex per split axis (the end of the arc before it).
+    ring_split : tuple of tuple of int
+        Split axes of each section.
+    crotch : int
+        Vertex id of the crotch point.
+    caps : dict of str -> dict
+        ``base`` (section), ``rings`` (list of (start id, count)), ``pole`` id.
+    n_vertices : int
+    triangles : (F, 3) int64
+    vertex_section : (V,) int64
+        Section of each vertex (-1 for cap vertices and the crotch point).
+    vertex_column : (V,) int64
+        Column on its section (split ends: the axis column; caps: ring index
+        within the cap times 1000 + position).
+    vertex_part : (V,) int8
+        Part label (``o3dbody.features.PARTS``) of each vertex.
+    part_of_section : tuple of str
+    """
+
+    resolution: int
+    density: float
+    n_sections: int
+    ring_start: np.ndarray
+    ring_split: tuple
+    crotch: int
+    caps: dict
+    n_vertices: int
+    triangles: np.ndarray
+    vertex_section: np.ndarray
+    vertex_column: np.ndarray
+    vertex_part: np.ndarray
+    part_of_section: tuple
+
+
+def _plan_sections(density: float):
+    """Flattened plan: list of (part, label, kind) in wire-frame order."""
+    out = []
+    for part, secs in section_plan(density):
+        for label, ri, kind in secs:
+            if part == "head" and label == "neck":
+                continue                                  # shared with the torso
+            out.append((part, label, kind))
+    return out
+
+
+def _split_axes(part: str, kind: str) -> tuple:
+    if kind != "clip":
+        return ()
+    return (0, 2) if part == "torso" else (3,)
+
+
+def _cap_rings(n: int) -> list[int]:
+    L = max(2, int(round(n / 4)))
+    out = []
+    for l in range(1, L):
+        psi = 0.5 * np.pi * (1 - l / L)
+        out.append(max(4, 4 * int(round(n * np.sin(psi) / 4))))
+    return out
+
+
+def _merge(A, aa, B, bb) -> list[tuple[int, int, int]]:
+    """Closed triangle strip between loops A (before) and B (after) along a
+    common direction, both counter-clockwise about it, matched by angle.
+
+    A, B : vertex ids; aa, bb : their nominal angles (radians)."""
+    A, B = list(A), list(B)
+    aa = np.mod(np.asarray(aa, float), 2 * np.pi)
+    bb = np.mod(np.asarray(bb, float), 2 * np.pi)
+    ia, ib = int(np.argmin(aa)), int(np.argmin(bb))
+    A = A[ia:] + A[:ia]
+    B = B[ib:] + B[:ib]
+    aa = np.r_[aa[ia:], aa[:ia]]
+    bb = np.r_[bb[ib:], bb[:ib]]
+    aa = np.unwrap(aa)
+    bb = np.unwrap(bb)
+    aa = np.r_[aa, aa[0] + 2 * np.pi]
+    bb = np.r_[bb, bb[0] + 2 * np.pi]
+    na, nb = len(A), len(B)
+    i = j = 0
+    tris = []
+    while i < na or j < nb:
+        if j >= nb or (i < na and aa[i + 1] <= bb[j + 1]):
+            tris.append((A[i % na], A[(i + 1) % na], B[j % nb]))
+            i += 1
+        else:
+            tris.append((A[i % na], B[(j + 1) % nb], B[j % nb]))
+            j += 1
+    return tris
+
+
+def _quad_strip(A_start, A_end, B_start, B_end, intervals) -> list[tuple[int, int, int]]:
+    tris = []
+    n = len(A_start)
+    for c in intervals:
+        c1 = (c + 1) % n
+        a0, a1 = A_start[c], A_end[c1]
+        b0, b1 = B_start[c], B_end[c1]
+        tris.append((a0, a1, b1))
+        tris.append((a0, b1, b0))
+    return tris
+
+
+@lru_cache(maxsize=32)
+def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> SweepLayout:
+    """The sweep surface's vertex numbering and triangle list.
+
+    Parameters
+    ----------
+    resolution : int
+        Vertices per section: a multiple of 4, 8 ... 256.
+    density : float
+        Section density of the wire frame (see
+        :func:`o3dbody.wireframe.section_plan`).
+
+    Returns
+    -------
+    SweepLayout
+    """
+    N = check_resolution(resolution)
+    plan = _plan_sections(float(density))
+    S = len(plan)
+    k4 = N // 4
+    ring_start = np.zeros(S, np.int64)
+    splits = []
+    nid = 0
+    starts, ends = [], []
+    vsec, vcol, vpart = [], [], []
+    for i, (part, label, kind) in enumerate(plan):
+        sp = _split_axes(part, kind)
+        splits.append(sp)
+        ring_start[i] = nid
+        st = np.arange(N) + nid
+        en = st.copy()
+        for j, q in enumerate(sp):
+            en[q * k4] = nid + N + j
+        starts.append(st)
+        ends.append(en)
+        vsec += [i] * (N + len(sp))
+        vcol += list(range(N)) + [q * k4 for q in sp]
+        vpart += [PART_LABEL[part]] * (N + len(sp))
+        nid += N + len(sp)
+    crotch = nid
+    vsec.append(-1)
+    vcol.append(0)
+    vpart.append(1)
+    nid += 1
+    # section index ranges per part
+    pidx: dict[str, list[int]] = {p: [] for p in PART_NAMES}
+    for i, (part, label, kind) in enumerate(plan):
+        pidx[part].append(i)
+    label_of = {i: plan[i][1] for i in range(S)}
+    tris: list[tuple[int, int, int]] = []
+    allc = range(N)
+
+    def tube(seq):
+        for a, b in zip(seq[:-1], seq[1:]):
+            tris.extend(_quad_strip(starts[a], ends[a], starts[b], ends[b], allc))
+
+    tube(pidx["torso"] + pidx["head"])
+    for side in ("left", "right"):
+        tube(pidx[f"arm_{side}"])
+        tube(pidx[f"leg_{side}"])
+        tube(pidx[f"foot_{side}"])
+    nominal = 2 * np.pi * np.arange(N) / N
+    # --- crotch: the trunk's bottom ring + crotch vertex -> two leg loops
+    bot = pidx["torso"][0]
+    T = starts[bot]
+    b4, f4, r2 = k4, 3 * k4, 2 * k4
+    phiT = nominal
+    ex, ez = np.cos(phiT), -0.7 * np.sin(phiT)           # canonical trunk ellipse (x, z)
+    for side, sgn in (("left", 1.0), ("right", -1.0)):
+        xc = 0.5 * sgn
+        if side == "left":
+            cols = [b4 - j for j in range(0, b4 + 1)] + [(N - j) % N for j in range(1, k4 + 1)]
+            ids = [crotch] + [T[c] for c in cols]
+            pos = [(0.0, 0.0)] + [(ex[c], ez[c]) for c in cols]
+        else:
+            cols1 = [r2 - j for j in range(0, k4 + 1)]          # N/2 ... N/4
+            cols2 = [f4 - j for j in range(0, k4)]              # 3N/4 ... N/2+1
+            ids = [T[c] for c in cols1] + [crotch] + [T[c] for c in cols2]
+            pos = [(ex[c], ez[c]) for c in cols1] + [(0.0, 0.0)] + [(ex[c], ez[c]) for c in cols2]
+        pos = np.array(pos)
+        ang = np.arctan2(-pos[:, 1], -(pos[:, 0] - xc))       # leg frame u=-X, v=-Z
+        leg0 = pidx[f"leg_{side}"][0]
+        tris.extend(_merge(ids, ang, list(starts[leg0]), nominal))
+    # --- shoulders: Ln (trunk opening) -> armhole ring
+    tor = pidx["torso"]
+    pit = [i for i in tor if label_of[i] == "armpit"][0]
+    sho = [i for i in tor if label_of[i] == "shoulder"][0]
+    clipped = [i for i in tor if pit < i < sho]
+    J = len(clipped)
+    h = -1.0 + 2.0 * np.arange(1, J + 1) / (J + 1)
+    side_ang = np.arctan2(np.sqrt(1 - h * h), -h)             # left: back ends
+    for side in ("left", "right"):
+        arm0 = pidx[f"arm_{side}"][0]
+        if side == "left":
+            c = 0
+            ids = [starts[pit][c]] + [starts[i][c] for i in clipped] + [starts[sho][c]] + \
+                  [ends[i][c] for i in clipped[::-1]]
+            ang = np.r_[0.0, side_ang, np.pi, 2 * np.pi - side_ang[::-1]]
+        else:
+            c = 2 * k4
+            ang_b = np.arctan2(np.sqrt(1 - h * h), h)          # right: back ends, by height
+            ids = [starts[sho][c]] + [ends[i][c] for i in clipped[::-1]] + [starts[pit][c]] + \
+                  [starts[i][c] for i in clipped]
+            ang = np.r_[0.0, ang_b[::-1], np.pi, 2 * np.pi - ang_b]
+        tris.extend(_merge(ids, ang, list(starts[arm0]), nominal))
+    # --- ankles: Lf (leg opening across the instep) -> foot's first ring
+    for side in ("left", "right"):
+        leg = pidx[f"leg_{side}"]
+        top = [i for i in leg if label_of[i] == "ankle_top"][0]
+        low = [i for i in leg if i > top]
+        Jc = len(low)
+        c = 3 * k4
+        hh = 1.0 - 2.0 * np.arange(1, Jc + 1) / (Jc + 0.5)
+        w = np.sqrt(np.maximum(1 - hh * hh, 0.0))
+        ids = [starts[top][c]] + [starts[i][c] for i in low] + [ends[i][c] for i in low[::-1]]
+        ang = np.r_[np.pi / 2, np.arctan2(hh, -w), np.arctan2(hh[::-1], w[::-1])]
+        foot0 = pidx[f"foot_{side}"][0]
+        # Lf comes before the foot along the foot's direction
+        tris.extend(_merge(ids, ang, list(starts[foot0]), nominal))
+    # --- caps
+    caps = {}
+    counts = _cap_rings(N)
+
+    def cap(name, base_sec, pole_at_end=True):
+        nonlocal nid
+        ids = list(starts[base_sec])
+        ang = list(nominal)
+        sp = splits[base_sec]
+        for q in sp:                   # cycle ... c-1, b, a, c+1 ...
+            cq = q * k4
+            pos = ids.index(starts[base_sec][cq])
+            ids.insert(pos, ends[base_sec][cq])
+            ang.insert(pos, 2 * np.pi * (cq - 0.35) / N)
+            ang[pos + 1] = 2 * np.pi * (cq + 0.35) / N
+        rings = []
+        prev_ids, prev_ang = ids, ang
+        for li, m in enumerate(counts):
+            rid = list(range(nid, nid + m))
+            rang = 2 * np.pi * np.arange(m) / m
+            rings.append((nid, m))
+            vsec.extend([-1] * m)
+            vcol.extend([1000 * (li + 1) + k for k in range(m)])
+            vpart.extend([PART_LABEL[plan[base_sec][0]]] * m)
+            nid += m
+            tris.extend(_merge(prev_ids, prev_ang, rid, rang))
+            prev_ids, prev_ang = rid, rang
+        pole = nid
+        vsec.append(-1)
+        vcol.append(1000 * (len(counts) + 1))
+        vpart.append(PART_LABEL[plan[base_sec][0]])
+        nid += 1
+        m = len(prev_ids)
+        for k in range(m):
+            tris.append((prev_ids[k], prev_ids[(k + 1) % m], pole))
+        caps[name] = {"base": base_sec, "rings": rings, "pole": pole,
+                      "base_ids": ids, "base_angles": np.asarray(ang)}
+
+    cap("head", pidx["head"][-1])
+    for side in ("left", "right"):
+        cap(f"hand_{side}", pidx[f"arm_{side}"][-1])
+        cap(f"heel_{side}", pidx[f"leg_{side}"][-1])
+        cap(f"toe_{side}", pidx[f"foot_{side}"][-1])
+    tri = np.asarray(tris, np.int64)
+    tri.setflags(write=False)
+    return SweepLayout(resolution=N, density=float(density), n_sections=S,
+                       ring_start=ring_start, ring_split=tuple(splits), crotch=crotch,
+                       caps=caps, n_vertices=nid, triangles=tri,
+                       vertex_section=np.asarray(vsec, np.int64),
+                       vertex_column=np.asarray(vcol, np.int64),
+                       vertex_part=np.asarray(vpart, np.int8),
+                       part_of_section=tuple(p for p, _, _ in plan))
+
+
+def sweep_topology(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> np.ndarray:
+    """The triangle list (F, 3) of every sweep surface of this resolution and
+    density (the same for every body)."""
+    return sweep_layout(resolution, density).triangles.copy()
+
+
+# --------------------------------------------------------------------------- sampling
+
+
+def sample_section(s: WireSection, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Quadrant / arc-length sampling of one section (fig. 8).
+
+    Parameters
+    ----------
+    s : WireSection
+    n : int
+        Multiple of 4.
+
+    Returns
+    -------
+    ring : (n, 3) float64
+        Vertex ``q * n/4 + i`` is at arc fraction ``i / (n/4)`` of quadrant q
+        (from axis q towards axis q+1).
+    ends : (len(s.split), 3) float64
+        For each split axis, the end of the arc before it.
+    """
+    k = n // 4
+    r = s.radius
+    rr = np.r_[r, r[0]]
+    thg = np.r_[_TH, 2 * np.pi]
+    out = np.empty((n, 2))
+    ends = {}
+    for q in range(4):
+        t0 = float(s.axes[q, 1])
+        t1 = float(s.axes[(q + 1) % 4, 0])
+        while t1 <= t0:
+            t1 += 2 * np.pi
+        g0 = int(np.floor(t0 / (2 * np.pi / ANGLES))) + 1
+        g1 = int(np.ceil(t1 / (2 * np.pi / ANGLES))) - 1
+        grid = np.arange(g0, g1 + 1) * (2 * np.pi / ANGLES)
+        th = np.r_[t0, grid[(grid > t0) & (grid < t1)], t1]
+        rad = np.interp(np.mod(th, 2 * np.pi), thg, rr)
+        x, y = rad * np.cos(th), rad * np.sin(th)
+        seg = np.hypot(np.diff(x), np.diff(y))
+        cum = np.r_[0.0, np.cumsum(seg)]
+        tgt = cum[-1] * np.arange(k) / k
+        out[q * k:(q + 1) * k, 0] = np.interp(tgt, cum, x)
+        out[q * k:(q + 1) * k, 1] = np.interp(tgt, cum, y)
+        nq = (q + 1) % 4
+        if nq in s.split:
+            ends[nq] = (x[-1], y[-1])
+    ring = s.centre + out[:, :1] * s.u + out[:, 1:] * s.v
+    e = np.array([ends[q] for q in s.split]).reshape(-1, 2)
+    end3 = s.centre + e[:, :1] * s.u + e[:, 1:] * s.v
+    return ring, end3
+
+
+@dataclass(frozen=True)
+class SweepSurface:
+    """The sweep surface of one body.
+
+    Attributes
+    ----------
+    vertices : (V, 3) float64
+        Internal frame, metres.
+    triangles : (F, 3) int64
+        Outward-facing (counter-clockwise seen from outside); the same for
+        every body at this resolution and density.
+    resolution : int
+    n_sections : int
+    vertex_section, vertex_column : (V,) int64
+        Where each vertex comes from (see :class:`SweepLayout`).
+    vertex_part : (V,) int8
+        Part label of each vertex.
+    """
+
+    vertices: np.ndarray
+    triangles: np.ndarray
+    resolution: int
+    n_sections: int
+    vertex_section: np.ndarray
+    vertex_column: np.ndarray
+    vertex_part: np.ndarray
+
+    def to_json(self, file: str = "sweep.ply") -> dict:
+        """The ``sweep`` entry of body.json."""
+        return {"file": file, "resolution": int(self.resolution),
+                "sections": int(self.n_sections), "vertices": int(len(self.vertices)),
+                "triangles": int(len(self.triangles))}
+
+
+def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> None:
+    info = lay.caps[name]
+    cap = wf.caps[name]
+    c0, axis = np.asarray(cap["centre"]), np.asarray(cap["axis"])
+    pts = np.asarray(cap["points"])
+    base = V[np.asarray(info["base_ids"])]
+    bang = np.asarray(info["base_angles"])
+    o = np.argsort(bang)
+    bang, base = bang[o], base[o]
+    bb = np.r_[bang - 2 * np.pi, bang, bang + 2 * np.pi]
+    bp = np.vstack([base, base, base])
+    L = len(info["rings"]) + 1
+    dirs, rho0, where = [], [], []
+    tip = np.asarray(cap["tip"])
+    rt = float(np.linalg.norm(tip - c0))
+    for li, (start, m) in enumerate(info["rings"]):
+        s = 1.0 - (li + 1) / L
+        phi = 2 * np.pi * np.arange(m) / m
+        bpt = np.stack([np.interp(phi, bb, bp[:, j]) for j in range(3)], 1)
+        for k in range(m):
+            bd = bpt[k] - c0
+            rb = float(np.linalg.norm(bd))
+            d = _slerp_dir(axis, bd / max(rb, 1e-12), s)
+            dirs.append(d)
+            rho0.append(s * rb + (1 - s) * rt)
+            where.append(start + k)
+    dirs.append(axis)
+    rho0.append(rt)
+    where.append(info["pole"])
+    D = np.array(dirs)
+    rho0 = np.array(rho0)
+    rho = rho0.copy()
+    sp = wf.spacing
+    if len(pts):
+        q = pts - c0
+        dq = np.linalg.norm(q, axis=1)
+        qn = q / np.maximum(dq, 1e-12)[:, None]
+        cosang = D @ qn.T                                      # (R, P)
+        win = np.clip(1.6 * sp / np.maximum(rho0, 1e-3), np.radians(2.5), np.radians(25))
+        inside = cosang >= np.cos(win)[:, None]
+        for r in range(len(D)):
+            sel = np.flatnonzero(inside[r])
+            if len(sel) == 0:
+                continue
+            along = dq[sel] * cosang[r, sel]
+            a = np.sort(along)[::-1]
+            gap = np.flatnonzero(np.diff(a) < -2.5 * sp)
+            cut = gap[0] + 1 if len(gap) and gap[0] + 1 >= min(2, len(a)) else len(a)
+            if cut < 2 and len(a) > 3:          # a lone stray point: skip it
+                rest = a[cut:]
+                g2 = np.flatnonzero(np.diff(rest) < -2.5 * sp)
+                a = rest
+                cut = g2[0] + 1 if len(g2) else len(rest)
+            rho[r] = float(np.mean(a[:cut]))
+    fl = cap.get("floor")
+    if fl is not None:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tf = np.where(D[:, 1] < -1e-6, (fl - c0[1]) / D[:, 1], np.inf)
+        tf = np.where(tf > 0, tf, np.inf)
+        rho = np.minimum(rho, tf)
+    # keep the cap monotone enough: no vertex inside the rays' centre region
+    rho = np.maximum(rho, 0.15 * rho0)
+    V[np.asarray(where)] = c0 + D * rho[:, None]
+
+
+def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSurface:
+    """The sweep surface over a wire frame.
+
+    Parameters
+    ----------
+    wf : WireFrame
+        From :func:`o3dbody.wireframe.build_wireframe` (or edited).
+    resolution : int
+        Vertices per section (multiple of 4, 8 ... 256).
+
+    Returns
+    -------
+    SweepSurface
+    """
+    lay = sweep_layout(check_resolution(resolution), float(wf.density))
+    if lay.n_sections != len(wf.sections):
+        raise ValueError(f"wire frame has {len(wf.sections)} sections, the layout for density "
+                         f"{wf.density} expects {lay.n_sections}")
+    N = lay.resolution
+    V = np.zeros((lay.n_vertices, 3))
+    for i, s in enumerate(wf.sections):
+        ring, ends = sample_section(s, N)
+        a = lay.ring_start[i]
+        V[a:a + N] = ring
+        V[a + N:a + N + len(ends)] = ends
+    V[lay.crotch] = _crotch_point(wf, lay, V)
+    for name in lay.caps:
+        _cap_vertices(wf, name, lay, V)
+    return SweepSurface(vertices=V, triangles=lay.triangles, resolution=N,
+                        n_sections=lay.n_sections, vertex_section=lay.vertex_section,
+                        vertex_column=lay.vertex_column, vertex_part=lay.vertex_part)
+
+
+def _crotch_point(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> np.ndarray:
+    """The extra vertex of the crotch section: the crotch point, kept between
+    the trunk's bottom ring and the thighs' top rings."""
+    N = lay.resolution
+    k4 = N // 4
+    a = lay.ring_start[wf.parts["torso"][0]]
+    back, front = V[a + k4], V[a + 3 * k4]
+    p = np.asarray(wf.points.get("crotch", 0.5 * (back + front)), float).copy()
+    ybot = min(back[1], front[1])
+    legs = [lay.ring_start[wf.parts[f"leg_{s}"][0]] for s in ("left", "right")]
+    ytop = max(V[b:b + N, 1].max() for b in legs)
+    lo, hi = ytop + 0.15 * (ybot - ytop), ybot - 0.15 * (ybot - ytop)
+    p[1] = float(np.clip(p[1], min(lo, hi), max(lo, hi)))
+    p[2] = float(np.clip(p[2], min(back[2], front[2]) + 0.2 * abs(front[2] - back[2]),
+                         max(back[2], front[2]) - 0.2 * abs(front[2] - back[2])))
+    p[0] = 0.5 * (back[0] + front[0])
+    return p

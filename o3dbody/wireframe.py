@@ -1,0 +1,1220 @@
+"""Parametric wire frame: key and assistant sections along the skeleton
+(paper section 3.1) with the displacement/orientation constraints of
+equation (1).
+
+Layout (internal frame: X = subject's left, Y = up, Z = front, metres)
+---------------------------------------------------------------------
+Every body gets the same sections, in the same order (their number depends
+only on the ``density`` parameter, see :func:`section_plan`), so the sweep
+surface built on them has one triangle list for every body.
+
+``torso`` + ``head`` (one tube, planes of normal ~+Y, bottom to top)
+    key ``crotch`` (just above the crotch), ``pelvis``, ``waist``,
+    ``chest``, ``armpit`` (plane through both armpits), clipped levels,
+    ``shoulder`` (plane through both shoulder points), ``neck``, then the
+    head rings up to ``head`` (the head cap's base), capped at the calvaria.
+    Between the armpit and the shoulder planes the rings are *clipped* by
+    the sagittal planes through the armpits (normal X, as the paper splits
+    the arms from the torso): their lateral vertex is split in two, the ends
+    of the front and back arcs on the clip plane. Those ends, the armpit
+    ring's and the shoulder ring's lateral points form each side's opening
+    loop Ln (fig. 11b).
+``arm_left`` / ``arm_right`` (normals interpolated from the armhole
+    plane's X to the bones through elbow and wrist)
+    key ``armhole`` (Sa: parallel to Ln, a little outwards), ``elbow``,
+    ``wrist``, ``hand`` (the hand cap's base), capped at the finger tip.
+``leg_left`` / ``leg_right`` (normal ~-Y, top to bottom)
+    key ``thigh`` (just below the crotch), ``knee``, ``ankle_top``, clipped
+    levels with key ``ankle`` among them, ``sole`` (the lowest ring), capped
+    under the heel. From ``ankle_top`` down the rings are clipped in front
+    by a plane across the instep (normal = the foot's axis): the opening
+    loop Lf where the foot joins.
+``foot_left`` / ``foot_right`` (vertical planes, normal = foot axis)
+    key ``instep`` (parallel to Lf, a little forwards), ``toe`` (the toe
+    cap's base), capped at the toe tip.
+
+Contours
+--------
+Each section's contour is a radial function ``r(theta)`` about the
+section's centre (the contour's centroid) at :data:`ANGLES` fixed angles in
+the plane basis ``u = normalize(n x Az)`` (the paper's principal axis
+``Dp = N x Az``; ``u = normalize(Y x n)`` on the feet, whose normals are
+nearly parallel to Z), ``v = n x u``. It is estimated from the points in a
+slab around the plane (restricted to the section's body parts and to a
+radius), each moved to where its tangent plane crosses the cutting plane,
+taking the outermost consistent crossing per angle (scan noise, stray
+points and the gaps between fingers or toes are ignored), smoothed over
+about a point spacing, and filled where the scan saw nothing (across
+angles; downwards on the feet, the floor plane; a section seeing too little
+is interpolated from its neighbours in the part).
+
+Equation (1)
+------------
+Per region (two consecutive key sections ``Ss``, ``Se`` of a part and the
+assistant sections between them, ``t`` = 0 ... 1) the wire frame stores
+``R(t)``, the rotation from ``Ss``'s frame to the section's, and ``d(t)``,
+the translation of the centre from ``Cs`` (so ``R(0) = I``, ``d(0) = 0``,
+``|d(1)| = |CsCe|``), plus each section's residuals from the interpolation
+of the two key sections (frame and radial contour). :func:`region_frames`
+rebuilds every section from the key sections and those residuals, and
+:func:`apply_edit` moves or reshapes a key section and updates its regions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .errors import FeatureError
+
+__all__ = [
+    "ANGLES",
+    "WireSection",
+    "Region",
+    "WireFrame",
+    "PART_NAMES",
+    "section_plan",
+    "build_wireframe",
+    "apply_edit",
+    "region_frames",
+    "wireframe_lines",
+    "contour_points",
+]
+
+#: Radial samples per contour (a multiple of 4: the quadrant axes are samples).
+ANGLES = 128
+
+#: Part names of the wire frame, and the label of :data:`o3dbody.features.PARTS`
+#: each one's vertices carry (the feet belong to the legs).
+PART_NAMES = ("torso", "head", "arm_left", "arm_right", "leg_left", "leg_right",
+              "foot_left", "foot_right")
+PART_LABEL = {"torso": 1, "head": 0, "arm_left": 2, "arm_right": 3, "leg_left": 4,
+              "leg_right": 5, "foot_left": 4, "foot_right": 5}
+
+_SIDES = (("left", 1.0), ("right", -1.0))
+_X = np.array([1.0, 0.0, 0.0])
+_Y = np.array([0.0, 1.0, 0.0])
+_Z = np.array([0.0, 0.0, 1.0])
+_TH = np.arange(ANGLES) * (2.0 * np.pi / ANGLES)
+_COS, _SIN = np.cos(_TH), np.sin(_TH)
+
+# Assistant-section intervals per region at density 1 (tuned so that at the
+# default resolution the spacing between sections is about the spacing of
+# the vertices along them on an adult).
+_BASE = {
+    "torso": (("crotch", "pelvis", 2), ("pelvis", "waist", 4), ("waist", "chest", 3),
+              ("chest", "armpit", 1), ("armpit", "shoulder", 3), ("shoulder", "neck", 2)),
+    "head": (("neck", "head", 7),),
+    "arm": (("armhole", "elbow", 12), ("elbow", "wrist", 14), ("wrist", "hand", 10)),
+    "leg": (("thigh", "knee", 9), ("knee", "ankle_top", 18), ("ankle_top", "ankle", 2),
+            ("ankle", "sole", 3)),
+    "foot": (("instep", "toe", 6),),
+}
+
+
+# --------------------------------------------------------------------------- data
+
+
+@dataclass(frozen=True)
+class WireSection:
+    """One planar section of the wire frame.
+
+    Attributes
+    ----------
+    name : str
+        ``part/index`` plus ``:label`` for key sections.
+    part : str
+        One of :data:`PART_NAMES`.
+    key : bool
+        Key section (at a feature point) or assistant section.
+    label : str or None
+        Feature name of a key section (``'elbow'``, ...).
+    origin : (3,) float64
+        The plane's point on the skeleton.
+    normal, u, v : (3,) float64
+        Unit normal (pointing along the part, distally) and in-plane basis;
+        ``u`` is the principal axis ``Dp``.
+    centre : (3,) float64
+        Centroid of the contour (on the plane).
+    radius : (ANGLES,) float64
+        Contour ``centre + r_k (cos t_k u + sin t_k v)``, ``t_k = 2 pi k / ANGLES``.
+    axes : (4, 2) float64
+        For each quadrant axis q (directions u, v, -u, -v): the angle where
+        the arc before it ends and the one after it starts. Equal (``q pi / 2``)
+        on an ordinary axis; different on a split axis (the contour's clipped
+        part between them is the opening); one moved angle on a pinned axis.
+    split : tuple of int
+        The split axes (0..3).
+    support : float
+        Fraction of the contour the data saw (1 on a closed mesh).
+    """
+
+    name: str
+    part: str
+    key: bool
+    label: str | None
+    origin: np.ndarray
+    normal: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    centre: np.ndarray
+    radius: np.ndarray
+    axes: np.ndarray
+    split: tuple = ()
+    support: float = 1.0
+
+    @property
+    def frame(self) -> np.ndarray:
+        """(3, 3) rotation, columns ``u, v, normal``."""
+        return np.stack([self.u, self.v, self.normal], axis=1)
+
+
+@dataclass(frozen=True)
+class Region:
+    """Equation (1) between two key sections of one part.
+
+    Attributes
+    ----------
+    part : str
+    start, end : int
+        Indices (into :attr:`WireFrame.sections`) of ``Ss`` and ``Se``.
+    members : (K,) int array
+        Indices of all sections of the region, ``Ss`` first, ``Se`` last.
+    t : (K,) float64
+        Parameter of each, 0 ... 1 (evenly spaced).
+    R : (K, 3, 3) float64
+        ``R(t)``: rotation from ``Ss``'s frame to the section's frame.
+    d : (K, 3) float64
+        ``d(t)``: translation of the centre from ``Cs``.
+    frame_residual : (K, 3, 3) float64
+        Section frame relative to the frame interpolated between ``Ss`` and
+        ``Se`` (slerp): ``F = slerp(Fs, Fe, t) @ residual``.
+    centre_residual : (K, 3) float64
+        Centre minus the interpolated centre, in the interpolated frame.
+    radius_residual : (K, ANGLES) float64
+        Radius minus the interpolated radius.
+    axes_residual : (K, 4, 2) float64
+    """
+
+    part: str
+    start: int
+    end: int
+    members: np.ndarray
+    t: np.ndarray
+    R: np.ndarray
+    d: np.ndarray
+    frame_residual: np.ndarray
+    centre_residual: np.ndarray
+    radius_residual: np.ndarray
+    axes_residual: np.ndarray
+
+    def step(self, i: int, cs) -> tuple[np.ndarray, np.ndarray]:
+        """``R, d`` of equation (1) between members ``i`` and ``i + 1``:
+        ``P[i+1] = R P[i] + d`` maps section ``i``'s plane (world points) onto
+        section ``i + 1``'s; ``cs`` is the centre of ``Ss``."""
+        Ri = self.R[i + 1] @ self.R[i].T
+        ci = np.asarray(cs, float) + self.d[i]
+        return Ri, np.asarray(cs, float) + self.d[i + 1] - Ri @ ci
+
+
+@dataclass(frozen=True)
+class WireFrame:
+    """Sections of one body, their regions and the transition data.
+
+    Attributes
+    ----------
+    sections : tuple of WireSection
+        In plan order (see :func:`section_plan`).
+    regions : tuple of Region
+    parts : dict of str -> (int, int)
+        Each part's section index range ``[first, last]`` (inclusive).
+    density : float
+    points : dict of str -> (3,) array
+        Fixed points of the transitions and caps: ``crotch`` (the extra
+        vertex of the crotch section), ``tip:<part>`` (cap poles).
+    caps : dict of str -> dict
+        Per cap (``head``, ``hand_left`` ...): ``base`` section index,
+        ``tip`` (3,), ``axis`` (3,), ``centre`` (3,) the rays' origin, and
+        ``rays`` a callable-free sample: ``dirs (R, 3)``/``dist (R,)`` of the
+        cap surface seen from the centre (see :mod:`o3dbody.sweep`).
+    spacing : float
+    """
+
+    sections: tuple
+    regions: tuple
+    parts: dict
+    density: float
+    points: dict = field(default_factory=dict)
+    caps: dict = field(default_factory=dict)
+    spacing: float = 0.0
+
+    def index(self, name: str) -> int:
+        """Index of the section named ``part:label`` (key) or ``part/i``."""
+        for i, s in enumerate(self.sections):
+            if s.name == name or (s.label and f"{s.part}:{s.label}" == name):
+                return i
+        raise KeyError(name)
+
+    def of_part(self, part: str) -> list[WireSection]:
+        a, b = self.parts[part]
+        return list(self.sections[a:b + 1])
+
+
+# --------------------------------------------------------------------------- plan
+
+
+def _count(n: int, density: float) -> int:
+    return max(1, int(round(n * float(density))))
+
+
+def section_plan(density: float = 1.0) -> list[tuple[str, list[tuple[str | None, int, str]]]]:
+    """The sections of every wire frame, independent of the body.
+
+    Parameters
+    ----------
+    density : float
+        Multiplies the number of assistant sections of every region (> 0).
+
+    Returns
+    -------
+    list of (part, [(label or None, region, kind)])
+        Per part in :data:`PART_NAMES` order, its sections in order: the key
+        label (None for assistants), the index of the region it is in (a key
+        section between two regions counts for the later one) and its kind,
+        ``'full'``, ``'clip'`` (split axis), ``'pin'`` (pinned axis).
+    """
+    if not (np.isfinite(density) and density > 0):
+        raise ValueError(f"density must be a finite number > 0, got {density!r}")
+    out = []
+    for part in PART_NAMES:
+        base = _BASE[part.split("_")[0]]
+        secs: list[tuple[str | None, int, str]] = []
+        for ri, (a, b, n) in enumerate(base):
+            k = _count(n, density)
+            if ri == 0:
+                secs.append((a, 0, _kind(part, a, None)))
+            for j in range(1, k):
+                secs.append((None, ri, _kind(part, None, (a, b))))
+            secs.append((b, ri, _kind(part, b, None)))
+        out.append((part, secs))
+    return out
+
+
+def _kind(part: str, label, region) -> str:
+    if part == "torso":
+        if label in ("armpit", "shoulder"):
+            return "pin"
+        if label is None and region == ("armpit", "shoulder"):
+            return "clip"
+    if part.startswith("leg"):
+        if label == "ankle_top":
+            return "pin"
+        if label in ("ankle", "sole") or (label is None and region in (("ankle_top", "ankle"),
+                                                                         ("ankle", "sole"))):
+            return "clip"
+    return "full"
+
+
+# --------------------------------------------------------------------------- small geometry
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, float)
+    n = float(np.sqrt(v @ v))
+    return v / n if n > 0 else v
+
+
+def _basis(n: np.ndarray, foot: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """``u = normalize(n x Az)`` (``normalize(Y x n)`` on the feet), ``v = n x u``."""
+    if foot:
+        u = np.cross(_Y, n)
+    else:
+        u = np.cross(n, _Z)
+    if u @ u < 1e-10:
+        u = np.cross(n, _X)
+    u = _unit(u)
+    return u, np.cross(n, u)
+
+
+def _slerp_dir(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
+    a, b = _unit(a), _unit(b)
+    c = float(np.clip(a @ b, -1.0, 1.0))
+    w = np.arccos(c)
+    if w < 1e-8:
+        return _unit((1 - t) * a + t * b)
+    return _unit((np.sin((1 - t) * w) * a + np.sin(t * w) * b) / np.sin(w))
+
+
+def _rot_log(R: np.ndarray) -> np.ndarray:
+    """Rotation vector of a rotation matrix."""
+    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    w = np.arccos(c)
+    if w < 1e-9:
+        return np.zeros(3)
+    if np.pi - w < 1e-6:                       # 180 degrees: axis from R + I
+        M = (R + np.eye(3)) / 2.0
+        ax = _unit(M[:, int(np.argmax(np.diag(M)))])
+        return ax * w
+    ax = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2 * np.sin(w))
+    return ax * w
+
+
+def _rot_exp(r: np.ndarray) -> np.ndarray:
+    w = float(np.sqrt(r @ r))
+    if w < 1e-12:
+        return np.eye(3)
+    k = r / w
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(w) * K + (1 - np.cos(w)) * (K @ K)
+
+
+def _slerp_frame(Fa: np.ndarray, Fb: np.ndarray, t: float) -> np.ndarray:
+    return Fa @ _rot_exp(t * _rot_log(Fa.T @ Fb))
+
+
+def contour_points(s: WireSection, theta=None) -> np.ndarray:
+    """3-D contour points of a section at angles ``theta`` (default the
+    :data:`ANGLES` samples), (K, 3)."""
+    if theta is None:
+        r, c, sn = s.radius, _COS, _SIN
+    else:
+        th = np.mod(np.asarray(theta, float), 2 * np.pi)
+        r = np.interp(th, np.r_[_TH, 2 * np.pi], np.r_[s.radius, s.radius[0]])
+        c, sn = np.cos(th), np.sin(th)
+    return s.centre + (r * c)[:, None] * s.u + (r * sn)[:, None] * s.v
+
+
+# --------------------------------------------------------------------------- contour estimation
+
+
+class _Cloud:
+    """Points of a set of part labels, with float32 columns for fast slabs."""
+
+    def __init__(self, points: np.ndarray, normals: np.ndarray, mask: np.ndarray):
+        idx = np.flatnonzero(mask)
+        self.p = points[idx]
+        self.n = normals[idx] if normals is not None else None
+        self.c = np.ascontiguousarray(self.p.T.astype(np.float32))
+
+    def slab(self, o: np.ndarray, n: np.ndarray, half: float, rlim: float):
+        n32 = n.astype(np.float32)
+        d = self.c[0] * n32[0]
+        d += self.c[1] * n32[1]
+        d += self.c[2] * n32[2]
+        off = np.float32(o @ n)
+        sel = np.flatnonzero(np.abs(d - off) <= half)
+        p = self.p[sel]
+        q = p - o
+        dist = q @ n
+        inpl = q - dist[:, None] * n
+        keep = (inpl * inpl).sum(1) <= rlim * rlim
+        sel = sel[keep]
+        return self.p[sel], (self.n[sel] if self.n is not None else None), dist[keep]
+
+
+def _tilt(d: np.ndarray, m: np.ndarray, n: np.ndarray, B: np.ndarray, half: float) -> np.ndarray:
+    """In-plane shift (K, 2) from each slab point's projection to where its
+    tangent plane meets the cutting plane (clipped to the slab half-width)."""
+    c = m @ n
+    g = m @ B.T
+    g2 = (g * g).sum(1)
+    f = d * c / np.maximum(g2, 1e-12)
+    lim = half / np.maximum(np.abs(f) * np.sqrt(g2), 1e-300)
+    f *= np.minimum(1.0, lim)
+    return f[:, None] * g
+
+
+def _circ_smooth(r: np.ndarray, w: np.ndarray, sigma_bins: float) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted circular Gaussian smoothing; returns (value, weight sum)."""
+    m = len(r)
+    if sigma_bins < 0.3:
+        return r, w
+    h = int(min(m // 2, np.ceil(3 * sigma_bins)))
+    k = np.exp(-0.5 * (np.arange(-h, h + 1) / sigma_bins) ** 2)
+    rw = np.where(w > 0, r * w, 0.0)
+    num = np.zeros(m)
+    den = np.zeros(m)
+    for j, kk in zip(range(-h, h + 1), k):
+        num += kk * np.roll(rw, j)
+        den += kk * np.roll(w, j)
+    out = np.where(den > 0, num / np.maximum(den, 1e-300), np.nan)
+    return out, den
+
+
+def _fill_circular(r: np.ndarray) -> np.ndarray:
+    ok = np.isfinite(r)
+    if ok.all() or not ok.any():
+        return r if ok.any() else np.zeros_like(r)
+    m = len(r)
+    x = np.flatnonzero(ok)
+    xp = np.r_[x - m, x, x + m]
+    fp = np.r_[r[x], r[x], r[x]]
+    out = r.copy()
+    miss = np.flatnonzero(~ok)
+    out[miss] = np.interp(miss, xp, fp)
+    return out
+
+
+def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
+    """Outer radial profile of planar band points about ``c``.
+
+    Returns
+    -------
+    r : (ANGLES,) float, NaN where no data
+    seen : (ANGLES,) bool
+    """
+    d = p2 - c
+    r = np.hypot(d[:, 0], d[:, 1])
+    if len(r) < 3:
+        return np.full(ANGLES, np.nan), np.zeros(ANGLES, bool)
+    th = np.mod(np.arctan2(d[:, 1], d[:, 0]), 2 * np.pi)
+    rm = float(np.median(r))
+    # estimation bins of ~1.2 spacings of arc
+    m = int(np.clip(2 * np.pi * max(rm, spacing) / (1.2 * spacing), 12, ANGLES))
+    b = (th * (m / (2 * np.pi))).astype(np.int64) % m
+    order = np.lexsort((-r, b))
+    rs, bs = r[order], b[order]
+    newbin = np.r_[True, bs[1:] != bs[:-1]]
+    gap = np.r_[0.0, rs[:-1] - rs[1:]]
+    brk = newbin | (gap > 2.5 * spacing)
+    cid = np.cumsum(brk) - 1
+    ccount = np.bincount(cid)
+    csum = np.bincount(cid, rs)
+    cbin = bs[brk]
+    bcount = np.bincount(bs, minlength=m)
+    need = np.maximum(1, np.minimum(2, np.ceil(0.25 * bcount[cbin])))
+    good = ccount >= need
+    # first (outermost) good cluster of each bin
+    first = np.full(m, -1)
+    gi = np.flatnonzero(good)
+    # clusters are in order bin asc, r desc: the first good one per bin
+    ub, pos = np.unique(cbin[gi], return_index=True)
+    first[ub] = gi[pos]
+    val = np.full(m, np.nan)
+    w = np.zeros(m)
+    ok = first >= 0
+    val[ok] = csum[first[ok]] / ccount[first[ok]]
+    w[ok] = ccount[first[ok]]
+    # spike removal: circular median of 3
+    if ok.sum() >= 3:
+        v3 = np.stack([np.roll(val, 1), val, np.roll(val, -1)])
+        med = np.nanmedian(v3, axis=0) if np.isfinite(v3).any() else val
+        spike = ok & np.isfinite(med) & (np.abs(val - med) > 3.0 * spacing)
+        w[spike] = 0.0
+        val[spike] = np.nan
+    sm, den = _circ_smooth(np.nan_to_num(val), w, 0.8)
+    # to the fixed angles
+    x = (np.arange(m) + 0.5) * (2 * np.pi / m)
+    seen_m = den > 0.05
+    xs = np.r_[x - 2 * np.pi, x, x + 2 * np.pi]
+    ys = np.r_[sm, sm, sm]
+    ss = np.r_[seen_m, seen_m, seen_m]
+    out = np.interp(_TH, xs[ss], ys[ss]) if ss.any() else np.full(ANGLES, np.nan)
+    seen = np.interp(_TH, xs, ss.astype(float)) > 0.5
+    out[~seen] = np.nan
+    return out, seen
+
+
+def _ray_polygon(poly: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Farthest crossing of the rays from ``c`` at the fixed angles with a
+    closed polygon (M, 2); (ANGLES,) distances (0 where none)."""
+    a = poly - c
+    b = np.roll(a, -1, axis=0)
+    e = b - a                                              # (M, 2)
+    dx, dy = _COS[:, None], _SIN[:, None]                  # (A, 1)
+    den = dx * e[None, :, 1] - dy * e[None, :, 0]          # cross(dir, e)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (dx * a[None, :, 1] - dy * a[None, :, 0]) / -den   # along edge
+        tt = (a[None, :, 0] * e[None, :, 1] - a[None, :, 1] * e[None, :, 0]) / -den
+    tt = -tt
+    ok = (s >= 0) & (s < 1) & (tt > 0) & np.isfinite(tt)
+    return np.where(ok, tt, 0.0).max(axis=1)
+
+
+def _polygon_centroid(poly: np.ndarray) -> np.ndarray:
+    x, y = poly[:, 0], poly[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cr = x * yn - xn * y
+    a = cr.sum() / 2.0
+    if abs(a) < 1e-12:
+        return poly.mean(0)
+    return np.array([((x + xn) * cr).sum(), ((y + yn) * cr).sum()]) / (6.0 * a)
+
+
+@dataclass
+class _Clip:
+    """Half-space ``(p - point) . normal <= 0`` kept; ``axis`` = which quadrant
+    axis the opening sits on; ``mode`` 'split' or 'pin'."""
+
+    point: np.ndarray
+    normal: np.ndarray
+    axis: int
+    mode: str
+
+
+def _clip_r(c2, o, u, v, n, clip: _Clip) -> np.ndarray:
+    """Distance along each fixed-angle ray from in-plane ``c2`` to the clip
+    plane (inf where the ray does not reach it)."""
+    base = o + c2[0] * u + c2[1] * v
+    a = np.array([u @ clip.normal, v @ clip.normal])
+    b = float((clip.point - base) @ clip.normal)
+    ae = a[0] * _COS + a[1] * _SIN
+    with np.errstate(divide="ignore"):
+        t = np.where(ae > 1e-9, b / ae, np.inf)
+    return np.where(t > 0, t, np.inf) if b > 0 else np.where(ae > 1e-9, 0.0, np.inf)
+
+
+def _floor_r(c2, o, u, v, y0: float) -> np.ndarray:
+    base = o + c2[0] * u + c2[1] * v
+    ay = u[1] * _COS + v[1] * _SIN
+    with np.errstate(divide="ignore"):
+        t = np.where(ay < -1e-6, (y0 - base[1]) / ay, np.inf)
+    return np.where(t > 0, t, np.inf)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Circular runs of True: (start, length)."""
+    m = len(mask)
+    if mask.all():
+        return [(0, m)]
+    if not mask.any():
+        return []
+    s = int(np.flatnonzero(~mask)[0])
+    rolled = np.roll(mask, -s)
+    out = []
+    i = 0
+    while i < m:
+        if rolled[i]:
+            j = i
+            while j < m and rolled[j]:
+                j += 1
+            out.append(((i + s) % m, j - i))
+            i = j
+        else:
+            i += 1
+    return out
+
+
+def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, min_support=0.0):
+    """Estimate one section's contour.
+
+    Returns (centre (3,), radius (ANGLES,), axes (4, 2), support)."""
+    half = spacing                                     # slab 2 spacings thick
+    p, m, dist = cloud.slab(o, n, half, rlim)
+    B = np.stack([u, v])
+    if len(p) < 8:
+        return None
+    p2 = (p - o) @ B.T
+    if m is not None:
+        p2 = p2 + _tilt(dist, m, n, B, half)
+    # keep points inside the clip half-spaces (a little beyond, for the ends)
+    keep = np.ones(len(p2), bool)
+    for cl in clips:
+        keep &= (p - cl.point) @ cl.normal <= 3 * spacing
+    c2 = np.median(p2[keep] if keep.sum() >= 8 else p2, axis=0)
+    for it in range(2):
+        r, seen = _radial(p2, c2, spacing)
+        support = float(seen.mean())
+        if support < 0.15:
+            return None
+        if floor is not None:
+            fr = _floor_r(c2, o, u, v, floor)
+            down = (~seen) & np.isfinite(fr)
+            r[down] = fr[down]
+        r = _fill_circular(r)
+        if floor is not None:
+            r = np.minimum(r, _floor_r(c2, o, u, v, floor))
+        rc = r.copy()
+        for cl in clips:
+            rc = np.minimum(rc, _clip_r(c2, o, u, v, n, cl))
+        poly = c2 + np.stack([rc * _COS, rc * _SIN], 1)
+        g = _polygon_centroid(poly)
+        if it == 0:
+            c2 = g
+            continue
+        # resample the unclipped profile about the centroid, clip again
+        poly_u = c2 + np.stack([r * _COS, r * _SIN], 1)
+        ru = _ray_polygon(poly_u, g)
+        rcl = ru.copy()
+        axes = np.tile((np.arange(4) * (np.pi / 2))[:, None], (1, 2))
+        for cl in clips:
+            rk = _clip_r(g, o, u, v, n, cl)
+            active = rk < ru
+            rcl = np.minimum(rcl, rk)
+            runs = _runs(active)
+            if not runs:
+                continue
+            # the run nearest the clip's axis direction
+            q = cl.axis
+            qa = q * ANGLES // 4
+            best = min(runs, key=lambda sl: min(
+                (abs(((sl[0] + k) - qa + ANGLES / 2) % ANGLES - ANGLES / 2) for k in range(sl[1]))))
+            s0, ln = best
+            # refine the ends by interpolation of (ru - rk)
+            diff = ru - np.minimum(rk, 1e9)
+            e0 = s0                                       # first active sample
+            e1 = (s0 + ln - 1) % ANGLES                   # last active sample
+            pb, nb = (e0 - 1) % ANGLES, e0
+            fb = diff[pb] / (diff[pb] - diff[nb]) if diff[pb] != diff[nb] else 0.5
+            th_b = (pb + np.clip(fb, 0, 1)) * (2 * np.pi / ANGLES)
+            pa, na = e1, (e1 + 1) % ANGLES
+            fa = diff[pa] / (diff[pa] - diff[na]) if diff[pa] != diff[na] else 0.5
+            th_a = (pa + np.clip(fa, 0, 1)) * (2 * np.pi / ANGLES)
+            # express around the axis angle
+            ax = q * np.pi / 2
+            tb = ax + (((th_b - ax) + np.pi) % (2 * np.pi) - np.pi)
+            ta = ax + (((th_a - ax) + np.pi) % (2 * np.pi) - np.pi)
+            lim = np.pi / 2 * 0.8
+            tb = float(np.clip(tb, ax - lim, ax))
+            ta = float(np.clip(ta, ax, ax + lim))
+            if cl.mode == "split":
+                axes[q] = (tb, ta)
+            else:
+                mid = 0.5 * (tb + ta)
+                axes[q] = (mid, mid)
+        centre = o + g[0] * u + g[1] * v
+        return centre, rcl, axes, support
+    return None
+
+
+# --------------------------------------------------------------------------- building
+
+
+def _need(lm: dict, joints: dict, names) -> None:
+    for nm in names:
+        src, key = nm.split(":")
+        d = lm if src == "lm" else joints
+        if key not in d or d[key] is None:
+            what = "feature point" if src == "lm" else "joint"
+            raise FeatureError(f"cannot build the wire frame: the {what} '{key}' was not found "
+                               "on this body")
+
+
+def _pos(x) -> np.ndarray:
+    return np.asarray(getattr(x, "position", x), float)
+
+
+def build_wireframe(points, normals, features, joints, spacing: float,
+                    density: float = 1.0) -> WireFrame:
+    """Key and assistant sections of a body, with the constraints of eq. (1).
+
+    Parameters
+    ----------
+    points : (K, 3) float array
+        Cleaned body cloud, internal frame (X left, Y up, Z front), metres.
+    normals : (K, 3) float array or None
+        Outward unit normals.
+    features : o3dbody.features.FeatureResult
+        Landmarks, part labels (``parts``) and key-section heights.
+    joints : dict of str -> (3,) array
+        Skeleton joints.
+    spacing : float
+        Working point spacing (metres).
+    density : float
+        Assistant-section multiplier (see :func:`section_plan`).
+
+    Returns
+    -------
+    WireFrame
+
+    Raises
+    ------
+    FeatureError
+        A feature point or joint the wire frame needs is missing, or a part
+        has too few points to cut.
+    """
+    P = np.asarray(points, float)
+    N = None if normals is None else np.asarray(normals, float)
+    if P.ndim != 2 or P.shape[1] != 3 or len(P) < 100:
+        raise ValueError(f"points must have shape (K, 3) with K >= 100, got {P.shape}")
+    if not (np.isfinite(spacing) and spacing > 0):
+        raise ValueError(f"spacing must be finite and > 0, got {spacing!r}")
+    lm = dict(getattr(features, "landmarks", {}) or {})
+    parts = np.asarray(features.parts)
+    J = {k: np.asarray(v, float) for k, v in (joints or {}).items() if v is not None}
+    _need(lm, J, ["lm:calvaria", "lm:crotch", "lm:armpit_left", "lm:armpit_right",
+                  "lm:shoulder_left", "lm:shoulder_right", "lm:finger_tip_left",
+                  "lm:finger_tip_right", "lm:toe_tip_left", "lm:toe_tip_right",
+                  "joint:neck", "joint:elbow_left", "joint:elbow_right", "joint:wrist_left",
+                  "joint:wrist_right", "joint:knee_left", "joint:knee_right",
+                  "joint:ankle_left", "joint:ankle_right", "joint:shoulder_left",
+                  "joint:shoulder_right", "joint:hip_left", "joint:hip_right"])
+    plan = dict(section_plan(density))
+    b = _Builder(P, N, parts, lm, J, float(spacing), plan, float(density))
+    return b.build()
+
+
+class _Builder:
+    def __init__(self, P, N, parts, lm, J, spacing, plan, density):
+        self.P, self.N, self.parts, self.lm, self.J = P, N, parts, lm, J
+        self.s = spacing
+        self.plan = plan
+        self.density = density
+        self.sections: list[WireSection] = []
+        self.partrange: dict = {}
+        self.points: dict = {}
+        self.caps: dict = {}
+        self.top = float(_pos(lm["calvaria"])[1])
+        self.bottom = float(np.percentile(P[:, 1], 0.05))
+        self.H = self.top - self.bottom
+        if not self.H > 0.3:
+            raise FeatureError("cannot build the wire frame: the body is too short")
+        self.sole = min(0.0, self.bottom) if self.bottom < 0.02 * self.H else self.bottom
+        self._clouds = {}
+
+    # clouds by label set
+    def cloud(self, labels: tuple) -> _Cloud:
+        if labels not in self._clouds:
+            m = np.isin(self.parts, labels)
+            if m.sum() < 50:
+                raise FeatureError(f"cannot build the wire frame: too few points labelled "
+                                   f"{labels} on this body")
+            self._clouds[labels] = _Cloud(self.P, self.N, m)
+        return self._clouds[labels]
+
+    def lmp(self, k):
+        return _pos(self.lm[k])
+
+    # ------------------------------------------------------------------ main
+    def build(self) -> WireFrame:
+        self._torso_head()
+        for side, s in _SIDES:
+            self._arm(side, s)
+        for side, s in _SIDES:
+            self._leg_foot(side, s)
+        self._repair()
+        regions = self._regions()
+        return WireFrame(sections=tuple(self.sections), regions=tuple(regions),
+                         parts=dict(self.partrange), density=self.density,
+                         points=dict(self.points), caps=dict(self.caps), spacing=self.s)
+
+    def _add_part(self, part, specs, cloud_for, rlim, foot=False, floor=None):
+        """specs: list of (label, origin, normal, clips) in plan order."""
+        first = len(self.sections)
+        for i, (label, o, n, clips, key) in enumerate(specs):
+            n = _unit(n)
+            u, v = _basis(n, foot)
+            cl = cloud_for(i)
+            res = _cut(cl, o, n, u, v, self.s, rlim, clips, floor)
+            if res is None:
+                centre, radius, axes, sup = o.copy(), np.full(ANGLES, np.nan), \
+                    np.tile((np.arange(4) * (np.pi / 2))[:, None], (1, 2)), 0.0
+            else:
+                centre, radius, axes, sup = res
+            split = tuple(sorted(c.axis for c in clips if c.mode == "split"))
+            name = f"{part}/{i}" + (f":{label}" if label else "")
+            self.sections.append(WireSection(name=name, part=part, key=key, label=label,
+                                             origin=np.asarray(o, float), normal=n, u=u, v=v,
+                                             centre=centre, radius=radius, axes=axes,
+                                             split=split, support=sup))
+        self.partrange[part] = (first, len(self.sections) - 1)
+
+    def _interp_specs(self, part, keys: dict, clips_for=None):
+        """Origins/normals of a part's sections: keys maps label -> (origin,
+        normal); assistants interpolate between the region's keys."""
+        plan = self.plan[part]
+        base = _BASE[part.split("_")[0]]
+        idx = 0
+        out = []
+        for ri, (a, b, n) in enumerate(base):
+            k = _count(n, self.density)
+            oa, na = keys[a]
+            ob, nb = keys[b]
+            rng = range(0, k + 1) if ri == 0 else range(1, k + 1)
+            for j in rng:
+                t = j / k
+                o = (1 - t) * oa + t * ob
+                nn = _slerp_dir(na, nb, t)
+                label = a if j == 0 else (b if j == k else None)
+                kind = plan[idx][2]
+                out.append((label, o, nn, kind, label is not None))
+                idx += 1
+        return out
+
+    # ------------------------------------------------------------------ torso + head
+    def _trunk_point(self, y: float) -> np.ndarray:
+        """Skeleton point of the trunk at height y (x, z interpolated)."""
+        names = [n for n in ("pelvis", "waist", "chest", "neck") if n in self.J]
+        pts = np.array([self.J[n] for n in names])
+        c = self.lmp("crotch")
+        pts = np.vstack([[c[0], c[1], c[2]], pts, [self.lmp("calvaria")]])
+        o = np.argsort(pts[:, 1])
+        pts = pts[o]
+        x = np.interp(y, pts[:, 1], pts[:, 0])
+        z = np.interp(y, pts[:, 1], pts[:, 2])
+        return np.array([x, y, z])
+
+    def _torso_head(self):
+        H, lm, J = self.H, self.lm, self.J
+        yc = float(self.lmp("crotch")[1])
+        pitL, pitR = self.lmp("armpit_left"), self.lmp("armpit_right")
+        shL, shR = self.lmp("shoulder_left"), self.lmp("shoulder_right")
+        ypit = 0.5 * (pitL[1] + pitR[1])
+        ysh = 0.5 * (shL[1] + shR[1])
+        yneck = float(J["neck"][1])
+        g = 0.012 * H
+        yb = yc + 0.012 * H
+        if not (yb + 4 * g < ypit < ysh - 2 * g and ysh + g < yneck + 0.5 * g < self.top - 0.08 * H):
+            raise FeatureError("cannot build the wire frame: the crotch, armpit, shoulder and "
+                               "neck heights are out of order on this body")
+        yneck = max(yneck, ysh + g)
+
+        def lvl(name, lo, hi, frac):
+            y = float(J[name][1]) if name in J else lo + frac * (hi - lo)
+            return float(np.clip(y, lo + g, hi - g))
+
+        ychest = lvl("chest", yb + 2 * g, ypit, 0.8)
+        ywaist = lvl("waist", yb + g, ychest, 0.6)
+        ypelvis = lvl("pelvis", yb, ywaist, 0.35)
+        yhead = yneck + 0.6 * (self.top - yneck)
+
+        def horiz(y):
+            return (self._trunk_point(y), _Y.copy())
+
+        def through(a, b):
+            e = _unit(a - b)
+            n = _unit(_Y - (_Y @ e) * e)
+            mid = 0.5 * (a + b)
+            o = self._trunk_point(float(mid[1]))
+            # origin on the plane through a and b
+            o = o - ((o - mid) @ n) * n
+            return (o, n)
+
+        keys = {"crotch": horiz(yb), "pelvis": horiz(ypelvis), "waist": horiz(ywaist),
+                "chest": horiz(ychest), "armpit": through(pitL, pitR),
+                "shoulder": through(shL, shR), "neck": horiz(yneck)}
+        specs = self._interp_specs("torso", keys)
+        tor = self.cloud((1,))
+        both = self.cloud((1, 2, 3))
+        clipL = (pitL, _X)
+        clipR = (pitR, -_X)
+        rows = []
+        for label, o, n, kind, key in specs:
+            clips = ()
+            if kind in ("clip", "pin"):
+                mode = "split" if kind == "clip" else "pin"
+                clips = (_Clip(clipL[0], clipL[1], 0, mode), _Clip(clipR[0], clipR[1], 2, mode))
+            rows.append((label, o, n, clips, key, kind))
+        self._add_part("torso", [r[:5] for r in rows],
+                       lambda i: both if rows[i][5] in ("clip", "pin") else tor, 0.45)
+        # head
+        hkeys = {"neck": keys["neck"], "head": horiz(yhead)}
+        hspecs = self._interp_specs("head", hkeys)[1:]       # the neck ring is the torso's
+        head = self.cloud((0,))
+        headneck = self.cloud((0, 1))
+        self._add_part("head", [(l, o, n, (), k) for l, o, n, kind, k in hspecs],
+                       lambda i: headneck if i == 0 else head, 0.25)
+        self.points["crotch"] = self.lmp("crotch").copy()
+        self._cap("head", self.partrange["head"][1], self.lmp("calvaria"), (0,))
+
+    # ------------------------------------------------------------------ arms
+    def _opening_centre(self, side: str) -> np.ndarray:
+        """Centre of the trunk's opening loop Ln of a side."""
+        a, b = self.partrange["torso"]
+        q = 0 if side == "left" else 2
+        pts = []
+        for s in self.sections[a:b + 1]:
+            if s.label in ("armpit", "shoulder") or q in s.split:
+                th = np.unique(s.axes[q])
+                pts.append(contour_points(s, th))
+        pts = np.vstack(pts)
+        return pts.mean(0)
+
+    def _arm(self, side, s):
+        J = self.J
+        part = f"arm_{side}"
+        cL = self._opening_centre(side)
+        pit = self.lmp(f"armpit_{side}")
+        sa_o = np.array([pit[0] + s * 0.012 * self.H, cL[1], cL[2]])
+        sh, el, wr = J[f"shoulder_{side}"], J[f"elbow_{side}"], J[f"wrist_{side}"]
+        tip = self.lmp(f"finger_tip_{side}")
+        ua, fa = _unit(el - sh), _unit(wr - el)
+        ha = _unit(tip - wr)
+        hand_len = float(np.linalg.norm(tip - wr))
+        keys = {"armhole": (sa_o, s * _X), "elbow": (el, _unit(ua + fa)),
+                "wrist": (wr, _unit(fa + ha)), "hand": (tip - ha * 0.22 * hand_len, ha)}
+        specs = self._interp_specs(part, keys)
+        cl = self.cloud((PART_LABEL[part],))
+        self._add_part(part, [(l, o, n, (), k) for l, o, n, kind, k in specs], lambda i: cl, 0.16)
+        self._cap(f"hand_{side}", self.partrange[part][1], tip, (PART_LABEL[part],))
+
+    # ------------------------------------------------------------------ legs + feet
+    def _leg_foot(self, side, s):
+        J, H = self.J, self.H
+        part, fpart = f"leg_{side}", f"foot_{side}"
+        lab = PART_LABEL[part]
+        cl = self.cloud((lab,))
+        yc = float(self.lmp("crotch")[1])
+        hip, knee, ank = J[f"hip_{side}"], J[f"knee_{side}"], J[f"ankle_{side}"]
+        toe = self.lmp(f"toe_tip_{side}")
+        f = toe - ank
+        f[1] = 0.0
+        f = _unit(f)
+        if not np.isfinite(f).all() or f @ f < 0.5:
+            raise FeatureError(f"cannot build the wire frame: the {side} foot's direction "
+                               "is undefined")
+        ytop = yc - 0.012 * H
+        if f"thigh_{side}" in self.lm:
+            ytop = float(np.clip(self.lmp(f"thigh_{side}")[1], yc - 0.03 * H, yc - 0.008 * H))
+        # the instep clip plane, in front of the shin above the ankle
+        yref = float(ank[1]) + 0.02 * H
+        p, _, _ = cl.slab(np.array([ank[0], yref, ank[2]]), _Y, 1.5 * self.s, 0.15)
+        if len(p) < 10:
+            raise FeatureError(f"cannot build the wire frame: no {side} shin points above "
+                               "the ankle")
+        s_cut = float(np.percentile(p @ f, 99)) + 0.004 * H
+        # top of the foot in the clip plane
+        q, _, _ = cl.slab(s_cut * f, f, self.s, 1.0)
+        q = q[(q[:, 1] < yref + 0.02 * H) & (np.abs(q[:, 0] - ank[0]) < 0.15)] if len(q) else q
+        yt = float(np.percentile(q[:, 1], 98)) if len(q) > 10 else yref
+        ylow = self.sole + 0.008 * H
+        yt = float(np.clip(yt, ylow + 0.03 * H, yref))
+        yank = float(np.clip(ank[1], ylow + 0.012 * H, yt - 0.01 * H))
+        kn_n = _unit(_unit(knee - hip) + _unit(ank - knee))
+        keys = {"thigh": (np.array([hip[0], ytop, hip[2]]), -_Y), "knee": (knee, kn_n),
+                "ankle_top": (np.array([ank[0], yt, ank[2]]), -_Y),
+                "ankle": (np.array([ank[0], yank, ank[2]]), -_Y),
+                "sole": (np.array([ank[0], ylow, ank[2]]), -_Y)}
+        specs = self._interp_specs(part, keys)
+        ank0 = np.array([ank[0], 0.0, ank[2]])
+        cpt = ank0 + (s_cut - ank0 @ f) * f
+        rows = []
+        for label, o, n, kind, key in specs:
+            clips = ()
+            if kind in ("clip", "pin"):
+                clips = (_Clip(cpt, f, 3, "split" if kind == "clip" else "pin"),)
+            rows.append((label, o, n, clips, key))
+        self._add_part(part, rows, lambda i: cl, 0.25, floor=None)
+        last = self.partrange[part][1]
+        self._cap(f"heel_{side}", last, None, (lab,), clip=(cpt, f))
+        # foot
+        o0 = np.array([ank[0], 0.5 * (yt + self.sole), ank[2]])
+        o0 = o0 + ((cpt - o0) @ f + 0.006 * H) * f
+        toe_len = float((toe - o0) @ f)
+        if toe_len < 0.04 * H * 0.5:
+            raise FeatureError(f"cannot build the wire frame: the {side} foot is too short")
+        o1 = o0 + f * (toe_len - 0.12 * toe_len - 0.01 * H)
+        o1[1] = o0[1] * 0.8
+        fkeys = {"instep": (o0, f), "toe": (o1, f)}
+        fspecs = self._interp_specs(fpart, fkeys)
+        self._add_part(fpart, [(l, o, n, (), k) for l, o, n, kind, k in fspecs],
+                       lambda i: cl, 0.14, foot=True, floor=self.sole)
+        self._cap(f"toe_{side}", self.partrange[fpart][1], toe, (lab,), floor=self.sole)
+
+    # ------------------------------------------------------------------ caps
+    def _cap(self, name, base_index, tip, labels, clip=None, floor=None):
+        """Cap data: the rays' centre and the points beyond the base plane,
+        sampled as a spherical radial function by :mod:`o3dbody.sweep`."""
+        base = self.sections[base_index]
+        n = base.normal
+        rmean = float(np.nanmean(base.radius)) if np.isfinite(base.radius).any() else 0.05
+        cl = self.cloud(labels)
+        d = (cl.p - base.centre) @ n
+        sel = (d > -self.s) & (np.linalg.norm(cl.p - base.centre, axis=1) < 3.0 * rmean + 0.1)
+        if clip is not None:
+            sel &= (cl.p - clip[0]) @ clip[1] <= self.s
+        pts = cl.p[sel]
+        if tip is None:                                  # the heel: the bottom
+            tipp = base.centre.copy()
+            tipp[1] = self.sole
+            depth = max(float(base.centre[1] - self.sole), 0.2 * self.s)
+            axis = n.copy()
+        else:
+            tipp = np.asarray(tip, float)
+            axis = _unit(tipp - base.centre)
+            if axis @ n < 0.3:
+                axis = n.copy()
+            depth = float((tipp - base.centre) @ axis)
+        depth = max(depth, 0.3 * self.s)
+        back = max(0.0, 0.8 * rmean - depth)
+        c0 = base.centre - axis * back
+        self.caps[name] = {"base": int(base_index), "tip": tipp, "axis": axis, "centre": c0,
+                           "points": pts, "floor": floor if floor is not None else
+                           (self.sole if tip is None else None), "depth": depth,
+                           "radius": rmean, "clip": clip}
+        self.points[f"tip:{name}"] = tipp
+
+    # ------------------------------------------------------------------ repair
+    def _repair(self):
+        """Sections that saw too little of their contour: interpolate the
+        radius (and centre offset) from the part's neighbours."""
+        for part, (a, b) in self.partrange.items():
+            secs = self.sections[a:b + 1]
+            good = np.array([s.support >= 0.5 and np.isfinite(s.radius).all() for s in secs])
+            if good.all():
+                continue
+            if not good.any():
+                raise FeatureError(f"cannot build the wire frame: the {part} could not be cut "
+                                   "(too few points)")
+            gi = np.flatnonzero(good)
+            for i in np.flatnonzero(~good):
+                lo = gi[gi < i]
+                hi = gi[gi > i]
+                if len(lo) and len(hi):
+                    j0, j1 = lo[-1], hi[0]
+                    t = (i - j0) / (j1 - j0)
+                elif len(lo):
+                    j0 = j1 = lo[-1]
+                    t = 0.0
+                else:
+                    j0 = j1 = hi[0]
+                    t = 0.0
+                s0, s1, si = secs[j0], secs[j1], secs[i]
+                r = (1 - t) * s0.radius + t * s1.radius
+                off0 = s0.centre - s0.origin
+                off1 = s1.centre - s1.origin
+                off = (1 - t) * off0 + t * off1
+                off = off - (off @ si.normal) * si.normal
+                ax = si.axes if si.support > 0 else (1 - t) * s0.axes + t * s1.axes
+                self.sections[a + i] = replace(si, radius=r, centre=si.origin + off, axes=ax)
+
+    # ------------------------------------------------------------------ eq. (1)
+    def _regions(self) -> list[Region]:
+        out = []
+        for part, (a, b) in self.partrange.items():
+            keys = [i for i in range(a, b + 1) if self.sections[i].key]
+            if part == "head":
+                keys = [self.partrange["torso"][1]] + keys
+            for s0, s1 in zip(keys[:-1], keys[1:]):
+                if part == "head" and s0 == keys[0]:
+                    members = np.array([s0] + list(range(a, s1 + 1)))
+                else:
+                    members = np.arange(s0, s1 + 1)
+                out.append(_make_region(part, self.sections, members))
+        return out
+
+
+def _make_region(part, sections, members) -> Region:
+    k = len(members)
+    t = np.linspace(0.0, 1.0, k)
+    Ss, Se = sections[members[0]], sections[members[-1]]
+    Fs, Fe = Ss.frame, Se.frame
+    R = np.empty((k, 3, 3))
+    d = np.empty((k, 3))
+    fres = np.empty((k, 3, 3))
+    cres = np.empty((k, 3))
+    rres = np.empty((k, ANGLES))
+    ares = np.empty((k, 4, 2))
+    for j, i in enumerate(members):
+        S = sections[i]
+        R[j] = S.frame @ Fs.T
+        d[j] = S.centre - Ss.centre
+        Fi = _slerp_frame(Fs, Fe, t[j])
+        fres[j] = Fi.T @ S.frame
+        ci = (1 - t[j]) * Ss.centre + t[j] * Se.centre
+        cres[j] = Fi.T @ (S.centre - ci)
+        rres[j] = S.radius - ((1 - t[j]) * Ss.radius + t[j] * Se.radius)
+        ares[j] = S.axes - ((1 - t[j]) * Ss.axes + t[j] * Se.axes)
+    return Region(part=part, start=int(members[0]), end=int(members[-1]),
+                  members=np.asarray(members), t=t, R=R, d=d, frame_residual=fres,
+                  centre_residual=cres, radius_residual=rres, axes_residual=ares)
+
+
+def region_frames(region: Region, Ss: WireSection, Se: WireSection) -> list[dict]:
+    """Rebuild a region's sections from its two key sections and the stored
+    residuals.
+
+    Returns
+    -------
+    list of dict with ``centre``, ``frame`` (3x3, columns u, v, n),
+    ``radius``, ``axes`` per member (``Ss`` and ``Se`` included).
+    """
+    Fs, Fe = Ss.frame, Se.frame
+    out = []
+    for j, t in enumerate(region.t):
+        Fi = _slerp_frame(Fs, Fe, t)
+        F = Fi @ region.frame_residual[j]
+        c = (1 - t) * Ss.centre + t * Se.centre + Fi @ region.centre_residual[j]
+        r = (1 - t) * Ss.radius + t * Se.radius + region.radius_residual[j]
+        ax = (1 - t) * Ss.axes + t * Se.axes + region.axes_residual[j]
+        out.append({"centre": c, "frame": F, "radius": r, "axes": ax})
+    return out
+
+
+def apply_edit(wf: WireFrame, section_index: int, transform=None, *, radius_scale=None) -> WireFrame:
+    """Move, rotate or reshape one key section; the assistant sections of its
+    regions follow through equation (1), other regions stay put.
+
+    Parameters
+    ----------
+    wf : WireFrame
+    section_index : int
+        A key section (see :meth:`WireFrame.index`).
+    transform : (4, 4) array_like, optional
+        Rigid motion applied to the section (about the world origin); a
+        uniform scale in its upper 3x3 scales the contour.
+    radius_scale : float or (ANGLES,) array_like, optional
+        Multiplies the contour's radius (reshaping it), after ``transform``.
+
+    Returns
+    -------
+    WireFrame
+        A new wire frame; the regions' residuals are kept, so editing back
+        restores the original.
+    """
+    S = wf.sections[section_index]
+    if not S.key:
+        raise ValueError(f"section {section_index} ({S.name}) is not a key section")
+    T = np.eye(4) if transform is None else np.asarray(transform, float)
+    if T.shape != (4, 4):
+        raise ValueError(f"transform must be a 4x4 matrix, got shape {T.shape}")
+    A = T[:3, :3]
+    sc = float(np.cbrt(np.linalg.det(A)))
+    if not sc > 0:
+        raise ValueError("transform must preserve orientation")
+    Rm = A / sc
+    U, _, Vt = np.linalg.svd(Rm)
+    Rm = U @ Vt
+    centre = A @ S.centre + T[:3, 3]
+    origin = A @ S.origin + T[:3, 3]
+    F = Rm @ S.frame
+    radius = S.radius * sc
+    if radius_scale is not None:
+        radius = radius * np.asarray(radius_scale, float)
+    new = replace(S, centre=centre, origin=origin, u=F[:, 0], v=F[:, 1], normal=F[:, 2],
+                  radius=radius)
+    secs = list(wf.sections)
+    secs[section_index] = new
+    for reg in wf.regions:
+        if section_index not in (reg.start, reg.end):
+            continue
+        rebuilt = region_frames(reg, secs[reg.start], secs[reg.end])
+        for j, i in enumerate(reg.members):
+            if i in (reg.start, reg.end):
+                continue
+            o = rebuilt[j]
+            old = secs[i]
+            shift = old.origin - old.centre
+            Fi = o["frame"]
+            secs[i] = replace(old, centre=o["centre"], u=Fi[:, 0], v=Fi[:, 1], normal=Fi[:, 2],
+                              radius=o["radius"], axes=o["axes"],
+                              origin=o["centre"] + Fi @ (old.frame.T @ shift))
+    return replace(wf, sections=tuple(secs))
+
+
+def wireframe_lines(wf: WireFrame, samples: int = 32) -> tuple[np.ndarray, np.ndarray]:
+    """The sections as closed polylines plus the skeleton-like centre line of
+    each part, for a line-set file.
+
+    Returns
+    -------
+    points : (P, 3) float64
+    edges : (E, 2) int64
+    """
+    pts, edges = [], []
+    n0 = 0
+    th = np.arange(samples) * (2 * np.pi / samples)
+    for s in wf.sections:
+        p = contour_points(s, th)
+        pts.append(p)
+        k = np.arange(samples)
+        edges.append(np.stack([n0 + k, n0 + (k + 1) % samples], 1))
+        n0 += samples
+    for part, (a, b) in wf.parts.items():
+        c = np.array([wf.sections[i].centre for i in range(a, b + 1)])
+        pts.append(c)
+        k = np.arange(len(c) - 1)
+        edges.append(np.stack([n0 + k, n0 + k + 1], 1))
+        n0 += len(c)
+    return np.vstack(pts), np.vstack(edges).astype(np.int64)
