@@ -471,7 +471,27 @@ def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) ->
             return
         if L2 & R2:
             joined = (k, prev, L, R)
-            break
+            # Inner thighs may touch below the crotch: if the joined loop
+            # splits again into a left and a right loop a little higher up,
+            # the legs were not yet one; follow them on from there.
+            J, pj, resplit = L2 | R2, cur, None
+            for kk in range(k + 1, min(k_end, k + 1 + int(0.05 * B.H / B.step))):
+                cj = B.level(kk)
+                J2 = B.shared(pj, J, cj)
+                bl = [cj.blobs[i] for i in J2 if cj.blobs[i].n >= MIN_BLOB]
+                lft = [b for b in bl if b.xmin > B.xc - B.gap and b.centre[0] > B.xc]
+                rgt = [b for b in bl if b.xmax < B.xc + B.gap and b.centre[0] < B.xc]
+                if lft and rgt and len(bl) >= 2:
+                    resplit = (kk, cj, {max(lft, key=lambda b: b.n).label},
+                               {max(rgt, key=lambda b: b.n).label})
+                    break
+                if not J2:
+                    break
+                J, pj = J2, cj
+            if resplit is None:
+                break
+            k, prev, L, R = resplit
+            continue
         prev, L, R = cur, L2, R2
     if joined is None:
         missing["crotch"] = "the legs never join into one section"
