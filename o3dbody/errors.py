@@ -68,7 +68,8 @@ class FeatureError(O3dBodyError):
 
 
 class OutputError(O3dBodyError):
-    """The output directory or a file in it cannot be written."""
+    """The output directory or a file in it cannot be written, or (viewer)
+    no display or renderer is available."""
 
     exit_code = 8
 
@@ -83,5 +84,5 @@ EXIT_CODES = {
     5: "input is not one standing human (object, lying down, several people, partial)",
     6: "frame or units cannot be determined (pass --up/--front/--units)",
     7: "feature points or skeleton cannot be found on this body",
-    8: "output cannot be written",
+    8: "output cannot be written, or no display/renderer for view/render",
 }
