@@ -781,8 +781,9 @@ class _Builder:
         self._torso_head()
         for side, s in _SIDES:
             self._arm(side, s)
+        info = {side: self._leg(side, s) for side, s in _SIDES}
         for side, s in _SIDES:
-            self._leg_foot(side, s)
+            self._foot(side, s, info[side])
         self._repair()
         regions = self._regions()
         return WireFrame(sections=tuple(self.sections), regions=tuple(regions),
@@ -940,7 +941,7 @@ class _Builder:
         self._cap(f"hand_{side}", self.partrange[part][1], tip, (PART_LABEL[part],))
 
     # ------------------------------------------------------------------ legs + feet
-    def _leg_foot(self, side, s):
+    def _leg(self, side, s):
         J, H = self.J, self.H
         part, fpart = f"leg_{side}", f"foot_{side}"
         lab = PART_LABEL[part]
@@ -988,7 +989,13 @@ class _Builder:
         self._add_part(part, rows, lambda i: cl, 0.25, floor=None)
         last = self.partrange[part][1]
         self._cap(f"heel_{side}", last, None, (lab,), clip=(cpt, f))
-        # foot
+        return {"cpt": cpt, "f": f, "yt": yt, "ank": ank, "toe": toe, "cl": cl, "lab": lab}
+
+    def _foot(self, side, s, info):
+        H = self.H
+        fpart = f"foot_{side}"
+        cpt, f, yt, ank, toe, cl, lab = (info[k] for k in ("cpt", "f", "yt", "ank", "toe", "cl",
+                                                            "lab"))
         o0 = np.array([ank[0], 0.5 * (yt + self.sole), ank[2]])
         o0 = o0 + ((cpt - o0) @ f + 0.006 * H) * f
         toe_len = float((toe - o0) @ f)
