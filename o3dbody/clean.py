@@ -342,7 +342,7 @@ def _dense_extent(uv: np.ndarray, cell: float) -> float:
 def _outside_outline(plane_uv: np.ndarray, body_uv: np.ndarray, cell: float) -> float:
     """Fraction of plane points outside the (dilated) outline of the body
     projected onto the plane (cells of `cell` holding at least 4 points)."""
-    from scipy.ndimage import binary_dilation
+    from scipy.ndimage import binary_dilation, binary_fill_holes
 
     if len(body_uv) == 0:
         return 1.0
@@ -352,7 +352,10 @@ def _outside_outline(plane_uv: np.ndarray, body_uv: np.ndarray, cell: float) -> 
     shape = np.maximum(ij_b.max(axis=0), ij_p.max(axis=0)) + 1
     if shape[0] * shape[1] > 4_000_000:
         return 0.0
-    grid = binary_dilation(_dense_cells(body_uv, cell, lo, shape), iterations=2)
+    # Filled: a floor lies outside the body's silhouette, not inside a
+    # hollow outline (the cap of a cylinder, the top of a box).
+    grid = binary_dilation(binary_fill_holes(_dense_cells(body_uv, cell, lo, shape)),
+                           iterations=2)
     return float(np.mean(~grid[ij_p[:, 0], ij_p[:, 1]]))
 
 

@@ -187,7 +187,8 @@ class FeatureResult:
     axes: dict = field(default_factory=dict)
 
 
-def _ray_pairs(p2: np.ndarray, width: float, lo: float, hi: float):
+def _ray_pairs(p2: np.ndarray, width: float, lo: float, hi: float,
+               nz: np.ndarray | None = None):
     """The paper's ray scan: rays parallel to Z at x in [lo, hi], one per
     column of `width`; each gives its front and back sample (max and min z).
 
@@ -195,6 +196,11 @@ def _ray_pairs(p2: np.ndarray, width: float, lo: float, hi: float):
     ----------
     p2 : (M, 2) float array
         (x, z) of the section's points.
+    nz : (M,) float array, optional
+        Z component of their normals. When given, the back sample is taken
+        among the points facing back (``nz < 0``, the paper's back part)
+        and the front sample among those facing front, so a column where a
+        scan saw only one side yields no pair.
 
     Returns
     -------
@@ -208,13 +214,16 @@ def _ray_pairs(p2: np.ndarray, width: float, lo: float, hi: float):
         return np.zeros(0), np.zeros(0), np.zeros(0)
     col = np.floor((p2[:, 0] - lo) / width).astype(np.int64)
     ok = (col >= 0) & (col < nc)
-    col, z = col[ok], p2[ok, 1]
-    cnt = np.bincount(col, minlength=nc)
     zb = np.full(nc, np.inf)
     zf = np.full(nc, -np.inf)
-    np.minimum.at(zb, col, z)
-    np.maximum.at(zf, col, z)
-    hit = cnt >= 2
+    if nz is None:
+        back = front = ok
+    else:
+        back, front = ok & (nz < 0), ok & (nz > 0)
+    np.minimum.at(zb, col[back], p2[back, 1])
+    np.maximum.at(zf, col[front], p2[front, 1])
+    cnt = np.bincount(col[ok], minlength=nc)
+    hit = (cnt >= 2) & np.isfinite(zb) & np.isfinite(zf) & (zf > zb)
     xs = 0.5 * (edges[:-1] + edges[1:])
     return xs[hit], zb[hit], zf[hit]
 
@@ -244,10 +253,24 @@ class _Body:
         self.y0 = float(self.ysort[0])
         self.top = float(self.ysort[-1])
         self.H = self.top - self.y0
+        # Body centre line: the middle of the widest loop of the waist
+        # slabs (sampling-density independent: a scan with one side seen
+        # better does not pull it); the median x if those slabs are empty.
         self.xc = float(np.median(points[:, 0]))
+        self.xc = self._centre_line()
         self.step = spacing
         self._levels: dict[int, _Level] = {}
         self._tree = None
+
+    def _centre_line(self) -> float:
+        xs = []
+        for frac in (0.58, 0.6, 0.62, 0.64):
+            lv = self.make_level(self.h(frac))
+            if lv.blobs:
+                b = max(lv.blobs, key=lambda b: b.n)
+                if b.xmin <= self.xc <= b.xmax:
+                    xs.append(0.5 * (b.xmin + b.xmax))
+        return float(np.median(xs)) if xs else self.xc
 
     @property
     def tree(self) -> cKDTree:
@@ -424,7 +447,13 @@ def _find_armpits(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -
         m = 3.0 * B.s
         if s * (inner - edge) < 0:      # apart in depth only: around the midpoint
             edge = inner = 0.5 * (edge + inner)
-        xs, zb, zf = _ray_pairs(p2, B.s, edge - s * m, inner + s * m)
+        # Over the gap (torso edge to the arm's inner edge); columns where a
+        # scan saw only one side are skipped (normals), then relaxed.
+        nz = B.n[jb.idx][:, 2]
+        for hi_x, use_n in ((inner, True), (inner, False), (inner + s * m, False)):
+            xs, zb, zf = _ray_pairs(p2, B.s, edge - s * m, hi_x, nz if use_n else None)
+            if len(xs):
+                break
         if len(xs) == 0:
             missing[key] = "no front/back ray pairs between torso and arm"
             continue
@@ -513,7 +542,7 @@ def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) ->
     inner_r = max(sep.blobs[i].xmax for i in R)
     m = 3.0 * B.s
     p2 = B.p[jb.idx][:, [0, 2]]
-    xs, zb, zf = _ray_pairs(p2, B.s, inner_r - m, inner_l + m)
+    xs, zb, zf = _ray_pairs(p2, B.s, inner_r - m, inner_l + m, B.n[jb.idx][:, 2])
     if len(xs) == 0:
         missing["crotch"] = "no front/back ray pairs at the crotch"
         return
@@ -617,11 +646,15 @@ def _find_shoulders(B: _Body, lm: dict, missing: dict, centres: dict) -> None:
         lm[f"shoulder_{name}"] = Landmark(pos, "I", 0.9)
         # depth of the gleno-humeral centre: the sagittal section at its height
         y = pit.position[1] + RULES["shoulder_height"] * (pos[1] - pit.position[1])
-        q = p[np.abs(p[:, 1] - y) < 2.0 * B.s]
-        if len(q) >= 2 and np.ptp(q[:, 2]) > 0.02 * B.H:
-            zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
-            centres[f"shoulder_depth_{name}"] = zb + RULES["shoulder_depth"] * (zf - zb)
-            centres[f"shoulder_height_{name}"] = y
+        for w in (1.0, 2.0, 4.0):      # a scan's hole: widen the cut
+            q = B.p[(np.abs(B.p[:, 0] - pit.position[0]) < w * B.s)
+                    & (np.abs(B.p[:, 1] - y) < 2.0 * B.s)
+                    & (np.abs(B.p[:, 2] - pit.position[2]) < 0.1 * B.H)]
+            if len(q) >= 2 and np.ptp(q[:, 2]) > 0.04 * B.H:
+                zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+                centres[f"shoulder_depth_{name}"] = zb + RULES["shoulder_depth"] * (zf - zb)
+                centres[f"shoulder_height_{name}"] = y
+                break
 
 
 def _find_neck(B: _Body, lm: dict, missing: dict, levels: dict, centres: dict) -> None:

@@ -190,13 +190,16 @@ def check_standing_human(internal: np.ndarray, voxel_m: float) -> None:
     # separate loops of similar size.
     from .clean import cluster_labels
 
+    # Sparse scans: slabs and links scale with the point spacing.
+    dist, _ = cKDTree(internal).query(internal[:: max(1, len(internal) // 5000)], k=5)
+    link = max(voxel_m, float(np.median(dist[:, 4])) / 1.2)
     y0 = y.min()
     for f in np.linspace(0.08, 0.35, 10):
-        sel = np.abs(y - (y0 + f * height)) < 1.5 * voxel_m
+        sel = np.abs(y - (y0 + f * height)) < 1.5 * link
         if sel.sum() < 20:
             continue
         pts = internal[sel][:, [0, 2]]
-        lab = cluster_labels(np.c_[pts, np.zeros(len(pts))], 4.0 * voxel_m)
+        lab = cluster_labels(np.c_[pts, np.zeros(len(pts))], 4.0 * link)
         sizes = np.bincount(lab)
         if len(sizes) >= 2 and sizes[1] > 0.4 * sizes[0]:
             return

@@ -616,7 +616,9 @@ def geometry_from_arrays(vertices, triangles=None, normals=None, *, path=None,
     normals : (N, 3) array_like, optional
     """
     name = f"input '{Path(path).name}'" if path else "input"
-    v = np.asarray(vertices, dtype=np.float64)
+    # C-contiguous and writeable (Open3D's vectors refuse read-only arrays,
+    # such as memory-mapped files): copied only when needed.
+    v = np.require(np.asarray(vertices, dtype=np.float64), requirements=["C", "W"])
     if v.ndim != 2 or v.shape[1] != 3:
         raise GeometryError(f"{name} vertices must have shape (N, 3), got {v.shape}")
     _check_count(len(v), Path(path) if path else None)
@@ -629,12 +631,12 @@ def geometry_from_arrays(vertices, triangles=None, normals=None, *, path=None,
                             f"{MIN_POINTS}")
     t = None
     if triangles is not None and len(triangles) > 0:
-        t = np.asarray(triangles, dtype=np.int64)
+        t = np.require(np.asarray(triangles, dtype=np.int64), requirements=["C", "W"])
         if t.ndim != 2 or t.shape[1] != 3 or t.min() < 0 or t.max() >= len(v):
             raise GeometryError(f"{name} has invalid triangle indices; re-export the mesh")
     nrm = None
     if normals is not None and len(normals) == len(v):
-        nrm = np.asarray(normals, dtype=np.float64)
+        nrm = np.require(np.asarray(normals, dtype=np.float64), requirements=["C", "W"])
         if not np.isfinite(nrm).all():
             nrm = None
     extent = float(np.ptp(v, axis=0).max())

@@ -185,16 +185,14 @@ def _merge(A, aa, B, bb) -> list[tuple[int, int, int]]:
     return tris
 
 
-def _quad_strip(A_start, A_end, B_start, B_end, intervals) -> list[tuple[int, int, int]]:
-    tris = []
-    n = len(A_start)
-    for c in intervals:
-        c1 = (c + 1) % n
-        a0, a1 = A_start[c], A_end[c1]
-        b0, b1 = B_start[c], B_end[c1]
-        tris.append((a0, a1, b1))
-        tris.append((a0, b1, b0))
-    return tris
+def _quad_strip(A_start, A_end, B_start, B_end, intervals) -> np.ndarray:
+    c = np.asarray(list(intervals))
+    c1 = (c + 1) % len(A_start)
+    a0, a1 = A_start[c], A_end[c1]
+    b0, b1 = B_start[c], B_end[c1]
+    t1 = np.stack([a0, a1, b1], 1)
+    t2 = np.stack([a0, b1, b0], 1)
+    return np.stack([t1, t2], 1).reshape(-1, 3)
 
 
 @lru_cache(maxsize=32)
@@ -246,12 +244,12 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
     for i, (part, label, kind) in enumerate(plan):
         pidx[part].append(i)
     label_of = {i: plan[i][1] for i in range(S)}
-    tris: list[tuple[int, int, int]] = []
+    tris: list = []
     allc = range(N)
 
     def tube(seq):
         for a, b in zip(seq[:-1], seq[1:]):
-            tris.extend(_quad_strip(starts[a], ends[a], starts[b], ends[b], allc))
+            tris.extend(_quad_strip(starts[a], ends[a], starts[b], ends[b], allc).tolist())
 
     tube(pidx["torso"] + pidx["head"])
     for side in ("left", "right"):

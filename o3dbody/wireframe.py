@@ -433,11 +433,9 @@ def _circ_smooth(r: np.ndarray, w: np.ndarray, sigma_bins: float) -> tuple[np.nd
     h = int(min(m // 2, np.ceil(3 * sigma_bins)))
     k = np.exp(-0.5 * (np.arange(-h, h + 1) / sigma_bins) ** 2)
     rw = np.where(w > 0, r * w, 0.0)
-    num = np.zeros(m)
-    den = np.zeros(m)
-    for j, kk in zip(range(-h, h + 1), k):
-        num += kk * np.roll(rw, j)
-        den += kk * np.roll(w, j)
+    pad = lambda x: np.r_[x[-h:], x, x[:h]]  # noqa: E731
+    num = np.convolve(pad(rw), k, mode="valid")
+    den = np.convolve(pad(w), k, mode="valid")
     out = np.where(den > 0, num / np.maximum(den, 1e-300), np.nan)
     return out, den
 
@@ -498,8 +496,11 @@ def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
     w[ok] = ccount[first[ok]]
     # spike removal: circular median of 3
     if ok.sum() >= 3:
-        v3 = np.stack([np.roll(val, 1), val, np.roll(val, -1)])
-        med = np.nanmedian(v3, axis=0) if np.isfinite(v3).any() else val
+        vf = np.where(ok, val, np.nan)
+        lo_, hi_ = np.r_[vf[-1:], vf[:-1]], np.r_[vf[1:], vf[:1]]
+        lo_ = np.where(np.isfinite(lo_), lo_, vf)
+        hi_ = np.where(np.isfinite(hi_), hi_, vf)
+        med = np.median(np.stack([lo_, vf, hi_]), axis=0)
         spike = ok & np.isfinite(med) & (np.abs(val - med) > 3.0 * spacing)
         w[spike] = 0.0
         val[spike] = np.nan
@@ -613,7 +614,7 @@ def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, min_sup
     for cl in clips:
         keep &= (p - cl.point) @ cl.normal <= 3 * spacing
     c2 = np.median(p2[keep] if keep.sum() >= 8 else p2, axis=0)
-    for it in range(2):
+    if True:
         r, seen = _radial(p2, c2, spacing)
         support = float(seen.mean())
         if support < 0.15:
@@ -630,12 +631,12 @@ def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, min_sup
             rc = np.minimum(rc, _clip_r(c2, o, u, v, n, cl))
         poly = c2 + np.stack([rc * _COS, rc * _SIN], 1)
         g = _polygon_centroid(poly)
-        if it == 0:
-            c2 = g
-            continue
         # resample the unclipped profile about the centroid, clip again
         poly_u = c2 + np.stack([r * _COS, r * _SIN], 1)
         ru = _ray_polygon(poly_u, g)
+        if (ru <= 0).any():
+            ru[ru <= 0] = np.nan
+            ru = _fill_circular(ru)
         rcl = ru.copy()
         axes = np.tile((np.arange(4) * (np.pi / 2))[:, None], (1, 2))
         for cl in clips:
