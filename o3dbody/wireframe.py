@@ -67,6 +67,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .errors import FeatureError
+from .slicing import GAP_FACTOR, split_loops
 
 __all__ = [
     "ANGLES",
@@ -597,7 +598,7 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
-def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, min_support=0.0):
+def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, main_only=False):
     """Estimate one section's contour.
 
     Returns (centre (3,), radius (ANGLES,), axes (4, 2), support)."""
@@ -609,6 +610,11 @@ def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, min_sup
     p2 = (p - o) @ B.T
     if m is not None:
         p2 = p2 + _tilt(dist, m, n, B, half)
+    if main_only:
+        comps = split_loops(p2, GAP_FACTOR * spacing, 4)
+        if comps:
+            keep = comps[0]
+            p, p2 = p[keep], p2[keep]
     # keep points inside the clip half-spaces (a little beyond, for the ends)
     keep = np.ones(len(p2), bool)
     for cl in clips:
@@ -791,14 +797,16 @@ class _Builder:
                          parts=dict(self.partrange), density=self.density,
                          points=dict(self.points), caps=dict(self.caps), spacing=self.s)
 
-    def _add_part(self, part, specs, cloud_for, rlim, foot=False, floor=None):
-        """specs: list of (label, origin, normal, clips) in plan order."""
+    def _add_part(self, part, specs, cloud_for, rlim, foot=False, floor=None, main_from=None):
+        """specs: list of (label, origin, normal, clips) in plan order;
+        sections from index ``main_from`` on keep only their main loop."""
         first = len(self.sections)
         for i, (label, o, n, clips, key) in enumerate(specs):
             n = _unit(n)
             u, v = _basis(n, foot)
             cl = cloud_for(i)
-            res = _cut(cl, o, n, u, v, self.s, rlim, clips, floor)
+            res = _cut(cl, o, n, u, v, self.s, rlim, clips, floor,
+                       main_only=main_from is not None and i >= main_from)
             if res is None:
                 centre, radius, axes, sup = o.copy(), np.full(ANGLES, np.nan), \
                     np.tile((np.arange(4) * (np.pi / 2))[:, None], (1, 2)), 0.0
@@ -935,10 +943,12 @@ class _Builder:
         ha = _unit(tip - wr)
         hand_len = float(np.linalg.norm(tip - wr))
         keys = {"armhole": (sa_o, s * _X), "elbow": (el, _unit(ua + fa)),
-                "wrist": (wr, _unit(fa + ha)), "hand": (tip - ha * 0.22 * hand_len, ha)}
+                "wrist": (wr, _unit(fa + ha)), "hand": (tip - ha * 0.3 * hand_len, ha)}
         specs = self._interp_specs(part, keys)
         cl = self.cloud((PART_LABEL[part],))
-        self._add_part(part, [(l, o, n, (), k) for l, o, n, kind, k in specs], lambda i: cl, 0.16)
+        wrist_at = [j for j, sp in enumerate(specs) if sp[0] == "wrist"][0]
+        self._add_part(part, [(l, o, n, (), k) for l, o, n, kind, k in specs], lambda i: cl, 0.16,
+                       main_from=wrist_at + 1)
         self._cap(f"hand_{side}", self.partrange[part][1], tip, (PART_LABEL[part],))
 
     # ------------------------------------------------------------------ legs + feet
