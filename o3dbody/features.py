@@ -474,7 +474,7 @@ def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) ->
     one loop is just above the crotch (refined by bisection); there the
     thinnest ray pair over the gap between the legs is the crotch."""
     start = None
-    for frac in (0.12, 0.15, 0.2, 0.25, 0.09):
+    for frac in (0.25, 0.2, 0.15, 0.12, 0.3):
         k0 = B.k_of(B.h(frac))
         lv = B.level(k0)
         big = [b for b in lv.blobs if b.n >= MIN_BLOB]
@@ -736,6 +736,8 @@ def _segment(B: _Body, lm: dict, levels: dict, info: dict) -> np.ndarray:
         y_lim = B.y_of(k_top) + 0.5 * B.step
         cur = None     # per-position part of the previous (upper) level
         prev_lv = None
+        arm_ids = [PARTS["arm_left"], PARTS["arm_right"]]
+        y_arm = B.y_of(k_top)
         for k in range(k_top, -1, -1):
             lv = B.level(k) if k >= 0 else None
             if lv is None or lv.hi <= lv.lo:
@@ -773,6 +775,11 @@ def _segment(B: _Body, lm: dict, levels: dict, info: dict) -> np.ndarray:
             core = (ys >= lv.y - 0.5 * B.step) & (ys < min(lv.y + 0.5 * B.step, y_lim))
             parts[B.order[lv.lo:lv.hi][core]] = part_pos[core]
             cur, prev_lv = part_pos, lv
+            # Below the hands nothing is left to follow.
+            if np.isin(part_pos, arm_ids).any():
+                y_arm = lv.y
+            elif lv.y < y_arm - 0.05 * B.H:
+                break
         # Pieces that appear from nowhere going down (a finger the scan cut
         # off, the lower rim of a hole) take the part of the nearest point.
         pend = np.flatnonzero(parts == _PENDING)
@@ -1186,13 +1193,17 @@ def _torso(B: _Body, lm, missing, parts, centres, levels) -> None:
     ys = np.arange(y_cr + 2 * B.s, y_pit, B.s)
     prof = []
     for y in ys:
-        lv = B.make_level(y, mask=torso)
-        tb = B.torso_blob(lv)
-        if tb is None:
+        # the torso part's points of the cut (arms are already other parts)
+        lo = int(np.searchsorted(B.ysort, y - B.s))
+        hi = int(np.searchsorted(B.ysort, y + B.s, side="right"))
+        idx = B.order[lo:hi]
+        idx = idx[torso[idx]]
+        if len(idx) < 8:
             prof.append(None)
             continue
-        q = B.p[tb.idx]
-        nz = B.n[tb.idx][:, 2]
+        q = B.p[idx]
+        nz = B.n[idx][:, 2]
+        tb = None
         mid = np.abs(q[:, 0] - B.xc) < 0.03 * B.H
         back = q[mid & (nz < 0)]
         frnt = q[mid & (nz > 0)]
