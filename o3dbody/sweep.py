@@ -64,7 +64,7 @@ __all__ = [
 ]
 
 #: Vertices per section by default.
-DEFAULT_RESOLUTION = 16
+DEFAULT_RESOLUTION = 32
 
 _TH = np.arange(ANGLES) * (2.0 * np.pi / ANGLES)
 

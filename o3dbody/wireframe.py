@@ -81,6 +81,7 @@ __all__ = [
     "region_frames",
     "wireframe_lines",
     "contour_points",
+    "default_density",
 ]
 
 #: Radial samples per contour (a multiple of 4: the quadrant axes are samples).
@@ -263,6 +264,13 @@ class WireFrame:
 
 
 # --------------------------------------------------------------------------- plan
+
+
+def default_density(resolution: int) -> float:
+    """Section density matching a sweep resolution: sections about as far
+    apart along the body as the resolution's vertices are along them
+    (``resolution / 16``)."""
+    return float(resolution) / 16.0
 
 
 def _count(n: int, density: float) -> int:
