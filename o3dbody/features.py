@@ -991,6 +991,13 @@ def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
             return near[np.argmax((near - c) @ dirn)].copy()
 
         lm[f"wrist_{name}"] = Landmark(surf(wrist, lateral), "II", 0.8)
+        # The finger tip, refined: the hand point furthest from the wrist
+        # (the middle finger continues the hand's axis; seen from the armpit
+        # the outer fingers of an abducted arm can reach further).
+        hand = pts[(pts - wrist) @ e2 > 0]
+        if len(hand) >= 10:
+            d = np.linalg.norm(hand - wrist, axis=1)
+            lm[f"finger_tip_{name}"] = Landmark(hand[np.argmax(d)].copy(), "I", 0.9)
         lm[f"elbow_{name}"] = Landmark(surf(elbow, -e1 - e2 if np.linalg.norm(e1 - e2) > 0.1
                                             else np.array([0, 0, -1.0])), "II", 0.7)
         mid = root + 0.5 * ((elbow - root) @ e1) * e1
