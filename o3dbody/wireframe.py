@@ -100,6 +100,9 @@ _Y = np.array([0.0, 1.0, 0.0])
 _Z = np.array([0.0, 0.0, 1.0])
 _TH = np.arange(ANGLES) * (2.0 * np.pi / ANGLES)
 _COS, _SIN = np.cos(_TH), np.sin(_TH)
+#: Smallest half-angle of a split axis's opening (the clipped part), radians:
+#: the two ends of a split stay apart even where the clip barely cuts.
+_MIN_SPLIT = 2.0 * np.pi / ANGLES
 
 # Assistant-section intervals per region at density 1 (tuned so that at the
 # default resolution the spacing between sections is about the spacing of
@@ -659,6 +662,9 @@ def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, main_on
             rcl = np.minimum(rcl, rk)
             runs = _runs(active)
             if not runs:
+                if cl.mode == "split":       # keep the two ends apart
+                    q = cl.axis
+                    axes[q] = (q * np.pi / 2 - _MIN_SPLIT, q * np.pi / 2 + _MIN_SPLIT)
                 continue
             # the run nearest the clip's axis direction
             q = cl.axis
@@ -681,8 +687,8 @@ def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, main_on
             tb = ax + (((th_b - ax) + np.pi) % (2 * np.pi) - np.pi)
             ta = ax + (((th_a - ax) + np.pi) % (2 * np.pi) - np.pi)
             lim = np.pi / 2 * 0.8
-            tb = float(np.clip(tb, ax - lim, ax))
-            ta = float(np.clip(ta, ax, ax + lim))
+            tb = float(np.clip(tb, ax - lim, ax - _MIN_SPLIT))
+            ta = float(np.clip(ta, ax + _MIN_SPLIT, ax + lim))
             if cl.mode == "split":
                 axes[q] = (tb, ta)
             else:
@@ -984,10 +990,27 @@ class _Builder:
             raise FeatureError(f"cannot build the wire frame: no {side} shin points above "
                                "the ankle")
         s_cut = float(np.percentile(p @ f, 99)) + 0.004 * H
-        # top of the foot in the clip plane
-        q, _, _ = cl.slab(s_cut * f, f, self.s, 1.0)
-        q = q[(q[:, 1] < yref + 0.02 * H) & (np.abs(q[:, 0] - ank[0]) < 0.15)] if len(q) else q
-        yt = float(np.percentile(q[:, 1], 98)) if len(q) > 10 else yref
+        # top of the foot in the clip plane: the highest level whose section
+        # reaches it (front extent along f, second-largest per 2 mm level)
+        q = cl.p[(cl.p[:, 1] < yref) & (cl.p[:, 1] > self.sole)
+                 & (np.abs(cl.p[:, 0] - ank[0]) < 0.15)]
+        yt = yref
+        if len(q) > 20:
+            step = 0.002
+            b = ((yref - q[:, 1]) / step).astype(np.int64)
+            nb = int(b.max()) + 1
+            qf = q @ f
+            o = np.lexsort((-qf, b))
+            bs = b[o]
+            first = np.r_[True, bs[1:] != bs[:-1]]
+            pos = np.flatnonzero(first)
+            second = np.minimum(pos + 1, len(o) - 1)
+            ext = np.full(nb, -np.inf)
+            same = bs[second] == bs[pos]
+            ext[bs[pos]] = np.where(same, qf[o][second], qf[o][pos])
+            hit = np.flatnonzero(ext >= s_cut)
+            if len(hit):
+                yt = yref - (hit[0] + 1.5) * step
         ylow = self.sole + 0.008 * H
         yt = float(np.clip(yt, ylow + 0.03 * H, yref))
         yank = float(np.clip(ank[1], ylow + 0.012 * H, yt - 0.01 * H))
