@@ -85,6 +85,9 @@ RULES = {
     "wrist_plateau": 1.06,
     # Knee: height between the hip and ankle joints (MakeHuman 0.49).
     "knee_fraction": 0.49,
+    # ... and in depth at KNEE_DEPTH of that section from its back
+    # (MakeHuman 0.52: the joint is in front of the section's centroid).
+    "knee_depth": 0.52,
     # Hip (femoral head): above the crotch by HIP_UP of the stature; laterally
     # at the centre of the thigh section just below the crotch (HIP_THIGH_DROP
     # of the stature below it); in depth at HIP_DEPTH of that thigh section
@@ -1127,7 +1130,9 @@ def _legs(B: _Body, lm, missing, parts, centres, levels, axes) -> None:
         # average the cuts around yk (smooths the centre)
         win = ok & (np.abs(ys - yk) <= 1.5 * B.s)
         kc = cen[win].mean(axis=0)
-        centres[f"knee_{name}"] = np.array([kc[0], yk, kc[2]])
+        qk = B.p[region & (np.abs(B.p[:, 1] - yk) < B.s)]
+        kz = (qk[:, 2].min() + RULES["knee_depth"] * np.ptp(qk[:, 2])) if len(qk) >= 4 else kc[2]
+        centres[f"knee_{name}"] = np.array([kc[0], yk, kz])
         levels[f"knee_{name}"] = float(yk)
         lm[f"knee_{name}"] = Landmark(np.array([kc[0], yk, zmax[ik]]), "II", 0.7)
         thigh_ax = hip - centres[f"knee_{name}"]
