@@ -558,7 +558,8 @@ def _polygon_centroid(poly: np.ndarray) -> np.ndarray:
 @dataclass
 class _Clip:
     """Half-space ``(p - point) . normal <= 0`` kept; ``axis`` = which quadrant
-    axis the opening sits on; ``mode`` 'split' or 'pin'."""
+    axis the opening sits on; ``mode`` 'split' (two ends), 'pin' (the axis
+    vertex at the middle of the clipped part) or 'cut' (clip only)."""
 
     point: np.ndarray
     normal: np.ndarray
@@ -660,6 +661,8 @@ def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, main_on
             rk = _clip_r(g, o, u, v, n, cl)
             active = rk < ru
             rcl = np.minimum(rcl, rk)
+            if cl.mode == "cut":
+                continue
             runs = _runs(active)
             if not runs:
                 if cl.mode == "split":       # keep the two ends apart
@@ -919,6 +922,9 @@ class _Builder:
             if kind in ("clip", "pin"):
                 mode = "split" if kind == "clip" else "pin"
                 clips = (_Clip(clipL[0], clipL[1], 0, mode), _Clip(clipR[0], clipR[1], 2, mode))
+            elif o[1] >= ychest - 1e-9:
+                # just below the armpits: arm points labelled torso are cut off
+                clips = (_Clip(clipL[0], clipL[1], 0, "cut"), _Clip(clipR[0], clipR[1], 2, "cut"))
             rows.append((label, o, n, clips, key, kind))
         self._add_part("torso", [r[:5] for r in rows],
                        lambda i: both if rows[i][5] in ("clip", "pin") else tor, 0.45)
