@@ -333,6 +333,21 @@ class _Body:
         m = np.isin(la, list(labels)) & (lb >= 0)
         return set(np.unique(lb[m]).tolist())
 
+    def follow(self, a: _Level, labels, b: _Level) -> set:
+        """The branch `labels` of level a continued in level b: the loops
+        sharing points with it or, across a scan's hole, the loops
+        overlapping its box (x and z ranges widened by a few link
+        distances)."""
+        got = self.shared(a, labels, b)
+        if got or not labels:
+            return got
+        bl = [a.blobs[i] for i in labels]
+        w = 3.0 * self.gap
+        x0, x1 = min(c.xmin for c in bl) - w, max(c.xmax for c in bl) + w
+        z0, z1 = min(c.zmin for c in bl) - w, max(c.zmax for c in bl) + w
+        return {c.label for c in b.blobs if c.n >= MIN_BLOB and c.xmax >= x0
+                and c.xmin <= x1 and c.zmax >= z0 and c.zmin <= z1}
+
     def torso_blob(self, lv: _Level) -> Blob | None:
         """The biggest loop spanning the body's centre line."""
         tol = 2.0 * self.s
@@ -497,7 +512,7 @@ def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) ->
     while k < k_end:
         k += 1
         cur = B.level(k)
-        L2, R2 = B.shared(prev, L, cur), B.shared(prev, R, cur)
+        L2, R2 = B.follow(prev, L, cur), B.follow(prev, R, cur)
         if not L2 or not R2:
             missing["crotch"] = "a leg is lost in the horizontal sections below the crotch"
             return
@@ -513,7 +528,10 @@ def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) ->
                 bl = [cj.blobs[i] for i in J2 if cj.blobs[i].n >= MIN_BLOB]
                 lft = [b for b in bl if b.xmin > B.xc - B.gap and b.centre[0] > B.xc]
                 rgt = [b for b in bl if b.xmax < B.xc + B.gap and b.centre[0] < B.xc]
-                if lft and rgt and len(bl) >= 2:
+                spans = any(b.xmin < B.xc < b.xmax for b in bl)
+                big = sum(b.n for b in bl)
+                if (lft and rgt and not spans and max(b.n for b in lft) > 0.25 * big
+                        and max(b.n for b in rgt) > 0.25 * big):
                     resplit = (kk, cj, {max(lft, key=lambda b: b.n).label},
                                {max(rgt, key=lambda b: b.n).label})
                     break
