@@ -879,7 +879,21 @@ def _centreline(pts: np.ndarray, origin: np.ndarray, d: np.ndarray, t0: float, t
     sums = np.stack([np.bincount(b, pts[sel, i], minlength=nb) for i in range(3)], axis=1)
     ok = cnt >= min_pts
     tc = t0 + (np.arange(nb) + 0.5) * width
-    return tc[ok], sums[ok] / cnt[ok, None]
+    cen = sums / np.maximum(cnt, 1)[:, None]
+    # Across the slab, the middle of the extent rather than the mean: a
+    # scan samples the side facing its sensors more densely.
+    u, v = _perp_basis(d)
+    q = pts[sel] - origin
+    mid = []
+    for e in (u, v):
+        qe = q @ e
+        lo, hi = np.full(nb, np.inf), np.full(nb, -np.inf)
+        np.minimum.at(lo, b, qe)
+        np.maximum.at(hi, b, qe)
+        mid.append(0.5 * (lo + hi))
+    tm = (cen - origin) @ d
+    cen = origin + tm[:, None] * d + mid[0][:, None] * u + mid[1][:, None] * v
+    return tc[ok], cen[ok]
 
 
 def _perp_basis(d: np.ndarray):
