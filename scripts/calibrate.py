@@ -54,6 +54,9 @@ def measure(name: str) -> dict:
     for n, sg in SIDES:
         hip, knee, ank = tj[f"hip_{n}"], tj[f"knee_{n}"], tj[f"ankle_{n}"]
         add("knee_fraction", (hip[1] - knee[1]) / (hip[1] - ank[1]))
+        q = _cut(p, parts == PARTS[f"leg_{n}"], 1, knee[1], s)
+        if len(q) >= 4:
+            add("knee_depth", (knee[2] - q[:, 2].min()) / np.ptp(q[:, 2]))
         if "crotch" in lm:
             yc = c.get("crotch_raypair", lm["crotch"].position)[1]
             add("hip_up", (hip[1] - yc) / H)
