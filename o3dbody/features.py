@@ -2,11 +2,12 @@
 
 Hierarchy as in the paper:
 
-- class I on the whole body: calvaria, armpits and crotch (horizontal cuts
+- class I on the whole body: calvaria; armpits and crotch (horizontal cuts
   until the section splits, then the noise-robust ray-pair scan parallel to
-  Z), shoulders (sagittal cut through each armpit, highest point), neck
-  (horizontal cuts upwards from the shoulders until the perimeter stops
-  changing), finger and toe tips (extreme points of their parts);
+  Z over the gap); shoulders (sagittal cut through each armpit, highest
+  point); neck (horizontal cuts upwards from the shoulders until the
+  perimeter stops changing); finger and toe tips (extreme points of their
+  parts);
 - the six parts (head, torso, two arms, two legs) from planes through the
   armpits (normal X), the neck and the crotch (normal Y); below the armpits
   the arms are told from the torso by following the horizontal sections'
@@ -26,11 +27,34 @@ loops of consecutive levels are *the same branch* when they share points.
 That is the body's Reeb graph under the height function: an arm loop
 separating from the torso loop (armpit), two leg loops merging (crotch), a
 hand loop touching a thigh loop, all read off shared points, with no
-distance threshold between levels.
+distance threshold between levels. Scans add holes: a torso ring opened
+under the arms is several arcs spanning the centre line (all torso), a leg
+branch broken by a shadow is continued by box overlap (:meth:`_Body.follow`),
+inner thighs touching below the crotch are recognised when the joined loop
+splits again higher up.
 
-Joint-related rules (used by :mod:`o3dbody.skeleton`) are in
-:data:`RULES`; each says which section it reads and which proportion, if
-any, was calibrated on the MakeHuman bodies (``scripts/calibrate.py``).
+Gap points (the contract's definition)
+--------------------------------------
+The paper's section and ray pair give the level and the x range of the gap
+under each arm and between the legs. The reported armpit and crotch are the
+apex of that gap in the coronal plane through the shoulder (hip) joints, as
+CONTRACT.md defines them: the highest downward-facing surface point over the
+gap, or the top of a closed crease where arm and torso touch
+(:func:`_apex`); where a scan never saw the apex, the ray-pair point moved
+onto that plane. The paper's ray-pair points stay in ``centres``
+(``armpit_*_raypair``, ``crotch_raypair``).
+
+Joints
+------
+Joint positions (``centres``, used by :mod:`o3dbody.skeleton`) are read off
+sections: the elbow at the bend of the arm's centreline (two straight
+segments fitted to slab centres), the wrist at the distal end of the
+forearm's thinnest plateau (convex-hull girth of slabs perpendicular to the
+forearm), the ankle where the shin section starts to run forward into the
+foot, on the shin's axis; the rest, and every proportion used, in
+:data:`RULES` (values measured on the MakeHuman bodies by
+``scripts/calibrate.py`` are marked so; they are proportions of the body's
+own sections, not per-body fits).
 
 Everything here is in the internal frame: X = subject's left, Y = up, Z =
 front, metres, and every tolerance derives from the working ``spacing``.
