@@ -67,6 +67,7 @@ __all__ = [
 DEFAULT_RESOLUTION = 32
 
 _TH = np.arange(ANGLES) * (2.0 * np.pi / ANGLES)
+_THG = np.concatenate((_TH, [2.0 * np.pi]))
 
 
 def check_resolution(resolution) -> int:
@@ -249,7 +250,7 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
 
     def tube(seq):
         for a, b in zip(seq[:-1], seq[1:]):
-            tris.extend(_quad_strip(starts[a], ends[a], starts[b], ends[b], allc).tolist())
+            tris.append(_quad_strip(starts[a], ends[a], starts[b], ends[b], allc))
 
     tube(pidx["torso"] + pidx["head"])
     for side in ("left", "right"):
@@ -277,7 +278,7 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
         pos = np.array(pos)
         ang = np.arctan2(-pos[:, 1], -(pos[:, 0] - xc))       # leg frame u=-X, v=-Z
         leg0 = pidx[f"leg_{side}"][0]
-        tris.extend(_merge(ids, ang, list(starts[leg0]), nominal))
+        tris.append(np.asarray(_merge(ids, ang, list(starts[leg0]), nominal)))
     # --- shoulders: Ln (trunk opening) -> armhole ring
     tor = pidx["torso"]
     pit = [i for i in tor if label_of[i] == "armpit"][0]
@@ -299,7 +300,7 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
             ids = [starts[sho][c]] + [ends[i][c] for i in clipped[::-1]] + [starts[pit][c]] + \
                   [starts[i][c] for i in clipped]
             ang = np.r_[0.0, ang_b[::-1], np.pi, 2 * np.pi - ang_b]
-        tris.extend(_merge(ids, ang, list(starts[arm0]), nominal))
+        tris.append(np.asarray(_merge(ids, ang, list(starts[arm0]), nominal)))
     # --- ankles: Lf (leg opening across the instep) -> foot's first ring
     for side in ("left", "right"):
         leg = pidx[f"leg_{side}"]
@@ -313,7 +314,7 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
         ang = np.r_[np.pi / 2, np.arctan2(hh, -w), np.arctan2(hh[::-1], w[::-1])]
         foot0 = pidx[f"foot_{side}"][0]
         # Lf comes before the foot along the foot's direction
-        tris.extend(_merge(ids, ang, list(starts[foot0]), nominal))
+        tris.append(np.asarray(_merge(ids, ang, list(starts[foot0]), nominal)))
     # --- caps
     caps = {}
     counts = _cap_rings(N)
@@ -339,16 +340,15 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
             vcol.extend([1000 * (li + 1) + k for k in range(m)])
             vpart.extend([PART_LABEL[plan[base_sec][0]]] * m)
             nid += m
-            tris.extend(_merge(prev_ids, prev_ang, rid, rang))
+            tris.append(np.asarray(_merge(prev_ids, prev_ang, rid, rang)))
             prev_ids, prev_ang = rid, rang
         pole = nid
         vsec.append(-1)
         vcol.append(1000 * (len(counts) + 1))
         vpart.append(PART_LABEL[plan[base_sec][0]])
         nid += 1
-        m = len(prev_ids)
-        for k in range(m):
-            tris.append((prev_ids[k], prev_ids[(k + 1) % m], pole))
+        pi_ = np.asarray(prev_ids)
+        tris.append(np.stack([pi_, np.roll(pi_, -1), np.full(len(pi_), pole)], 1))
         caps[name] = {"base": base_sec, "rings": rings, "pole": pole,
                       "base_ids": ids, "base_angles": np.asarray(ang)}
 
@@ -357,7 +357,7 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
         cap(f"hand_{side}", pidx[f"arm_{side}"][-1])
         cap(f"heel_{side}", pidx[f"leg_{side}"][-1])
         cap(f"toe_{side}", pidx[f"foot_{side}"][-1])
-    tri = np.asarray(tris, np.int64)
+    tri = np.concatenate(tris).astype(np.int64)
     tri.setflags(write=False)
     return SweepLayout(resolution=N, density=float(density), n_sections=S,
                        ring_start=ring_start, ring_split=tuple(splits), crotch=crotch,
@@ -396,8 +396,8 @@ def sample_section(s: WireSection, n: int) -> tuple[np.ndarray, np.ndarray]:
     """
     k = n // 4
     r = s.radius
-    rr = np.r_[r, r[0]]
-    thg = np.r_[_TH, 2 * np.pi]
+    rr = np.concatenate((r, r[:1]))
+    thg = _THG
     out = np.empty((n, 2))
     ends = {}
     for q in range(4):
@@ -408,11 +408,11 @@ def sample_section(s: WireSection, n: int) -> tuple[np.ndarray, np.ndarray]:
         g0 = int(np.floor(t0 / (2 * np.pi / ANGLES))) + 1
         g1 = int(np.ceil(t1 / (2 * np.pi / ANGLES))) - 1
         grid = np.arange(g0, g1 + 1) * (2 * np.pi / ANGLES)
-        th = np.r_[t0, grid[(grid > t0) & (grid < t1)], t1]
+        th = np.concatenate(([t0], grid[(grid > t0) & (grid < t1)], [t1]))
         rad = np.interp(np.mod(th, 2 * np.pi), thg, rr)
         x, y = rad * np.cos(th), rad * np.sin(th)
         seg = np.hypot(np.diff(x), np.diff(y))
-        cum = np.r_[0.0, np.cumsum(seg)]
+        cum = np.concatenate(([0.0], np.cumsum(seg)))
         tgt = cum[-1] * np.arange(k) / k
         out[q * k:(q + 1) * k, 0] = np.interp(tgt, cum, x)
         out[q * k:(q + 1) * k, 1] = np.interp(tgt, cum, y)

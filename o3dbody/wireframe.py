@@ -111,7 +111,8 @@ _BASE = {
     "torso": (("crotch", "pelvis", 2), ("pelvis", "waist", 4), ("waist", "chest", 3),
               ("chest", "armpit", 1), ("armpit", "shoulder", 3), ("shoulder", "neck", 2)),
     "head": (("neck", "head", 7),),
-    "arm": (("armhole", "elbow", 12), ("elbow", "wrist", 14), ("wrist", "hand", 10)),
+    "arm": (("armhole", "arm_root", 4), ("arm_root", "elbow", 8), ("elbow", "wrist", 14),
+            ("wrist", "hand", 10)),
     "leg": (("thigh", "knee", 9), ("knee", "ankle_top", 18), ("ankle_top", "ankle", 2),
             ("ankle", "sole", 3)),
     "foot": (("instep", "toe", 6),),
@@ -445,7 +446,7 @@ def _circ_smooth(r: np.ndarray, w: np.ndarray, sigma_bins: float) -> tuple[np.nd
     h = int(min(m // 2, np.ceil(3 * sigma_bins)))
     k = np.exp(-0.5 * (np.arange(-h, h + 1) / sigma_bins) ** 2)
     rw = np.where(w > 0, r * w, 0.0)
-    pad = lambda x: np.r_[x[-h:], x, x[:h]]  # noqa: E731
+    pad = lambda x: np.concatenate((x[-h:], x, x[:h]))  # noqa: E731
     num = np.convolve(pad(rw), k, mode="valid")
     den = np.convolve(pad(w), k, mode="valid")
     out = np.where(den > 0, num / np.maximum(den, 1e-300), np.nan)
@@ -458,8 +459,8 @@ def _fill_circular(r: np.ndarray) -> np.ndarray:
         return r if ok.any() else np.zeros_like(r)
     m = len(r)
     x = np.flatnonzero(ok)
-    xp = np.r_[x - m, x, x + m]
-    fp = np.r_[r[x], r[x], r[x]]
+    xp = np.concatenate((x - m, x, x + m))
+    fp = np.concatenate((r[x], r[x], r[x]))
     out = r.copy()
     miss = np.flatnonzero(~ok)
     out[miss] = np.interp(miss, xp, fp)
@@ -485,8 +486,8 @@ def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
     b = (th * (m / (2 * np.pi))).astype(np.int64) % m
     order = np.lexsort((-r, b))
     rs, bs = r[order], b[order]
-    newbin = np.r_[True, bs[1:] != bs[:-1]]
-    gap = np.r_[0.0, rs[:-1] - rs[1:]]
+    newbin = np.concatenate(([True], bs[1:] != bs[:-1]))
+    gap = np.concatenate(([0.0], rs[:-1] - rs[1:]))
     brk = newbin | (gap > 2.5 * spacing)
     cid = np.cumsum(brk) - 1
     ccount = np.bincount(cid)
@@ -509,10 +510,10 @@ def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
     # spike removal: circular median of 3
     if ok.sum() >= 3:
         vf = np.where(ok, val, np.nan)
-        lo_, hi_ = np.r_[vf[-1:], vf[:-1]], np.r_[vf[1:], vf[:1]]
+        lo_, hi_ = np.concatenate((vf[-1:], vf[:-1])), np.concatenate((vf[1:], vf[:1]))
         lo_ = np.where(np.isfinite(lo_), lo_, vf)
         hi_ = np.where(np.isfinite(hi_), hi_, vf)
-        med = np.median(np.stack([lo_, vf, hi_]), axis=0)
+        med = np.maximum(np.minimum(lo_, vf), np.minimum(np.maximum(lo_, vf), hi_))
         spike = ok & np.isfinite(med) & (np.abs(val - med) > 3.0 * spacing)
         w[spike] = 0.0
         val[spike] = np.nan
@@ -520,9 +521,9 @@ def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
     # to the fixed angles
     x = (np.arange(m) + 0.5) * (2 * np.pi / m)
     seen_m = den > 0.05
-    xs = np.r_[x - 2 * np.pi, x, x + 2 * np.pi]
-    ys = np.r_[sm, sm, sm]
-    ss = np.r_[seen_m, seen_m, seen_m]
+    xs = np.concatenate((x - 2 * np.pi, x, x + 2 * np.pi))
+    ys = np.concatenate((sm, sm, sm))
+    ss = np.concatenate((seen_m, seen_m, seen_m))
     out = np.interp(_TH, xs[ss], ys[ss]) if ss.any() else np.full(ANGLES, np.nan)
     seen = np.interp(_TH, xs, ss.astype(float)) > 0.5
     out[~seen] = np.nan
@@ -533,6 +534,22 @@ def _ray_polygon(poly: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Farthest crossing of the rays from ``c`` at the fixed angles with a
     closed polygon (M, 2); (ANGLES,) distances (0 where none)."""
     a = poly - c
+    ang = np.arctan2(a[:, 1], a[:, 0])
+    d = np.diff(np.concatenate([ang, ang[:1]]))
+    d = np.mod(d + np.pi, 2 * np.pi) - np.pi
+    if (d > 0).all() and abs(d.sum() - 2 * np.pi) < 1e-6:
+        # star-shaped about c, vertices in angular order: interpolate the
+        # polygon's radius between its vertices (exact along the edges'
+        # chords up to second order)
+        un = ang[0] + np.concatenate([[0.0], np.cumsum(d[:-1])])
+        rad = np.hypot(a[:, 0], a[:, 1])
+        x = np.concatenate([un - 2 * np.pi, un, un + 2 * np.pi])
+        y = np.concatenate([rad, rad, rad])
+        return np.interp(_TH, x, y)
+    return _ray_polygon_slow(a)
+
+
+def _ray_polygon_slow(a: np.ndarray) -> np.ndarray:
     b = np.roll(a, -1, axis=0)
     e = b - a                                              # (M, 2)
     dx, dy = _COS[:, None], _SIN[:, None]                  # (A, 1)
@@ -631,7 +648,8 @@ def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, main_on
     keep = np.ones(len(p2), bool)
     for cl in clips:
         keep &= (p - cl.point) @ cl.normal <= 3 * spacing
-    c2 = np.median(p2[keep] if keep.sum() >= 8 else p2, axis=0)
+    pk = p2[keep] if keep.sum() >= 8 else p2
+    c2 = 0.5 * (pk.min(0) + pk.max(0))
     if True:
         r, seen = _radial(p2, c2, spacing)
         support = float(seen.mean())
@@ -951,24 +969,82 @@ class _Builder:
         pts = np.vstack(pts)
         return pts.mean(0)
 
+    def _hinge(self, side, s, pit):
+        """A point in the gap between arm and torso just below the armpit:
+        the arm-root sections turn about a line through it (parallel to Z),
+        outside the body, so they cannot cross each other inside it."""
+        h = 0.04 * self.H
+        y = pit[1] - h
+        xh = pit[0]
+        try:
+            tor, _, _ = self.cloud((1,)).slab(np.array([pit[0], y, pit[2]]), _Y, self.s, 0.12)
+            arm, _, _ = self.cloud((PART_LABEL[f"arm_{side}"],)).slab(
+                np.array([pit[0], y, pit[2]]), _Y, self.s, 0.12)
+        except FeatureError:
+            tor = arm = np.zeros((0, 3))
+        tor = tor[np.abs(tor[:, 2] - pit[2]) < 0.03]
+        arm = arm[np.abs(arm[:, 2] - pit[2]) < 0.03]
+        if len(tor) and len(arm):
+            xt = s * np.max(s * tor[:, 0])
+            xa = s * np.min(s * arm[:, 0])
+            if s * (xa - xt) > 0:
+                xh = 0.5 * (xt + xa)
+        return np.array([xh, y, pit[2]])
+
     def _arm(self, side, s):
-        J = self.J
+        J, H = self.J, self.H
         part = f"arm_{side}"
         cL = self._opening_centre(side)
         pit = self.lmp(f"armpit_{side}")
-        sa_o = np.array([pit[0] + s * 0.012 * self.H, cL[1], cL[2]])
         sh, el, wr = J[f"shoulder_{side}"], J[f"elbow_{side}"], J[f"wrist_{side}"]
         tip = self.lmp(f"finger_tip_{side}")
         ua, fa = _unit(el - sh), _unit(wr - el)
         ha = _unit(tip - wr)
         hand_len = float(np.linalg.norm(tip - wr))
-        keys = {"armhole": (sa_o, s * _X), "elbow": (el, _unit(ua + fa)),
+        # arm root: sections turning about the hinge from the sagittal plane
+        # (Ln's) to the upper arm's direction (its front-view part)
+        Hp = self._hinge(side, s, pit)
+        n0 = s * _X
+        n1 = ua.copy()
+        n1[2] = 0.0
+        n1 = _unit(n1)
+        if not np.isfinite(n1).all() or n1 @ n0 < 0.05:
+            raise FeatureError(f"cannot build the wire frame: the {side} upper arm points "
+                               "inwards")
+        axis = np.cross(n0, n1)
+        tot = float(np.arcsin(np.clip(np.linalg.norm(axis), 0, 1)))
+        axis = _unit(axis) if tot > 1e-6 else _Z.copy()
+        q = cL - Hp
+        rc = float(np.linalg.norm(q))
+        gap = 0.012 * H                                # armhole outside Ln's centre
+
+        def plane(alpha, e):
+            n = _rot_exp(axis * alpha) @ n0
+            p0 = Hp + n1 * e
+            return sh - ((sh - p0) @ n) * n, n
+
+        # first angle putting the Ln centre `gap` behind the plane
+        alphas = np.linspace(0.0, tot, 64)
+        offs = np.array([-(q @ (_rot_exp(axis * al) @ n0)) for al in alphas])
+        ok = np.flatnonzero(offs >= gap)
+        if len(ok):
+            a0, e0 = float(alphas[ok[0]]), 0.0
+        else:
+            a0, e0 = tot, float(gap - offs[-1])
+        span = 0.04 * H                                # arc covered by the root region
+        e1 = e0 + max(0.0, span - rc * (tot - a0))
+        k = _count(_BASE["arm"][0][2], self.density)
+        root = [plane(a0 + (tot - a0) * j / k, e0 + (e1 - e0) * j / k) for j in range(k + 1)]
+        keys = {"armhole": root[0], "arm_root": root[-1], "elbow": (el, _unit(ua + fa)),
                 "wrist": (wr, _unit(fa + ha)), "hand": (tip - ha * 0.3 * hand_len, ha)}
         specs = self._interp_specs(part, keys)
+        for j in range(1, k):                            # the fan's own assistants
+            lab, o, n, kind, key = specs[j]
+            specs[j] = (lab, root[j][0], root[j][1], kind, key)
         cl = self.cloud((PART_LABEL[part],))
         wrist_at = [j for j, sp in enumerate(specs) if sp[0] == "wrist"][0]
-        self._add_part(part, [(l, o, n, (), k) for l, o, n, kind, k in specs], lambda i: cl, 0.16,
-                       main_from=wrist_at + 1)
+        self._add_part(part, [(l, o, n, (), k_) for l, o, n, kind, k_ in specs], lambda i: cl,
+                       0.16, main_from=wrist_at + 1)
         self._cap(f"hand_{side}", self.partrange[part][1], tip, (PART_LABEL[part],))
 
     # ------------------------------------------------------------------ legs + feet

@@ -37,7 +37,7 @@ def test_plan_is_body_independent_and_scales_with_density():
     assert n2 > 1.7 * n1
     keys = {p: [lab for lab, _, _ in s if lab] for p, s in p1}
     assert keys["torso"] == ["crotch", "pelvis", "waist", "chest", "armpit", "shoulder", "neck"]
-    assert keys["arm_left"] == ["armhole", "elbow", "wrist", "hand"]
+    assert keys["arm_left"] == ["armhole", "arm_root", "elbow", "wrist", "hand"]
     assert keys["leg_right"] == ["thigh", "knee", "ankle_top", "ankle", "sole"]
     with pytest.raises(ValueError, match="density"):
         section_plan(0)
