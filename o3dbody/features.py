@@ -64,6 +64,7 @@ never replaced by a guess.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -656,9 +657,11 @@ def _refine_gap_points(B: _Body, lm: dict, levels: dict, centres: dict, info: di
         a = _apex(B, z0, x0, x1, ysep - 0.01 * B.H, ysep + 0.06 * B.H, s)
         raw = lm[key].position.copy()
         centres[f"{key}_raypair"] = raw
+        conf = lm[key].confidence
         if a is None:       # apex unseen (a scan's shadow): the ray pair on that plane
             a = np.array([raw[0], raw[1], z0])
-        lm[key] = Landmark(a, "I", lm[key].confidence)
+            conf = min(conf, 0.5)
+        lm[key] = Landmark(a, "I", conf)
     if "crotch" in lm and "crotch_gap" in info and all(
             f"hip_{n}" in centres for n, _ in SIDES):
         z0 = 0.5 * (centres["hip_left"][2] + centres["hip_right"][2])
@@ -666,9 +669,11 @@ def _refine_gap_points(B: _Body, lm: dict, levels: dict, centres: dict, info: di
         a = _apex(B, z0, x0, x1, ysep - 0.01 * B.H, ysep + 0.06 * B.H, 1.0)
         raw = lm["crotch"].position.copy()
         centres["crotch_raypair"] = raw
+        conf = lm["crotch"].confidence
         if a is None:
             a = np.array([raw[0], raw[1], z0])
-        lm["crotch"] = Landmark(a, "I", lm["crotch"].confidence)
+            conf = min(conf, 0.5)
+        lm["crotch"] = Landmark(a, "I", conf)
 
 
 def _find_shoulders(B: _Body, lm: dict, missing: dict, centres: dict) -> None:
@@ -1122,7 +1127,9 @@ def _legs(B: _Body, lm, missing, parts, centres, levels, axes) -> None:
         depth = zmax - zmin
         # 3-cut running median: one cut grazing a hole does not make a shin
         dpad = np.concatenate([[depth[0]], depth, [depth[-1]]])
-        depth = np.nanmedian(np.stack([dpad[:-2], dpad[1:-1], dpad[2:]]), axis=0)
+        with warnings.catch_warnings():      # all-empty windows stay nan
+            warnings.simplefilter("ignore", RuntimeWarning)
+            depth = np.nanmedian(np.stack([dpad[:-2], dpad[1:-1], dpad[2:]]), axis=0)
         # Thigh point and section just below the crotch.
         it = np.flatnonzero(ok & (ys < yc - 0.02 * B.H))
         if len(it) == 0:
