@@ -1061,7 +1061,11 @@ def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
         hand = pts[(pts - wrist) @ e2 > 0]
         if len(hand) >= 10:
             d = np.linalg.norm(hand - wrist, axis=1)
-            lm[f"finger_tip_{name}"] = Landmark(hand[np.argmax(d)].copy(), "I", 0.9)
+            # a hand much shorter than the usual 0.7-0.85 of the forearm lost
+            # its fingers (a scan's field of view): the tip is the data's end
+            short = d.max() < 0.6 * np.linalg.norm(wrist - elbow)
+            lm[f"finger_tip_{name}"] = Landmark(hand[np.argmax(d)].copy(), "I",
+                                                0.3 if short else 0.9)
         lm[f"elbow_{name}"] = Landmark(surf(elbow, -e1 - e2 if np.linalg.norm(e1 - e2) > 0.1
                                             else np.array([0, 0, -1.0])), "II", 0.7)
         mid = root + 0.5 * ((elbow - root) @ e1) * e1
