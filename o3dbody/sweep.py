@@ -425,6 +425,38 @@ def sample_section(s: WireSection, n: int) -> tuple[np.ndarray, np.ndarray]:
     return ring, end3
 
 
+_AXES0 = np.tile((np.arange(4) * (np.pi / 2))[:, None], (1, 2))
+
+
+def _sample_plain(secs: list, n: int) -> np.ndarray:
+    """:func:`sample_section` for many sections with ordinary axes at once
+    (their quadrant arcs are fixed runs of the radial samples)."""
+    k = n // 4
+    q4 = ANGLES // 4
+    R = np.stack([s.radius for s in secs])                     # (S, A)
+    R = np.concatenate([R, R[:, :1]], axis=1)                  # (S, A+1)
+    x = R * np.cos(_THG)
+    y = R * np.sin(_THG)
+    out = np.empty((len(secs), n, 2))
+    frac = np.arange(k) / k
+    for q in range(4):
+        xs, ys = x[:, q * q4:(q + 1) * q4 + 1], y[:, q * q4:(q + 1) * q4 + 1]
+        seg = np.hypot(np.diff(xs, axis=1), np.diff(ys, axis=1))
+        cum = np.concatenate([np.zeros((len(secs), 1)), np.cumsum(seg, axis=1)], axis=1)
+        tgt = cum[:, -1:] * frac[None, :]                      # (S, k)
+        j = (cum[:, None, :] <= tgt[:, :, None]).sum(-1) - 1   # (S, k)
+        j = np.clip(j, 0, q4 - 1)
+        r_ = np.arange(len(secs))[:, None]
+        c0, c1 = cum[r_, j], cum[r_, j + 1]
+        w = np.where(c1 > c0, (tgt - c0) / np.maximum(c1 - c0, 1e-300), 0.0)
+        out[:, q * k:(q + 1) * k, 0] = xs[r_, j] + w * (xs[r_, j + 1] - xs[r_, j])
+        out[:, q * k:(q + 1) * k, 1] = ys[r_, j] + w * (ys[r_, j + 1] - ys[r_, j])
+    C = np.stack([s.centre for s in secs])[:, None, :]
+    U = np.stack([s.u for s in secs])[:, None, :]
+    W = np.stack([s.v for s in secs])[:, None, :]
+    return C + out[:, :, :1] * U + out[:, :, 1:] * W
+
+
 @dataclass(frozen=True)
 class SweepSurface:
     """The sweep surface of one body.
@@ -471,25 +503,29 @@ def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> 
     bb = np.r_[bang - 2 * np.pi, bang, bang + 2 * np.pi]
     bp = np.vstack([base, base, base])
     L = len(info["rings"]) + 1
-    dirs, rho0, where = [], [], []
     tip = np.asarray(cap["tip"])
     rt = float(np.linalg.norm(tip - c0))
+    bd_all, s_all, where = [], [], []
     for li, (start, m) in enumerate(info["rings"]):
-        s = 1.0 - (li + 1) / L
         phi = 2 * np.pi * np.arange(m) / m
-        bpt = np.stack([np.interp(phi, bb, bp[:, j]) for j in range(3)], 1)
-        for k in range(m):
-            bd = bpt[k] - c0
-            rb = float(np.linalg.norm(bd))
-            d = _slerp_dir(axis, bd / max(rb, 1e-12), s)
-            dirs.append(d)
-            rho0.append(s * rb + (1 - s) * rt)
-            where.append(start + k)
-    dirs.append(axis)
-    rho0.append(rt)
-    where.append(info["pole"])
-    D = np.array(dirs)
-    rho0 = np.array(rho0)
+        bd_all.append(np.stack([np.interp(phi, bb, bp[:, j]) for j in range(3)], 1) - c0)
+        s_all.append(np.full(m, 1.0 - (li + 1) / L))
+        where.append(np.arange(start, start + m))
+    bd = np.vstack(bd_all)
+    sv = np.concatenate(s_all)
+    rb = np.linalg.norm(bd, axis=1)
+    bu = bd / np.maximum(rb, 1e-12)[:, None]
+    om = np.arccos(np.clip(bu @ axis, -1.0, 1.0))               # slerp(axis, bu, s)
+    so = np.sin(om)
+    safe = so > 1e-8
+    wa = np.where(safe, np.sin((1 - sv) * om) / np.where(safe, so, 1), 1 - sv)
+    wb = np.where(safe, np.sin(sv * om) / np.where(safe, so, 1), sv)
+    dirs = wa[:, None] * axis + wb[:, None] * bu
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    dirs = np.vstack([dirs, axis])
+    rho0 = np.concatenate([sv * rb + (1 - sv) * rt, [rt]])
+    where = np.concatenate(where + [np.array([info["pole"]])])
+    D = dirs
     rho = rho0.copy()
     sp = wf.spacing
     if len(pts):
@@ -499,20 +535,21 @@ def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> 
         cosang = D @ qn.T                                      # (R, P)
         win = np.clip(1.6 * sp / np.maximum(rho0, 1e-3), np.radians(2.5), np.radians(25))
         inside = cosang >= np.cos(win)[:, None]
-        for r in range(len(D)):
-            sel = np.flatnonzero(inside[r])
-            if len(sel) == 0:
-                continue
-            along = dq[sel] * cosang[r, sel]
-            a = np.sort(along)[::-1]
-            gap = np.flatnonzero(np.diff(a) < -2.5 * sp)
-            cut = gap[0] + 1 if len(gap) and gap[0] + 1 >= min(2, len(a)) else len(a)
-            if cut < 2 and len(a) > 3:          # a lone stray point: skip it
-                rest = a[cut:]
-                g2 = np.flatnonzero(np.diff(rest) < -2.5 * sp)
-                a = rest
-                cut = g2[0] + 1 if len(g2) else len(rest)
-            rho[r] = float(np.mean(a[:cut]))
+        along = np.where(inside, dq[None, :] * cosang, -np.inf)
+        top = along.max(axis=1)
+        band = inside & (along > top[:, None] - 2.5 * sp)
+        cnt = band.sum(axis=1)
+        # a lone outermost point with others inside the cone: a stray, drop it
+        lone = (cnt < 2) & (inside.sum(axis=1) > 3)
+        if lone.any():
+            al2 = np.where(band, -np.inf, along[lone] if False else along)
+            top2 = al2.max(axis=1)
+            band2 = inside & ~band & (al2 > top2[:, None] - 2.5 * sp)
+            band = np.where(lone[:, None], band2, band)
+            cnt = band.sum(axis=1)
+        has = cnt > 0
+        mean = np.where(band, along, 0.0).sum(axis=1) / np.maximum(cnt, 1)
+        rho = np.where(has, mean, rho)
     fl = cap.get("floor")
     if fl is not None:
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -544,7 +581,17 @@ def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSur
                          f"{wf.density} expects {lay.n_sections}")
     N = lay.resolution
     V = np.zeros((lay.n_vertices, 3))
+    plain = [i for i, s in enumerate(wf.sections) if not s.split
+             and np.allclose(s.axes, _AXES0, atol=1e-12)]
+    if plain:
+        rings = _sample_plain([wf.sections[i] for i in plain], N)
+        for i, ring in zip(plain, rings):
+            a = lay.ring_start[i]
+            V[a:a + N] = ring
+    done = set(plain)
     for i, s in enumerate(wf.sections):
+        if i in done:
+            continue
         ring, ends = sample_section(s, N)
         a = lay.ring_start[i]
         V[a:a + N] = ring

@@ -334,20 +334,25 @@ def _kind(part: str, label, region) -> str:
 
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, float)
-    n = float(np.sqrt(v @ v))
+    n = np.sqrt(v @ v)
     return v / n if n > 0 else v
+
+
+def _cross3(a, b) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _basis(n: np.ndarray, foot: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """``u = normalize(n x Az)`` (``normalize(Y x n)`` on the feet), ``v = n x u``."""
     if foot:
-        u = np.cross(_Y, n)
+        u = _cross3(_Y, n)
     else:
-        u = np.cross(n, _Z)
+        u = _cross3(n, _Z)
     if u @ u < 1e-10:
-        u = np.cross(n, _X)
+        u = _cross3(n, _X)
     u = _unit(u)
-    return u, np.cross(n, u)
+    return u, _cross3(n, u)
 
 
 def _slerp_dir(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
@@ -1025,7 +1030,8 @@ class _Builder:
 
         # first angle putting the Ln centre `gap` behind the plane
         alphas = np.linspace(0.0, tot, 64)
-        offs = np.array([-(q @ (_rot_exp(axis * al) @ n0)) for al in alphas])
+        w = _cross3(axis, n0)
+        offs = -(np.cos(alphas) * (q @ n0) + np.sin(alphas) * (q @ w))
         ok = np.flatnonzero(offs >= gap)
         if len(ok):
             a0, e0 = float(alphas[ok[0]]), 0.0
