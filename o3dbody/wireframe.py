@@ -485,7 +485,7 @@ def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
     if len(r) < 3:
         return np.full(ANGLES, np.nan), np.zeros(ANGLES, bool)
     th = np.mod(np.arctan2(d[:, 1], d[:, 0]), 2 * np.pi)
-    rm = float(np.median(r))
+    rm = float(r.mean())
     # estimation bins of ~1.2 spacings of arc
     m = int(np.clip(2 * np.pi * max(rm, spacing) / (1.2 * spacing), 12, ANGLES))
     b = (th * (m / (2 * np.pi))).astype(np.int64) % m
@@ -505,8 +505,9 @@ def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
     first = np.full(m, -1)
     gi = np.flatnonzero(good)
     # clusters are in order bin asc, r desc: the first good one per bin
-    ub, pos = np.unique(cbin[gi], return_index=True)
-    first[ub] = gi[pos]
+    cg = cbin[gi]
+    fst = np.concatenate(([True], cg[1:] != cg[:-1])) if len(cg) else np.zeros(0, bool)
+    first[cg[fst]] = gi[fst]
     val = np.full(m, np.nan)
     w = np.zeros(m)
     ok = first >= 0
@@ -522,7 +523,7 @@ def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
         spike = ok & np.isfinite(med) & (np.abs(val - med) > 3.0 * spacing)
         w[spike] = 0.0
         val[spike] = np.nan
-    sm, den = _circ_smooth(np.nan_to_num(val), w, 0.8)
+    sm, den = _circ_smooth(np.where(ok, val, 0.0), w, 0.8)
     # to the fixed angles
     x = (np.arange(m) + 0.5) * (2 * np.pi / m)
     seen_m = den > 0.05
