@@ -9,9 +9,10 @@ calibrated on the MakeHuman bodies, are listed in
 
 - ``elbow_*``: where the two straight segments fitted to the arm's
   centreline (section centres) meet — the bend of the arm;
-- ``wrist_*``: centre of the thinnest section perpendicular to the forearm;
-- ``knee_*``: centre of the leg's horizontal section at a fraction of the
-  hip-to-ankle height;
+- ``wrist_*``: centre of the section perpendicular to the forearm at the
+  distal end of its thinnest stretch, where the hand widens;
+- ``knee_*``: in the leg's horizontal section at a fraction of the
+  hip-to-ankle height (its centre across, a fraction of its depth);
 - ``ankle_*``: on the shin's axis where the section starts to run forward
   into the foot;
 - ``shoulder_*`` (gleno-humeral centre of rotation): on the upper arm's
