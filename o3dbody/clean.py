@@ -7,15 +7,19 @@ Filters report what they kept (indices into the raw input), never lose
 provenance.
 
 Thresholds (``v`` = working voxel = robust extent / ``VOXELS_PER_HEIGHT``,
-about 5 mm on an adult):
+about 5 mm on an adult; ``s`` = link scale = ``v``, or the point spacing
+when the raw scan is sparser than the voxel grid: max(v, median distance
+to the 4th neighbour / 1.2)):
 
 ==========================  =============================================
 floor RANSAC inlier band     2.5 v (final cut at max(3 sigma, 0.6 v))
+floor outline cells          4 v (a cell counts with >= 4 points)
 statistical outliers         mean distance to 15 neighbours > mean + 3 std
-radius outliers              fewer than 4 neighbours within 2.5 v
-clusters                     neighbour links shorter than 3 v
-normals                      PCA of up to 24 neighbours within 4 v
-visibility (orientation)     z-buffer pixels of 2.5 v, depth tolerance 2 v
+radius outliers              fewer than 4 neighbours within 2.5 s
+clusters                     neighbour links shorter than 3 s
+normals                      PCA of the 16 nearest neighbours within 4 v
+visibility (orientation)     40 views, z-buffer pixels of 2.5 v, depth
+                             tolerance 2 v
 ==========================  =============================================
 
 The heavy steps run at working density only (about 80 k points for a whole
@@ -197,8 +201,7 @@ def segment_floor(points: np.ndarray, voxel: float, seed: int = 0):
     else lies on one side of it, its inliers span a wide area, and either
 
     - it is at the feet end of a standing body: the rest varies most along
-      the plane's normal, is not wider across the plane than 1.1 times its
-      height above it, and at least 30 % of the inliers lie
+      the plane's normal, and at least 30 % of the inliers lie
       outside the outline of the feet (the points up to 15 % of the height
       above it) projected onto it, or
     - a body lies on it: it holds at least 10 % of the points and at least
@@ -283,12 +286,11 @@ def _accept_floor(points: np.ndarray, plane: np.ndarray, voxel: float):
     body_uv = (points[d > 6 * voxel] - c) @ basis[:2].T
     cell = 4 * voxel
     # At the feet end of a standing body: the rest is spread most along
-    # the plane's normal, taller than wide (arms spread at most about as
-    # wide as the stature), and the floor reaches beyond the outline of the
-    # feet (a sole lies within it).
+    # the plane's normal (a standing body is taller than wide, arms spread
+    # or not; a plane along a flank or an arm fails) and the floor reaches
+    # beyond the outline of the feet (a sole lies within it).
     feet = (d > 6 * voxel) & (d < 0.15 * height)
     standing = (_along_main_axis(points[d > 6 * voxel], n)
-                and _dense_extent(body_uv, cell) <= 1.1 * height
                 and _outside_outline(uv, (points[feet] - c) @ basis[:2].T, cell) >= 0.3)
     # Under a body lying on it (or several people): a large share of the
     # points, most of them outside the outline of everything above it.
@@ -318,25 +320,6 @@ def _dense_cells(uv: np.ndarray, cell: float, lo: np.ndarray, shape) -> np.ndarr
     count = np.zeros(tuple(shape), np.int32)
     np.add.at(count, (ij[:, 0], ij[:, 1]), 1)
     return count >= 4
-
-
-def _dense_extent(uv: np.ndarray, cell: float) -> float:
-    """Extent of the dense cells of 2-D points along their principal axis
-    (1-99 %)."""
-    if len(uv) < 10:
-        return 0.0
-    lo = uv.min(axis=0)
-    shape = ((uv.max(axis=0) - lo) / cell).astype(np.int64) + 1
-    if shape[0] * shape[1] > 4_000_000:
-        cell = float(np.sqrt(shape[0] * shape[1] / 4_000_000.0)) * cell
-        shape = ((uv.max(axis=0) - lo) / cell).astype(np.int64) + 1
-    ij = np.argwhere(_dense_cells(uv, cell, lo, shape)) * cell
-    if len(ij) < 2:
-        return 0.0
-    ij = ij - ij.mean(axis=0)
-    axis = np.linalg.eigh(ij.T @ ij)[1][:, -1]
-    lo_, hi_ = np.percentile(ij @ axis, [1.0, 99.0])
-    return float(hi_ - lo_)
 
 
 def _outside_outline(plane_uv: np.ndarray, body_uv: np.ndarray, cell: float) -> float:

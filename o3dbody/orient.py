@@ -14,7 +14,24 @@ Cues, strongest first:
 - feet point forward: toes reach further ahead of the ankles than heels
   reach behind them.
 
-``left = up x front`` (the paper's X = Y x Z). Units come from the stature.
+``left = up x front`` (the paper's X = Y x Z). Units come from the stature:
+0.45-2.6 in m, 45-260 in cm, 450-2600 in mm (disjoint, never ambiguous).
+
+Confidence (``Frame.confidence``, each in [0, 1]): up 0.99 from a floor,
+else the head/feet area contrast (log ratio / 0.4); front the toe/heel
+reach difference (/ 3 % of the height); units how central the stature is in
+its range; 1.0 for overrides.
+
+Overrides: ``up``/``front`` are used exactly (the other is detected in the
+plane perpendicular to it); parallel ones are refused (FrameError);
+``units`` is used unless it makes the body shorter than 0.2 m or taller
+than 3 m (FrameError naming the units the size suggests).
+
+Refusals (NotHumanError): a body longer across the floor than upwards when
+up comes from a floor or an override ("lies down"); without a floor a lying
+body is indistinguishable from a standing one in a rotated frame and is
+oriented along its length. A shape much wider or deeper than tall, or no two
+separate legs in the lower third (a partial scan, an object).
 """
 
 from __future__ import annotations

@@ -42,9 +42,9 @@ MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".gltf", ".glb")
 POINT_SUFFIXES = (".ply", ".pcd", ".xyz", ".xyzn", ".pts")
 #: Beyond this many vertices we refuse instead of exhausting memory. Intake
 #: needs about 140 MB plus 60 bytes per raw point at its peak (10 M points:
-#: 0.75 GB), so this bounds it near 3 GB; counts are checked from the file's
+#: 0.75 GB), so this bounds it near 4 GB; counts are checked from the file's
 #: header (or, for text, estimated from its size) before reading.
-MAX_POINTS = 40_000_000
+MAX_POINTS = 60_000_000
 MIN_POINTS = 500
 
 _PLY_SIZES = {
@@ -375,8 +375,8 @@ def _check_last_line(path: Path) -> None:
         # Fixed-precision writers: a number cut short is shorter than every
         # number of its column in the lines before.
         before = [ln.replace(b",", b" ").replace(b";", b" ").split() for ln in lines[-6:-1]]
-        col = [len(tok[len(last) - 1]) for tok in before if len(tok) >= len(last)]
-        if col and len(last[-1]) < min(col) - 1:
+        col = [len(tok[len(last) - 1].lstrip(b"-")) for tok in before if len(tok) >= len(last)]
+        if len(col) >= 3 and len(set(col)) == 1 and len(last[-1].lstrip(b"-")) < col[0]:
             raise _truncated(path, "its last line is cut off")
 
 
