@@ -95,6 +95,8 @@ PART_LABEL = {"torso": 1, "head": 0, "arm_left": 2, "arm_right": 3, "leg_left": 
               "leg_right": 5, "foot_left": 4, "foot_right": 5}
 
 _SIDES = (("left", 1.0), ("right", -1.0))
+#: The hand cap's base, as a fraction of the wrist -> finger tip length from the tip.
+HAND_CAP = 0.3
 _X = np.array([1.0, 0.0, 0.0])
 _Y = np.array([0.0, 1.0, 0.0])
 _Z = np.array([0.0, 0.0, 1.0])
@@ -833,6 +835,7 @@ class _Builder:
         for side, s in _SIDES:
             self._foot(side, s, info[side])
         self._repair()
+        self._smooth_hands()
         regions = self._regions()
         return WireFrame(sections=tuple(self.sections), regions=tuple(regions),
                          parts=dict(self.partrange), density=self.density,
@@ -1043,7 +1046,7 @@ class _Builder:
         k = _count(_BASE["arm"][0][2], self.density)
         root = [plane(a0 + (tot - a0) * j / k, e0 + (e1 - e0) * j / k) for j in range(k + 1)]
         keys = {"armhole": root[0], "arm_root": root[-1], "elbow": (el, _unit(ua + fa)),
-                "wrist": (wr, _unit(fa + ha)), "hand": (tip - ha * 0.3 * hand_len, ha)}
+                "wrist": (wr, _unit(fa + ha)), "hand": (tip - ha * HAND_CAP * hand_len, ha)}
         specs = self._interp_specs(part, keys)
         for j in range(1, k):                            # the fan's own assistants
             lab, o, n, kind, key = specs[j]
@@ -1172,6 +1175,29 @@ class _Builder:
                            (self.sole if tip is None else None), "depth": depth,
                            "radius": rmean, "clip": clip}
         self.points[f"tip:{name}"] = tipp
+
+    # ------------------------------------------------------------------ hands
+    def _smooth_hands(self, passes: int = 2):
+        """Hand sections (after the wrist): the thumb and the finger tips make
+        their contours jump from one section to the next; a [1 2 1] filter
+        along the hand keeps the tiling regular."""
+        for side, _ in _SIDES:
+            a, b = self.partrange[f"arm_{side}"]
+            w = [i for i in range(a, b + 1) if self.sections[i].label == "wrist"][0]
+            idx = list(range(w, b + 1))
+            if len(idx) < 3:
+                continue
+            R = np.stack([self.sections[i].radius for i in idx])
+            C = np.stack([self.sections[i].centre for i in idx])
+            for _ in range(passes):
+                R[1:-1], R[-1] = (0.25 * R[:-2] + 0.5 * R[1:-1] + 0.25 * R[2:],
+                                  0.5 * R[-2] + 0.5 * R[-1])
+                C[1:-1], C[-1] = (0.25 * C[:-2] + 0.5 * C[1:-1] + 0.25 * C[2:],
+                                  0.5 * C[-2] + 0.5 * C[-1])
+            for j, i in enumerate(idx[1:], start=1):
+                s = self.sections[i]
+                c = C[j] - ((C[j] - s.origin) @ s.normal) * s.normal
+                self.sections[i] = replace(s, radius=R[j], centre=c)
 
     # ------------------------------------------------------------------ repair
     def _repair(self):
