@@ -286,9 +286,19 @@ class _Body:
         # better does not pull it); the median x if those slabs are empty.
         self.xc = float(np.median(points[:, 0]))
         self.xc = self._centre_line()
+        # A body leaning sideways (an up axis a few degrees off): the centre
+        # line runs from the waist's centre to the calvaria.
+        self.y_xc = self.h(0.61)
+        top = points[points[:, 1] > self.top - 1.5 * spacing]
+        lean = (float(top[:, 0].mean()) - self.xc) / max(self.top - self.y_xc, 1e-9)
+        self.lean = float(np.clip(lean, -0.2, 0.2))
         self.step = spacing
         self._levels: dict[int, _Level] = {}
         self._tree = None
+
+    def cx(self, y: float) -> float:
+        """x of the body's centre line at height y."""
+        return self.xc + self.lean * (y - self.y_xc)
 
     def _centre_line(self) -> float:
         xs = []
@@ -376,7 +386,8 @@ class _Body:
     def torso_blob(self, lv: _Level) -> Blob | None:
         """The biggest loop spanning the body's centre line."""
         tol = 2.0 * self.s
-        cands = [b for b in lv.blobs if b.xmin - tol <= self.xc <= b.xmax + tol]
+        xc = self.cx(lv.y)
+        cands = [b for b in lv.blobs if b.xmin - tol <= xc <= b.xmax + tol]
         return max(cands, key=lambda b: b.n) if cands else None
 
     def torso_pieces(self, lv: _Level) -> list:
@@ -386,7 +397,8 @@ class _Body:
         big = self.torso_blob(lv)
         if big is None:
             return []
-        return [b for b in lv.blobs if b.xmin - tol <= self.xc <= b.xmax + tol
+        xc = self.cx(lv.y)
+        return [b for b in lv.blobs if b.xmin - tol <= xc <= b.xmax + tol
                 and (b is big or b.n >= MIN_BLOB)]
 
 
@@ -460,7 +472,8 @@ def _find_armpits(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -
             A2, T2 = B.shared(sep, A, cur), B.shared(sep, T, cur)
             if not A2 or not T2:
                 break
-            if A2 & T2 or any(cur.blobs[i].xmin <= B.xc <= cur.blobs[i].xmax for i in A2):
+            if A2 & T2 or any(cur.blobs[i].xmin <= B.cx(cur.y) <= cur.blobs[i].xmax
+                              for i in A2):
                 joined_lv = cur
                 break
             sep, A, T, ksep = cur, A2, T2, k + j
@@ -476,7 +489,7 @@ def _find_armpits(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) -
             lv = B.make_level(mid)
             a_lab = B.shared(sep, A, lv)
             if a_lab & B.shared(sep, T, lv) or any(
-                    lv.blobs[i].xmin <= B.xc <= lv.blobs[i].xmax for i in a_lab):
+                    lv.blobs[i].xmin <= B.cx(mid) <= lv.blobs[i].xmax for i in a_lab):
                 hi, joined_lv = mid, lv
             else:
                 lo = mid
@@ -521,8 +534,8 @@ def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) ->
         k0 = B.k_of(B.h(frac))
         lv = B.level(k0)
         big = [b for b in lv.blobs if b.n >= MIN_BLOB]
-        left = [b for b in big if b.centre[0] > B.xc]
-        right = [b for b in big if b.centre[0] < B.xc]
+        left = [b for b in big if b.centre[0] > B.cx(lv.y)]
+        right = [b for b in big if b.centre[0] < B.cx(lv.y)]
         if left and right:
             start = (k0, {max(left, key=lambda b: b.n).label},
                       {max(right, key=lambda b: b.n).label})
@@ -551,9 +564,10 @@ def _find_crotch(B: _Body, lm: dict, missing: dict, levels: dict, info: dict) ->
                 cj = B.level(kk)
                 J2 = B.shared(pj, J, cj)
                 bl = [cj.blobs[i] for i in J2 if cj.blobs[i].n >= MIN_BLOB]
-                lft = [b for b in bl if b.xmin > B.xc - B.gap and b.centre[0] > B.xc]
-                rgt = [b for b in bl if b.xmax < B.xc + B.gap and b.centre[0] < B.xc]
-                spans = any(b.xmin < B.xc < b.xmax for b in bl)
+                xc = B.cx(cj.y)
+                lft = [b for b in bl if b.xmin > xc - B.gap and b.centre[0] > xc]
+                rgt = [b for b in bl if b.xmax < xc + B.gap and b.centre[0] < xc]
+                spans = any(b.xmin < xc < b.xmax for b in bl)
                 big = sum(b.n for b in bl)
                 if (lft and rgt and not spans and max(b.n for b in lft) > 0.25 * big
                         and max(b.n for b in rgt) > 0.25 * big):
@@ -919,6 +933,7 @@ def _centreline(pts: np.ndarray, origin: np.ndarray, d: np.ndarray, t0: float, t
         lo, hi = np.full(nb, np.inf), np.full(nb, -np.inf)
         np.minimum.at(lo, b, qe)
         np.maximum.at(hi, b, qe)
+        lo[cnt == 0] = hi[cnt == 0] = 0.0
         mid.append(0.5 * (lo + hi))
     tm = (cen - origin) @ d
     cen = origin + tm[:, None] * d + mid[0][:, None] * u + mid[1][:, None] * v
@@ -1250,7 +1265,8 @@ def _spine(B: _Body, lm, missing, parts, centres, levels) -> None:
     for key, y, f in (("chest", y_pit, RULES["chest_depth"]),
                       ("waist", y_cr + RULES["waist_level"] * (y_pit - y_cr),
                        RULES["waist_depth"])):
-        q = B.p[body & (np.abs(B.p[:, 1] - y) < B.s) & (np.abs(B.p[:, 0] - B.xc) < 0.012 * B.H)]
+        q = B.p[body & (np.abs(B.p[:, 1] - y) < B.s)
+                & (np.abs(B.p[:, 0] - B.cx(y)) < 0.012 * B.H)]
         if len(q) < 4:
             continue
         zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
@@ -1283,7 +1299,7 @@ def _torso(B: _Body, lm, missing, parts, centres, levels) -> None:
         q = B.p[idx]
         nz = B.n[idx][:, 2]
         tb = None
-        mid = np.abs(q[:, 0] - B.xc) < 0.03 * B.H
+        mid = np.abs(q[:, 0] - B.cx(y)) < 0.03 * B.H
         back = q[mid & (nz < 0)]
         frnt = q[mid & (nz > 0)]
         prof.append((q, back, frnt, tb))
