@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GeometryError, ReadError
+from .errors import GeometryError, NotHumanError, ReadError
 
 __all__ = [
     "MESH_SUFFIXES",
@@ -36,6 +36,7 @@ __all__ = [
     "read_geometry",
     "geometry_from_arrays",
     "sample_surface",
+    "largest_mesh_component",
 ]
 
 MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".gltf", ".glb")
@@ -581,8 +582,6 @@ def read_geometry(path: str | os.PathLike) -> InputGeometry:
                                     f"{suffix[1:].upper()} mesh{_because(why)}; check the file "
                                     "or its extension")
                 kind, t = "points", None
-            else:
-                v, t = _weld(v, t)
         else:
             v, n, why = _read_cloud(p)
             t = None
@@ -634,6 +633,11 @@ def geometry_from_arrays(vertices, triangles=None, normals=None, *, path=None,
         t = np.require(np.asarray(triangles, dtype=np.int64), requirements=["C", "W"])
         if t.ndim != 2 or t.shape[1] != 3 or t.min() < 0 or t.max() >= len(v):
             raise GeometryError(f"{name} has invalid triangle indices; re-export the mesh")
+        # Vertices split per triangle (STL, glTF, game exports) are welded
+        # so that the surface stays one connected piece.
+        v, t = _weld(v, t)
+        if normals is not None and len(normals) != len(v):
+            normals = None
     nrm = None
     if normals is not None and len(normals) == len(v):
         nrm = np.require(np.asarray(normals, dtype=np.float64), requirements=["C", "W"])
@@ -680,3 +684,48 @@ def sample_surface(vertices: np.ndarray, triangles: np.ndarray, n: int, seed: in
     pts = u[:, None] * a[face] + (s * (1 - r2))[:, None] * b[face] + w[:, None] * c[face]
     nrm = cross[face] / np.maximum(area2[face], 1e-300)[:, None]
     return pts, nrm
+
+
+def largest_mesh_component(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Triangles of the mesh's largest connected piece (by area); refuse two
+    people.
+
+    Stray parts, props and detached bits (eyes, teeth) are dropped. A second
+    piece of at least 30 % of the largest's area whose bounding box does not
+    meet the largest's is a second person standing apart: refused.
+
+    Parameters
+    ----------
+    vertices : (N, 3) float array
+    triangles : (M, 3) int array
+
+    Returns
+    -------
+    (K, 3) int64 array
+        The largest piece's triangles.
+
+    Raises
+    ------
+    NotHumanError
+        Two people-sized pieces apart from each other.
+    """
+    o3d = _o3d()
+    mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(np.ascontiguousarray(vertices)),
+                                     o3d.utility.Vector3iVector(np.ascontiguousarray(triangles)))
+    cl, _, area = mesh.cluster_connected_triangles()
+    cl, area = np.asarray(cl), np.asarray(area)
+    t = np.asarray(triangles, np.int64)
+    if len(area) <= 1:
+        return t
+    order = np.argsort(-area, kind="stable")
+    big = t[cl == order[0]]
+    lo, hi = vertices[big.ravel()].min(axis=0), vertices[big.ravel()].max(axis=0)
+    for other in order[1:]:
+        if area[other] < 0.3 * area[order[0]]:
+            break
+        pts = vertices[t[cl == other].ravel()]
+        olo, ohi = pts.min(axis=0), pts.max(axis=0)
+        if np.any(olo > hi) or np.any(ohi < lo):
+            raise NotHumanError("the mesh holds two or more separate people-sized pieces; "
+                                "keep one person in the file")
+    return big

@@ -305,8 +305,21 @@ def test_two_people_in_one_scan_are_refused(gap):
         intake(geometry_from_arrays(pts))
 
 
+def test_two_people_in_one_mesh_are_refused_by_the_component_filter():
+    from o3dbody.read import largest_mesh_component
+
+    v, t = load_body(BODIES[0])
+    with pytest.raises(NotHumanError, match="two or more"):
+        largest_mesh_component(*_two(v, t))
+    # One body plus a small detached prop (a 10 cm cube beside it) is fine.
+    box = o3d.geometry.TriangleMesh.create_box(0.1, 0.1, 0.1)
+    bv = np.asarray(box.vertices) + [1.5, 0, 0]
+    tri = largest_mesh_component(np.r_[v, bv], np.r_[t, np.asarray(box.triangles) + len(v)])
+    assert np.array_equal(tri, t)
+
+
 @pytest.mark.xfail(reason="pipeline._largest_mesh_component keeps the largest of two "
-                          "equal people silently; it should refuse like the point path",
+                          "equal people silently; read.largest_mesh_component refuses",
                    strict=False)
 def test_two_people_in_one_mesh_are_refused():
     v, t = load_body(BODIES[0])

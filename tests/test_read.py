@@ -38,8 +38,9 @@ def body():
 
 
 def write_glb(path: Path, vertices, triangles, translation=None) -> Path:
-    """A minimal valid binary glTF 2.0 (Open3D's own GLB writer produces
-    files its reader rejects, so the test writes them itself)."""
+    """A minimal binary glTF 2.0 with a BIN chunk. (Open3D's GLB writer puts
+    the buffer in the JSON chunk as a data URI, which its own assimp reader
+    rejects, so the test writes GLB itself.)"""
     vb = np.asarray(vertices, np.float32).tobytes()
     ib = np.asarray(triangles, np.uint32).tobytes()
 
@@ -328,3 +329,13 @@ def test_weld_keeps_order_and_unique_meshes():
     assert np.array_equal(wt, [[0, 1, 2], [1, 3, 2]])
     same_v, same_t = R._weld(v[[0, 1, 2, 5]], np.array([[0, 1, 2], [1, 3, 2]]))
     assert np.array_equal(same_v, v[[0, 1, 2, 5]])
+
+
+def test_in_memory_split_meshes_are_welded(body):
+    v, t, _, _ = body
+    split_v = v[t.ravel()]
+    split_t = np.arange(len(split_v)).reshape(-1, 3)
+    g = geometry_from_arrays(split_v, split_t)
+    assert g.n_points == len(np.unique(v[np.unique(t)], axis=0))
+    assert len(g.triangles) == len(t)
+    assert np.allclose(g.vertices[g.triangles], v[t])
