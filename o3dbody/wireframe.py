@@ -921,6 +921,17 @@ class _Builder:
         ychest = lvl("chest", yb + 2 * g, ypit, 0.8)
         ywaist = lvl("waist", yb + g, ychest, 0.6)
         ypelvis = lvl("pelvis", yb, ywaist, 0.35)
+        # every region keeps at least half its share of the crotch-armpit
+        # height (section spacing, hence triangle shapes, stay sane when a
+        # class II point is off)
+        ys = [yb, ypelvis, ywaist, ychest, ypit]
+        share = np.array([n for _, _, n in _BASE["torso"][:4]], float)
+        gmin = 0.5 * share / share.sum() * (ypit - yb)
+        for k in range(1, 4):
+            ys[k] = max(ys[k], ys[k - 1] + gmin[k - 1])
+        for k in range(3, 0, -1):
+            ys[k] = min(ys[k], ys[k + 1] - gmin[k])
+        ypelvis, ywaist, ychest = ys[1], ys[2], ys[3]
         yhead = yneck + 0.6 * (self.top - yneck)
 
         def horiz(y):
