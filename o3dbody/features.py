@@ -256,6 +256,38 @@ def _ray_pairs(p2: np.ndarray, width: float, lo: float, hi: float,
     return xs[hit], zb[hit], zf[hit]
 
 
+def _loop_labels(q2: np.ndarray, gap: float, min_points: int) -> np.ndarray:
+    """Connected components of planar points with link distance `gap` (as
+    :func:`o3dbody.slicing.split_loops`): labels 0, 1, ... by decreasing
+    size, -1 for components of fewer than `min_points` points.
+
+    Links from ``cKDTree.query_pairs``; components by a vectorized
+    union-find (hook the larger root to the smaller, then pointer jumping).
+    """
+    n = len(q2)
+    pr = cKDTree(q2, balanced_tree=False, compact_nodes=False).query_pairs(
+        gap, output_type="ndarray")
+    lab = np.arange(n)
+    i, j = pr[:, 0], pr[:, 1]
+    while True:
+        li, lj = lab[i], lab[j]
+        diff = li != lj
+        if not diff.any():
+            break
+        np.minimum.at(lab, np.maximum(li[diff], lj[diff]), np.minimum(li[diff], lj[diff]))
+        while True:
+            nxt = lab[lab]
+            if np.array_equal(nxt, lab):
+                break
+            lab = nxt
+    roots, inv, cnt = np.unique(lab, return_inverse=True, return_counts=True)
+    rank = np.argsort(-cnt, kind="stable")           # biggest first
+    new = np.full(len(roots), -1, np.int64)
+    big = rank[cnt[rank] >= min_points]
+    new[big] = np.arange(len(big))
+    return new[inv]
+
+
 def _hull_perimeter(q2: np.ndarray) -> float:
     """Perimeter of the convex hull of planar points (a girth that ignores
     noise and small notches)."""
@@ -340,14 +372,26 @@ class _Body:
             keep = np.arange(hi - lo)
         if len(keep) >= 4:
             q = self.p[idx[keep]]
-            comps = split_loops(q[:, [0, 2]], self.gap, min_points=4)
-            for c in comps:
-                pos = keep[c]
-                lab[pos] = len(blobs)
-                pts = q[c]
-                blobs.append(Blob(len(blobs), idx[pos], pts.mean(axis=0),
-                                  float(pts[:, 0].min()), float(pts[:, 0].max()),
-                                  float(pts[:, 2].min()), float(pts[:, 2].max())))
+            comp = _loop_labels(q[:, [0, 2]], self.gap, 4)
+            nb = int(comp.max()) + 1
+            if nb > 0:
+                ok = comp >= 0
+                lab[keep[ok]] = comp[ok]
+                c, qq = comp[ok], q[ok]
+                cnt = np.bincount(c, minlength=nb)
+                mean = np.stack([np.bincount(c, qq[:, i], minlength=nb) for i in range(3)], 1)
+                mean /= cnt[:, None]
+                ext = []
+                for i in (0, 2):
+                    mn, mx = np.full(nb, np.inf), np.full(nb, -np.inf)
+                    np.minimum.at(mn, c, qq[:, i])
+                    np.maximum.at(mx, c, qq[:, i])
+                    ext += [mn, mx]
+                order = np.argsort(c, kind="stable")
+                members = np.split(keep[ok][order], np.cumsum(cnt)[:-1])
+                for b in range(nb):
+                    blobs.append(Blob(b, idx[members[b]], mean[b], float(ext[0][b]),
+                                      float(ext[1][b]), float(ext[2][b]), float(ext[3][b])))
         return _Level(y, lo, hi, lab, blobs)
 
     def level(self, k: int) -> _Level:
