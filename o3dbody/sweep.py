@@ -494,6 +494,8 @@ class SweepSurface:
 def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> None:
     info = lay.caps[name]
     cap = wf.caps[name]
+    if cap["depth"] > 1.2 * cap["radius"] and cap.get("floor") is None:
+        return _cap_vertices_long(wf, name, lay, V)
     c0, axis = np.asarray(cap["centre"]), np.asarray(cap["axis"])
     pts = np.asarray(cap["points"])
     base = V[np.asarray(info["base_ids"])]
@@ -559,6 +561,64 @@ def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> 
     # keep the cap monotone enough: no vertex inside the rays' centre region
     rho = np.maximum(rho, 0.15 * rho0)
     V[np.asarray(where)] = c0 + D * rho[:, None]
+
+
+def _cap_vertices_long(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> None:
+    """An elongated cap (hands): ring l is the section at axial height
+    ``depth * sqrt(1 - s^2)`` beyond the base (s = 1 - l/L, a dome profile),
+    sampled by rays in that plane from the axis in the base vertices'
+    directions; the pole is the tip."""
+    info = lay.caps[name]
+    cap = wf.caps[name]
+    sec = wf.sections[cap["base"]]
+    cB = sec.centre
+    axis = sec.normal
+    tip = np.asarray(cap["tip"], float)
+    depth = float((tip - cB) @ axis)
+    pts = np.asarray(cap["points"])
+    base = V[np.asarray(info["base_ids"])]
+    bang = np.asarray(info["base_angles"])
+    o = np.argsort(bang)
+    bang, base = bang[o], base[o]
+    bb = np.concatenate([bang - 2 * np.pi, bang, bang + 2 * np.pi])
+    bp = np.vstack([base, base, base])
+    L = len(info["rings"]) + 1
+    tip_axis = cB + axis * depth
+    tip_off = tip - tip_axis                                  # the tip's offset from the axis
+    sp = wf.spacing
+    q = pts - cB
+    ax_h = q @ axis
+    inpl = q - ax_h[:, None] * axis
+    for li, (start, m) in enumerate(info["rings"]):
+        sv = 1.0 - (li + 1) / L
+        h = depth * (1.0 - sv)
+        phi = 2 * np.pi * np.arange(m) / m
+        bpt = np.stack([np.interp(phi, bb, bp[:, j]) for j in range(3)], 1) - cB
+        bpt = bpt - (bpt @ axis)[:, None] * axis
+        rb = np.linalg.norm(bpt, axis=1)
+        d = bpt / np.maximum(rb, 1e-12)[:, None]
+        oc = (1 - sv) * tip_off                                # drift of the axis to the tip
+        guess = sv * rb
+        rho = guess.copy()
+        if len(pts):
+            sl = np.abs(ax_h - h) < 1.5 * sp
+            if sl.any():
+                w = inpl[sl] - oc
+                dw = np.linalg.norm(w, axis=1)
+                wn = w / np.maximum(dw, 1e-12)[:, None]
+                cosang = d @ wn.T
+                win = np.clip(1.6 * sp / np.maximum(guess, 1e-3), np.radians(4), np.radians(30))
+                inside = cosang >= np.cos(win)[:, None]
+                along = np.where(inside, dw[None, :] * cosang, -np.inf)
+                top = along.max(axis=1)
+                band = inside & (along > top[:, None] - 2.5 * sp)
+                cnt = band.sum(axis=1)
+                mean = np.where(band, along, 0.0).sum(axis=1) / np.maximum(cnt, 1)
+                rho = np.where(cnt > 0, mean, guess)
+        # stay within the dome's reach of the guess (no spikes across gaps)
+        rho = np.clip(rho, 0.3 * guess, 1.5 * guess + sp)
+        V[start:start + m] = cB + axis * h + oc + d * rho[:, None]
+    V[info["pole"]] = tip
 
 
 def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSurface:
