@@ -1228,7 +1228,10 @@ def _legs(B: _Body, lm, missing, parts, centres, levels, axes) -> None:
         else:
             ya = ys[ia]
         sax = ok & (ys >= ys[imin] - 0.02 * B.H) & (ys <= ys[imin] + 0.05 * B.H)
-        m, dline, _ = _line_fit(cen[sax]) if sax.sum() >= 3 else (cen[imin], np.array([0, 1.0, 0]), 0)
+        if sax.sum() >= 3:
+            m, dline, _ = _line_fit(cen[sax])
+        else:
+            m, dline = cen[imin], np.array([0.0, 1.0, 0.0])
         if dline[1] < 0:
             dline = -dline
         ankle = m + (ya - m[1]) / dline[1] * dline
@@ -1244,7 +1247,7 @@ def _legs(B: _Body, lm, missing, parts, centres, levels, axes) -> None:
             toe[1] = B.y0 + RULES["toe_height"] * B.H
             centres[f"toe_{name}"] = toe
         # Knee at a fraction between the hip and the ankle.
-        hip = _hip_centre(B, lm, centres, name, s)
+        hip = centres.get(f"hip_{name}")
         if hip is None:
             missing[f"knee_{name}"] = "needs the hip"
             continue
@@ -1271,11 +1274,6 @@ def _legs(B: _Body, lm, missing, parts, centres, levels, axes) -> None:
         if len(calf):
             ic = calf[np.argmax(depth[calf])]
             lm[f"calf_{name}"] = Landmark(np.array([cen[ic, 0], ys[ic], zmin[ic]]), "III", 0.6)
-
-
-def _hip_centre(B: _Body, lm, centres, name, s):
-    """Femoral head: placeholder filled by :func:`_hips` (cached)."""
-    return centres.get(f"hip_{name}")
 
 
 def _hips(B: _Body, lm, missing, parts, centres, levels) -> None:

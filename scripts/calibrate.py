@@ -101,7 +101,8 @@ def main(argv: list[str]) -> int:
     print(f"{'rule':18s} {'RULES':>8s} {'mean':>8s} {'sd':>8s} {'n':>4s}")
     for k in sorted(allv):
         a = np.asarray(allv[k])
-        print(f"{k:18s} {RULES.get(k, float('nan')):8.3f} {a.mean():8.3f} {a.std():8.3f} {len(a):4d}")
+        rule = RULES.get(k, float("nan"))
+        print(f"{k:18s} {rule:8.3f} {a.mean():8.3f} {a.std():8.3f} {len(a):4d}")
     return 0
 
 
