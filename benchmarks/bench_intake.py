@@ -309,7 +309,7 @@ def summarize(records) -> bool:
 
 
 def sweep(n_bodies: int | None, n_frames: int, resolution, with_normals: bool,
-          out: str | None) -> int:
+          out: str | None, mesh_frames: int | None = None) -> int:
     paths = _body_paths()[:n_bodies] if n_bodies else _body_paths()
     records = []
     t0 = time.perf_counter()
@@ -322,7 +322,10 @@ def sweep(n_bodies: int | None, n_frames: int, resolution, with_normals: bool,
         for i in range(n_frames):
             over = {"resolution": tuple(resolution)} if resolution else {}
             cfg = frame_config(i, **over)
-            for rec in (evaluate_scan(v, t, truth, cfg, normals), evaluate_mesh(v, t, truth, cfg)):
+            todo = [evaluate_scan(v, t, truth, cfg, normals)]
+            if mesh_frames is None or i < mesh_frames:
+                todo.append(evaluate_mesh(v, t, truth, cfg))
+            for rec in todo:
                 rec.update(body=path.stem, frame=i)
                 records.append(rec)
                 flag = "" if "error" not in rec else "  <-- " + rec["error"]
@@ -354,6 +357,8 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=40, help="random frames per body (40)")
     ap.add_argument("--resolution", type=int, nargs=2, metavar=("W", "H"),
                     help="depth image size of the simulated sensors (default 240 320)")
+    ap.add_argument("--mesh-frames", type=int,
+                    help="evaluate the mesh itself in only the first N frames (default: all)")
     ap.add_argument("--no-normals", action="store_true", help="skip the normal-orientation check")
     ap.add_argument("--json", help="write every case's figures to this file")
     ap.add_argument("--repeat", type=int, default=3, help="timing repetitions (3)")
@@ -363,7 +368,8 @@ def main(argv=None) -> int:
         _child(args.child)
         return 0
     if args.sweep:
-        return sweep(args.bodies, args.frames, args.resolution, not args.no_normals, args.json)
+        return sweep(args.bodies, args.frames, args.resolution, not args.no_normals, args.json,
+                     args.mesh_frames)
     timing(args.repeat)
     return 0
 

@@ -14,7 +14,8 @@ to the 4th neighbour / 1.2)):
 ==========================  =============================================
 floor RANSAC inlier band     2.5 v (final cut at max(3 sigma, 0.6 v))
 floor outline cells          4 v (a cell counts with >= 4 points)
-statistical outliers         mean distance to 15 neighbours > mean + 3 std
+statistical outliers         mean distance to 15 neighbours > max(mean +
+                             3 std, 2.5 s)
 radius outliers              fewer than 4 neighbours within 2.5 s
 clusters                     neighbour links shorter than 3 s
 normals                      PCA of the 16 nearest neighbours within 4 v
@@ -360,11 +361,14 @@ def _link_scale(dist: np.ndarray, voxel: float) -> float:
 
 
 def _outlier_keep(dist: np.ndarray, voxel: float, link: float | None = None) -> np.ndarray:
-    """Statistical (mean neighbour distance > mean + 3 std) and radius (fewer
-    than 5 points, itself included, within 2.5 link scales) outlier tests."""
+    """Statistical (mean neighbour distance > max(mean + 3 std, 2.5 link
+    scales)) and radius (fewer than 5 points, itself included, within 2.5
+    link scales) outlier tests."""
     link = voxel if link is None else link
     mean_d = dist[:, 1:].mean(axis=1)
-    keep = mean_d <= mean_d.mean() + 3.0 * mean_d.std()
+    # Never below 2.5 link scales: on a clean surface the 3-sigma tail is
+    # just creases and folds, not outliers.
+    keep = mean_d <= max(mean_d.mean() + 3.0 * mean_d.std(), 2.5 * link)
     if dist.shape[1] >= 5:
         keep &= dist[:, 4] <= 2.5 * link
     else:
@@ -376,8 +380,8 @@ def remove_outliers(points: np.ndarray, voxel: float) -> np.ndarray:
     """Statistical and radius outlier removal at working density.
 
     A point is an outlier when the mean distance to its 15 nearest neighbours
-    exceeds the cloud's mean by 3 standard deviations, or when fewer than 4
-    other points lie within ``2.5 * voxel`` (Open3D's
+    exceeds the cloud's mean by 3 standard deviations (and 2.5 voxels), or
+    when fewer than 4 other points lie within ``2.5 * voxel`` (Open3D's
     ``remove_statistical_outlier(16, 3.0)`` and
     ``remove_radius_outlier(5, 2.5 * voxel)``, sharing one KD-tree query).
 
