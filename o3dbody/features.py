@@ -114,9 +114,10 @@ RULES = {
     # (MakeHuman 0.52: the joint is in front of the section's centroid).
     "knee_depth": 0.52,
     # Hip (femoral head): above the crotch by HIP_UP of the stature; laterally
-    # at the centre of the thigh section just below the crotch (HIP_THIGH_DROP
-    # of the stature below it); in depth at HIP_DEPTH of that thigh section
-    # from its back (MakeHuman: 0.053, 0.285).
+    # halfway between the centre of the thigh section just below the crotch
+    # (HIP_THIGH_DROP of the stature below it) and the leg's mechanical axis
+    # (ankle-knee line) at that height; in depth at HIP_DEPTH of that thigh
+    # section from its back (MakeHuman: 0.053, 0.285).
     "hip_up": 0.053,
     "hip_thigh_drop": 0.03,
     "hip_depth": 0.285,
@@ -1264,6 +1265,15 @@ def _legs(B: _Body, lm, missing, parts, centres, levels, axes) -> None:
         centres[f"knee_{name}"] = np.array([kc[0], yk, kz])
         levels[f"knee_{name}"] = float(yk)
         lm[f"knee_{name}"] = Landmark(np.array([kc[0], yk, zmax[ik]]), "II", 0.7)
+        # Hip laterally: halfway between the thigh section's centre and the
+        # leg's mechanical axis (ankle-to-knee line) carried up to the hip's
+        # height (an abducted leg moves the thigh section out, not the hip).
+        kn = centres[f"knee_{name}"]
+        if kn[1] - ankle[1] > 0.05 * B.H:
+            x_mech = kn[0] + (kn[0] - ankle[0]) * (hip[1] - kn[1]) / (kn[1] - ankle[1])
+            hip = hip.copy()
+            hip[0] = 0.5 * (hip[0] + x_mech)
+            centres[f"hip_{name}"] = hip
         thigh_ax = hip - centres[f"knee_{name}"]
         axes[f"thigh_{name}"] = thigh_ax / np.linalg.norm(thigh_ax)
         im = int(np.argmin(np.abs(ys - 0.5 * (yc + yk))))
