@@ -106,6 +106,25 @@ def test_rotated_millimetre_input():
     assert not bad, f"rotated mm input: beyond tolerance (mm): {bad}"
 
 
+def test_simulated_raw_scan():
+    """A raw booth scan (noise, holes, flying pixels, any frame and units)."""
+    from o3dbody.synthetic import random_config, simulate_scan
+
+    v, t, truth = mh.load_body("f_avg")
+    cfg = random_config(7)
+    sc = simulate_scan(v, t, cfg)
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    assert set(JOINTS) <= set(r.joints)
+    moved = sc.transform_truth(truth)
+    moved["landmarks"] = {k: (p["position"] if isinstance(p, dict) else p)
+                          for k, p in moved["landmarks"].items() if p is not None}
+    per_mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[cfg.units]
+    err = _errors(r, moved, scale=per_mm)
+    bad = {k: round(e) for k, e in err.items() if e > TOL[_group(k)]}
+    assert not bad, f"scan: beyond tolerance (mm): {bad}"
+    assert np.median(list(err.values())) < 20.0
+
+
 # --------------------------------------------------------------------------- synthetic
 
 
