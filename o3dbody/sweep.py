@@ -147,6 +147,12 @@ def _split_axes(part: str, kind: str) -> tuple:
     return (0, 2) if part == "torso" else (3,)
 
 
+def _seam_count(n: int) -> int:
+    """Vertices on each half of the crotch seam (between the crotch point and
+    a turning point of the crotch section)."""
+    return max(1, n // 8)
+
+
 def _cap_rings(n: int) -> list[int]:
     L = max(2, int(round(n / 4)))
     out = []
@@ -236,10 +242,13 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
         vpart += [PART_LABEL[part]] * (N + len(sp))
         nid += N + len(sp)
     crotch = nid
-    vsec.append(-1)
-    vcol.append(0)
-    vpart.append(1)
-    nid += 1
+    ks = _seam_count(N)
+    seam_b = list(range(nid + 1, nid + 1 + ks))            # C -> back turning point
+    seam_f = list(range(nid + 1 + ks, nid + 1 + 2 * ks))   # C -> front turning point
+    vsec += [-1] * (1 + 2 * ks)
+    vcol += [0] + [-(j + 1) for j in range(ks)] + [j + 1 for j in range(ks)]
+    vpart += [1] * (1 + 2 * ks)
+    nid += 1 + 2 * ks
     # section index ranges per part
     pidx: dict[str, list[int]] = {p: [] for p in PART_NAMES}
     for i, (part, label, kind) in enumerate(plan):
@@ -266,15 +275,20 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
     ex, ez = np.cos(phiT), -0.7 * np.sin(phiT)           # canonical trunk ellipse (x, z)
     for side, sgn in (("left", 1.0), ("right", -1.0)):
         xc = 0.5 * sgn
+        fz = 0.7 * np.arange(1, ks + 1) / (ks + 1)
+        sb = [(0.0, -z) for z in fz]                            # canonical seam (x, z)
+        sf = [(0.0, z) for z in fz]
         if side == "left":
             cols = [b4 - j for j in range(0, b4 + 1)] + [(N - j) % N for j in range(1, k4 + 1)]
-            ids = [crotch] + [T[c] for c in cols]
-            pos = [(0.0, 0.0)] + [(ex[c], ez[c]) for c in cols]
+            ids = [crotch] + seam_b + [T[c] for c in cols] + seam_f[::-1]
+            pos = [(0.0, 0.0)] + sb + [(ex[c], ez[c]) for c in cols] + sf[::-1]
         else:
             cols1 = [r2 - j for j in range(0, k4 + 1)]          # N/2 ... N/4
             cols2 = [f4 - j for j in range(0, k4)]              # 3N/4 ... N/2+1
-            ids = [T[c] for c in cols1] + [crotch] + [T[c] for c in cols2]
-            pos = [(ex[c], ez[c]) for c in cols1] + [(0.0, 0.0)] + [(ex[c], ez[c]) for c in cols2]
+            ids = [T[c] for c in cols1] + seam_b[::-1] + [crotch] + seam_f + \
+                [T[c] for c in cols2]
+            pos = [(ex[c], ez[c]) for c in cols1] + sb[::-1] + [(0.0, 0.0)] + sf + \
+                [(ex[c], ez[c]) for c in cols2]
         pos = np.array(pos)
         ang = np.arctan2(-pos[:, 1], -(pos[:, 0] - xc))       # leg frame u=-X, v=-Z
         leg0 = pidx[f"leg_{side}"][0]
@@ -657,11 +671,44 @@ def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSur
         V[a:a + N] = ring
         V[a + N:a + N + len(ends)] = ends
     V[lay.crotch] = _crotch_point(wf, lay, V)
+    _seam_points(wf, lay, V)
     for name in lay.caps:
         _cap_vertices(wf, name, lay, V)
     return SweepSurface(vertices=V, triangles=lay.triangles, resolution=N,
                         n_sections=lay.n_sections, vertex_section=lay.vertex_section,
                         vertex_column=lay.vertex_column, vertex_part=lay.vertex_part)
+
+
+def _seam_points(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
+    """The crotch seam: vertices between the crotch point and the crotch
+    section's back and front turning points, on the chords, pushed out to
+    the surface in the mid-sagittal plane (kept on the chord where the scan
+    saw nothing)."""
+    N = lay.resolution
+    k4 = N // 4
+    ks = _seam_count(N)
+    a = lay.ring_start[wf.parts["torso"][0]]
+    C = V[lay.crotch]
+    band = np.asarray(wf.points.get("crotch_band", np.zeros((0, 3))))
+    sp = wf.spacing
+    for side, end, first in ((-1, V[a + k4], lay.crotch + 1),
+                             (1, V[a + 3 * k4], lay.crotch + 1 + ks)):
+        ch = end - C
+        f = np.arange(1, ks + 1) / (ks + 1)
+        P = C + f[:, None] * ch
+        d = np.array([0.0, -ch[2], ch[1]])                  # perpendicular in the YZ plane
+        d = d if d[1] < 0 else -d
+        d = d / max(np.linalg.norm(d), 1e-12)
+        if len(band):
+            for j in range(ks):
+                q = band - P[j]
+                t = q @ d
+                rr = np.linalg.norm(q - t[:, None] * d, axis=1)
+                sel = (rr < 1.5 * sp) & (t > -0.5 * np.linalg.norm(ch)) & (t < 0.05)
+                if sel.sum() >= 2:
+                    tt = np.sort(t[sel])[::-1]
+                    P[j] = P[j] + d * float(np.mean(tt[:3]))
+        V[first:first + ks] = P
 
 
 def _crotch_point(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> np.ndarray:

@@ -97,6 +97,10 @@ PART_LABEL = {"torso": 1, "head": 0, "arm_left": 2, "arm_right": 3, "leg_left": 
 _SIDES = (("left", 1.0), ("right", -1.0))
 #: The hand cap's base, as a fraction of the wrist -> finger tip length from the tip.
 HAND_CAP = 0.3
+#: The thighs' top rings below the crotch and the trunk's bottom ring above
+#: it, as fractions of the stature.
+LEG_TOP = 0.01
+TRUNK_BOTTOM = 0.01
 _X = np.array([1.0, 0.0, 0.0])
 _Y = np.array([0.0, 1.0, 0.0])
 _Z = np.array([0.0, 0.0, 1.0])
@@ -908,7 +912,7 @@ class _Builder:
         ysh = 0.5 * (shL[1] + shR[1])
         yneck = float(J["neck"][1])
         g = 0.012 * H
-        yb = yc + 0.012 * H
+        yb = yc + TRUNK_BOTTOM * H
         if not (yb + 4 * g < ypit < ysh - 2 * g and ysh + g < yneck + 0.5 * g < self.top - 0.08 * H):
             raise FeatureError("cannot build the wire frame: the crotch, armpit, shoulder and "
                                "neck heights are out of order on this body")
@@ -974,6 +978,10 @@ class _Builder:
         self._add_part("head", [(l, o, n, (), k) for l, o, n, kind, k in hspecs],
                        lambda i: headneck if i == 0 else head, 0.25)
         self.points["crotch"] = self.lmp("crotch").copy()
+        c = self.lmp("crotch")
+        m = ((np.abs(self.P[:, 0] - c[0]) < 2.0 * self.s) & (self.P[:, 1] < yb + 0.01)
+             & (self.P[:, 1] > c[1] - 0.03) & np.isin(self.parts, (1, 4, 5)))
+        self.points["crotch_band"] = self.P[m].copy()
         self._cap("head", self.partrange["head"][1], self.lmp("calvaria"), (0,))
 
     # ------------------------------------------------------------------ arms
@@ -1083,9 +1091,9 @@ class _Builder:
         if not np.isfinite(f).all() or f @ f < 0.5:
             raise FeatureError(f"cannot build the wire frame: the {side} foot's direction "
                                "is undefined")
-        ytop = yc - 0.012 * H
-        if f"thigh_{side}" in self.lm:
-            ytop = float(np.clip(self.lmp(f"thigh_{side}")[1], yc - 0.03 * H, yc - 0.008 * H))
+        # the thigh's top ring just below the crotch (the crotch strip stays
+        # short, so its triangles stay well shaped)
+        ytop = yc - LEG_TOP * H
         # the instep clip plane, in front of the shin above the ankle
         yref = float(ank[1]) + 0.02 * H
         p, _, _ = cl.slab(np.array([ank[0], yref, ank[2]]), _Y, 1.5 * self.s, 0.15)
