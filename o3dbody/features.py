@@ -97,7 +97,7 @@ RULES = {
     # of height is the neck section (the paper's "difference of perimeter
     # smaller than a threshold").
     "neck_drop": 0.6,
-    "neck_settle": 4.5,
+    "neck_settle": 5.5,
     # Neck joint depth inside that section, back (0) to front (1): the
     # cervical spine lies behind the section's centre (MakeHuman).
     "neck_depth": 0.33,
@@ -794,11 +794,11 @@ def _find_neck(B: _Body, lm: dict, missing: dict, levels: dict, centres: dict) -
         if p0 is None:
             p0 = P
         n = len(per)
-        # central difference at n-2 once n-1 is known
-        if n >= 3 and per[n - 2] < RULES["neck_drop"] * p0:
-            slope = (per[n - 1] - per[n - 3]) / (ys[n - 1] - ys[n - 3])
+        # slope at n-3 over +-2 cuts (one bumpy cut does not settle it)
+        if n >= 5 and per[n - 3] < RULES["neck_drop"] * p0:
+            slope = (per[n - 1] - per[n - 5]) / (ys[n - 1] - ys[n - 5])
             if -slope < RULES["neck_settle"]:
-                found = n - 2
+                found = n - 3
                 break
     if found is None:
         missing["neck"] = "the perimeter never settles above the shoulders"
