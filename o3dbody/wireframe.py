@@ -97,6 +97,8 @@ PART_LABEL = {"torso": 1, "head": 0, "arm_left": 2, "arm_right": 3, "leg_left": 
 _SIDES = (("left", 1.0), ("right", -1.0))
 #: The hand cap's base, as a fraction of the wrist -> finger tip length from the tip.
 HAND_CAP = 0.3
+#: The head cap's base, as a fraction of the neck -> calvaria height.
+HEAD_CAP = 0.72
 #: The thighs' top rings below the crotch and the trunk's bottom ring above
 #: it, as fractions of the stature.
 LEG_TOP = 0.01
@@ -936,7 +938,7 @@ class _Builder:
         for k in range(3, 0, -1):
             ys[k] = min(ys[k], ys[k + 1] - gmin[k])
         ypelvis, ywaist, ychest = ys[1], ys[2], ys[3]
-        yhead = yneck + 0.6 * (self.top - yneck)
+        yhead = yneck + HEAD_CAP * (self.top - yneck)
 
         def horiz(y):
             return (self._trunk_point(y), _Y.copy())
