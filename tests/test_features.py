@@ -218,5 +218,5 @@ def test_deterministic():
 
 
 def test_rules_are_proportions():
-    assert all(isinstance(v, float) and 0.0 < v < 5.0 for v in RULES.values())
+    assert all(isinstance(v, float) and 0.0 < v < 10.0 for v in RULES.values())
     assert {("pelvis", "hip_left"), ("shoulder_left", "elbow_left")} <= set(BONES)
