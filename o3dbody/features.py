@@ -105,6 +105,9 @@ RULES = {
     # front-back depth reaches ANKLE_DEPTH times the shin's smallest depth
     # (the section starts to run forward into the foot) is the ankle level.
     "ankle_depth": 1.5,
+    # Elbow: the bend of the arm's centreline, moved back along the bend's
+    # bisector by ELBOW_BACK of the stature (MakeHuman 0.004).
+    "elbow_back": 0.004,
     # Wrist: the distal end of the forearm's plateau of near-minimal girth
     # (girth within WRIST_PLATEAU of the minimum) before the hand widens.
     "wrist_plateau": 1.06,
@@ -1074,6 +1077,11 @@ def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
             e1 = e1n if e1n @ e1 > 0 else -e1n
             e2 = e2n if e2n @ e2 > 0 else -e2n
             elbow = _closest_between(m1, e1, m2, e2)
+        # The centreline's bend lies a little distal of the joint's axis
+        # (the forearm's muscle mass starts above the joint): back along the
+        # bisector by ELBOW_BACK of the stature.
+        bis = e1 + e2
+        elbow = elbow - RULES["elbow_back"] * B.H * bis / np.linalg.norm(bis)
         centres[f"elbow_{name}"] = elbow
         axes[f"upper_arm_{name}"] = e1
         axes[f"forearm_{name}"] = e2
@@ -1095,14 +1103,17 @@ def _arms(B: _Body, lm, missing, parts, centres, axes) -> None:
             continue
         # The forearm tapers into a plateau of near-minimal girth that ends
         # where the hand widens: the wrist is the plateau's distal end.
+        # (A noisy cut inside the plateau does not end it: the hand begins
+        # where the girth passes 1.15 of the minimum.)
         iw = int(np.flatnonzero(ok)[np.argmin(g[ok])])
         gmin = g[iw]
         for i in range(iw + 1, len(g)):
             if not ok[i]:
                 continue
-            if g[i] > RULES["wrist_plateau"] * gmin:
+            if g[i] > 1.15 * gmin:
                 break
-            iw = i
+            if g[i] <= RULES["wrist_plateau"] * gmin:
+                iw = i
         wrist = elbow + ts[iw] * e2
         wrist = cen[iw] if np.all(np.isfinite(cen[iw])) else wrist
         centres[f"wrist_{name}"] = wrist
