@@ -233,3 +233,15 @@ def test_to_json_entry(bodies):
     assert j == {"file": "sweep.ply", "resolution": DEFAULT_RESOLUTION,
                  "sections": len(wf.sections), "vertices": len(S.vertices),
                  "triangles": len(S.triangles)}
+
+
+def test_without_normals(bodies):
+    """Normals only sharpen the contours (tilt correction); without them the
+    surface is still closed and close to the body."""
+    r, _, tV, tT, _ = bodies["f_avg"]
+    wf = build_wireframe(r.points, None, r.features, r.joints, r.clean.voxel * r.frame.scale,
+                         density=default_density(DEFAULT_RESOLUTION))
+    S = build_sweep(wf)
+    V = _to_truth(r, None, S.vertices)
+    _check_mesh(V, S.triangles)
+    assert _distances(V, S.triangles, tV, tT).mean() < 0.0025
