@@ -63,6 +63,11 @@ def measure(name: str) -> dict:
             q = _cut(p, parts == PARTS[f"leg_{n}"], 1, yc - RULES["hip_thigh_drop"] * H, s)
             if len(q):
                 add("hip_depth", (hip[2] - q[:, 2].min()) / np.ptp(q[:, 2]))
+        if f"elbow_{n}" in c and f"upper_arm_{n}" in f.axes:
+            bis = f.axes[f"upper_arm_{n}"] + f.axes[f"forearm_{n}"]
+            bis /= np.linalg.norm(bis)
+            # elbow_c = bend - ELBOW_BACK * H * bis: the truth's offset from the bend
+            add("elbow_back", RULES["elbow_back"] - (tj[f"elbow_{n}"] - c[f"elbow_{n}"]) @ bis / H)
         pit = c.get(f"armpit_{n}_raypair")
         top = lm.get(f"shoulder_{n}")
         if pit is not None and top is not None:
