@@ -49,6 +49,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .errors import FeatureError
 from .wireframe import (ANGLES, PART_LABEL, PART_NAMES, WireFrame, WireSection, _slerp_dir,
                         _unit, section_plan)
 
@@ -674,6 +675,11 @@ def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSur
     _seam_points(wf, lay, V)
     for name in lay.caps:
         _cap_vertices(wf, name, lay, V)
+    if not np.isfinite(V).all():
+        bad = sorted({wf.sections[i].part if i >= 0 else "a cap"
+                      for i in lay.vertex_section[~np.isfinite(V).all(axis=1)]})
+        raise FeatureError("cannot build the sweep surface: no contour for "
+                           + ", ".join(bad) + " on this body")
     return SweepSurface(vertices=V, triangles=lay.triangles, resolution=N,
                         n_sections=lay.n_sections, vertex_section=lay.vertex_section,
                         vertex_column=lay.vertex_column, vertex_part=lay.vertex_part)
