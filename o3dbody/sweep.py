@@ -62,6 +62,7 @@ __all__ = [
     "build_sweep",
     "sample_section",
     "check_resolution",
+    "sweep_from_result",
 ]
 
 #: Vertices per section by default.
@@ -734,3 +735,39 @@ def _crotch_point(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> np.ndarray:
                          max(back[2], front[2]) - 0.2 * abs(front[2] - back[2])))
     p[0] = 0.5 * (back[0] + front[0])
     return p
+
+
+def sweep_from_result(result, resolution: int = DEFAULT_RESOLUTION, density: float | None = None):
+    """Wire frame and sweep surface of a :class:`o3dbody.result.BodyResult`
+    (after the skeleton stage).
+
+    Parameters
+    ----------
+    result : BodyResult
+        Needs ``points``, ``normals``, ``features``, ``joints``, ``clean`` and
+        ``frame``.
+    resolution : int
+    density : float, optional
+        Default :func:`o3dbody.wireframe.default_density` of the resolution.
+
+    Returns
+    -------
+    wireframe : WireFrame
+    sweep : SweepSurface
+        Internal frame; ``result.frame.to_input(sweep.vertices)`` gives the
+        input's frame and units (the triangles keep their outward winding:
+        the frame map is a rotation and a positive scale).
+
+    Raises
+    ------
+    FeatureError
+        A feature point or joint the wire frame needs is missing.
+    """
+    from .wireframe import build_wireframe, default_density
+
+    n = check_resolution(resolution)
+    dens = default_density(n) if density is None else float(density)
+    spacing = float(result.clean.voxel) * float(result.frame.scale)
+    wf = build_wireframe(result.points, result.normals, result.features, result.joints,
+                         spacing, density=dens)
+    return wf, build_sweep(wf, n)

@@ -245,3 +245,13 @@ def test_without_normals(bodies):
     V = _to_truth(r, None, S.vertices)
     _check_mesh(V, S.triangles)
     assert _distances(V, S.triangles, tV, tT).mean() < 0.0025
+
+
+def test_sweep_from_result(bodies):
+    from o3dbody.sweep import sweep_from_result
+
+    r, wf, *_ = bodies["f_avg"]
+    wf2, S = sweep_from_result(r, 16)
+    assert S.resolution == 16 and len(S.vertices) == sweep_layout(16, 1.0).n_vertices
+    with pytest.raises(ValueError, match="resolution"):
+        sweep_from_result(r, 18)
