@@ -19,6 +19,8 @@ from .orient import check_standing_human, detect_frame
 from .read import InputGeometry, geometry_from_arrays, read_geometry, sample_surface
 from .result import BodyResult
 from .skeleton import build_skeleton, initial_skeleton
+from .sweep import DEFAULT_RESOLUTION, build_sweep, check_resolution
+from .wireframe import build_wireframe, default_density
 
 __all__ = ["process", "intake", "Intake", "load_input", "MESH_SAMPLES"]
 
@@ -132,7 +134,8 @@ def intake(source, *, up: str | None = None, front: str | None = None,
 
 
 def process(source, *, up: str | None = None, front: str | None = None,
-            units: str | None = None, resolution: int = 16, seed: int = 0) -> BodyResult:
+            units: str | None = None, resolution: int = DEFAULT_RESOLUTION,
+            density: float | None = None, seed: int = 0) -> BodyResult:
     """Run the pipeline on one body.
 
     Parameters
@@ -144,7 +147,10 @@ def process(source, *, up: str | None = None, front: str | None = None,
     units : {'m', 'cm', 'mm'} or None
         Units override (None or 'auto' detects).
     resolution : int
-        Vertices per sweep section (multiple of 4, >= 8).
+        Vertices per sweep section (multiple of 4, 8..256).
+    density : float, optional
+        Sections per region relative to the base plan; default
+        ``resolution / 16`` (sections about as far apart as their vertices).
     seed : int
         Seed for every random choice (sampling, RANSAC).
 
@@ -155,8 +161,8 @@ def process(source, *, up: str | None = None, front: str | None = None,
     up = None if up in (None, "auto") else up
     front = None if front in (None, "auto") else front
     units = None if units in (None, "auto") else units
-    if resolution < 8 or resolution % 4:
-        raise ValueError(f"resolution must be a multiple of 4, at least 8; got {resolution}")
+    resolution = check_resolution(resolution)
+    density = default_density(resolution) if density is None else float(density)
     it = intake(source, up=up, front=front, units=units, seed=seed)
     geom, clean, frame, internal, normals = it.geom, it.clean, it.frame, it.points, it.normals
     timings = dict(it.timings)
@@ -168,6 +174,13 @@ def process(source, *, up: str | None = None, front: str | None = None,
     skel = build_skeleton(feats)
     init = initial_skeleton(feats)
     timings["skeleton"] = time.perf_counter() - t
+    t = time.perf_counter()
+    spacing = clean.voxel * frame.scale
+    wf = build_wireframe(internal, normals, feats, skel.joints, spacing, density=density)
+    timings["wireframe"] = time.perf_counter() - t
+    t = time.perf_counter()
+    sweep = build_sweep(wf, resolution)
+    timings["sweep"] = time.perf_counter() - t
 
     measurements = {"stature": it.stature}
     missing = {**feats.missing, **{f"joint:{k}": v for k, v in skel.missing.items()}}
@@ -176,7 +189,7 @@ def process(source, *, up: str | None = None, front: str | None = None,
                       landmarks=feats.landmarks, joints=skel.joints, bones=skel.bones,
                       measurements=measurements, missing=missing, timings=timings,
                       features=feats, skeleton=skel, initial_skeleton=init,
-                      extra={"kind": geom.kind})
+                      wireframe=wf, sweep=sweep, extra={"kind": geom.kind})
 
 
 def _stature(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud) -> float:

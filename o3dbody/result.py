@@ -81,6 +81,8 @@ class BodyResult:
     features: object = None
     skeleton: object = None
     initial_skeleton: object = None
+    wireframe: object = None
+    sweep: object = None
     extra: dict = field(default_factory=dict)
 
     def _pos(self, p) -> list[float]:
@@ -114,5 +116,7 @@ class BodyResult:
             "timings": {k: round(float(v), 4) for k, v in self.timings.items()},
             "files": dict(self.files),
         }
+        if self.sweep is not None:
+            doc["sweep"] = self.sweep.to_json(self.files.get("sweep", "sweep.ply"))
         doc.update(self.extra)
         return doc

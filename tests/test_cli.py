@@ -184,6 +184,16 @@ def test_run_on_body_writes_schema_valid_json(tmp_path, capsys, body_mesh_path):
     assert 0.5 < doc["measurements"]["stature"] < 2.5
     for name, rel in doc["files"].items():
         assert (out / rel).is_file(), name
+    assert {"clean", "skeleton", "sweep", "wireframe"} <= set(doc["files"])
+    sweep = o3d.io.read_triangle_mesh(str(out / doc["files"]["sweep"]))
+    assert len(sweep.vertices) == doc["sweep"]["vertices"]
+    assert len(sweep.triangles) == doc["sweep"]["triangles"]
+    assert doc["sweep"]["resolution"] == 32
+    assert sweep.is_edge_manifold() and sweep.is_vertex_manifold()
+    # The sweep is in the input's frame: its extent along up is the stature.
+    h = np.ptp(np.asarray(sweep.vertices) @ np.array(doc["frame"]["up"]))
+    assert abs(h - doc["measurements"]["stature"]) < 0.03
+    assert len(doc["joints"]) == 21 and not doc["missing"]
     assert not list(out.glob(".*tmp*"))
     assert src.read_bytes() == before
 

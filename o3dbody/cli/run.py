@@ -9,6 +9,7 @@ import tempfile
 from pathlib import Path
 
 from ..errors import OutputError
+from ..sweep import DEFAULT_RESOLUTION
 
 AXIS_CHOICES = ("auto", "x", "-x", "y", "-y", "z", "-z")
 
@@ -25,8 +26,9 @@ def add_parser(sub) -> None:
                    help="axis the subject faces: auto (default) or x -x y -y z -z")
     p.add_argument("--units", default="auto", choices=("auto", "m", "cm", "mm"),
                    help="input units (default auto, from the body's size)")
-    p.add_argument("--resolution", type=_resolution, default=16, metavar="N",
-                   help="vertices per sweep section, a multiple of 4 >= 8 (default 16)")
+    p.add_argument("--resolution", type=_resolution, default=DEFAULT_RESOLUTION, metavar="N",
+                   help="vertices per sweep section, a multiple of 4 in 8..256 "
+                        f"(default {DEFAULT_RESOLUTION})")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     p.set_defaults(func=run)
@@ -35,13 +37,16 @@ def add_parser(sub) -> None:
 def _resolution(text: str) -> int:
     import argparse
 
+    from ..sweep import check_resolution
+
     try:
         n = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"--resolution must be an integer, got {text!r}") from None
-    if n < 8 or n % 4 or n > 256:
-        raise argparse.ArgumentTypeError(f"--resolution must be a multiple of 4 in 8..256, got {n}")
-    return n
+    try:
+        return check_resolution(n)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--{exc}") from None
 
 
 def atomic_write(path: Path, write) -> None:
@@ -97,6 +102,19 @@ def _write_lines(points, edges):
     return w
 
 
+def _write_mesh(vertices, triangles):
+    def w(tmp: Path):
+        import numpy as np
+        import open3d as o3d
+
+        m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(np.asarray(vertices, float)),
+                                      o3d.utility.Vector3iVector(np.asarray(triangles, np.int32)))
+        m.compute_vertex_normals()
+        if not o3d.io.write_triangle_mesh(str(tmp), m, write_ascii=False):
+            raise OutputError(f"cannot write {tmp}")
+    return w
+
+
 def write_outputs(result, out: Path) -> dict:
     """Every output file of a run, atomically, in the input's frame and units.
 
@@ -121,6 +139,16 @@ def write_outputs(result, out: Path) -> dict:
         atomic_write(out / "skeleton.ply", _write_lines(pts, edges if edges else
                                                         np.zeros((0, 2), int)))
         files["skeleton"] = "skeleton.ply"
+    if result.sweep is not None:
+        atomic_write(out / "sweep.ply", _write_mesh(frame.to_input(result.sweep.vertices),
+                                                    result.sweep.triangles))
+        files["sweep"] = "sweep.ply"
+    if result.wireframe is not None:
+        from ..wireframe import wireframe_lines
+
+        pts, edges = wireframe_lines(result.wireframe)
+        atomic_write(out / "wireframe.ply", _write_lines(frame.to_input(pts), edges))
+        files["wireframe"] = "wireframe.ply"
     return files
 
 
