@@ -50,8 +50,7 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import FeatureError
-from .wireframe import (ANGLES, PART_LABEL, PART_NAMES, WireFrame, WireSection, _slerp_dir,
-                        _unit, section_plan)
+from .wireframe import ANGLES, PART_LABEL, PART_NAMES, WireFrame, WireSection, section_plan
 
 __all__ = [
     "DEFAULT_RESOLUTION",

@@ -248,10 +248,12 @@ class WireFrame:
         Fixed points of the transitions and caps: ``crotch`` (the extra
         vertex of the crotch section), ``tip:<part>`` (cap poles).
     caps : dict of str -> dict
-        Per cap (``head``, ``hand_left`` ...): ``base`` section index,
-        ``tip`` (3,), ``axis`` (3,), ``centre`` (3,) the rays' origin, and
-        ``rays`` a callable-free sample: ``dirs (R, 3)``/``dist (R,)`` of the
-        cap surface seen from the centre (see :mod:`o3dbody.sweep`).
+        Per cap (``head``, ``hand_left``, ``heel_left``, ``toe_left`` ...):
+        ``base`` section index, ``tip`` (3,), ``axis`` (3,), ``centre`` (3,)
+        the rays' origin, ``points`` (P, 3) the body points beyond the base,
+        ``floor`` (y of the floor under the feet, or None), ``depth`` and
+        ``radius`` (cap length and base radius); :mod:`o3dbody.sweep` places
+        the cap vertices from them.
     spacing : float
     """
 
@@ -870,7 +872,7 @@ class _Builder:
                                              split=split, support=sup))
         self.partrange[part] = (first, len(self.sections) - 1)
 
-    def _interp_specs(self, part, keys: dict, clips_for=None):
+    def _interp_specs(self, part, keys: dict):
         """Origins/normals of a part's sections: keys maps label -> (origin,
         normal); assistants interpolate between the region's keys."""
         plan = self.plan[part]
