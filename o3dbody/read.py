@@ -42,8 +42,8 @@ __all__ = [
 MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".gltf", ".glb")
 POINT_SUFFIXES = (".ply", ".pcd", ".xyz", ".xyzn", ".pts")
 #: Beyond this many vertices we refuse instead of exhausting memory. Intake
-#: needs about 140 MB plus 60 bytes per raw point at its peak (10 M points:
-#: 0.75 GB), so this bounds it near 4 GB; counts are checked from the file's
+#: needs about 140 MB plus 60 bytes per raw point at its peak (10 M points
+#: from a PLY: 0.76 GB), so this bounds it near 4 GB; counts are checked from the file's
 #: header (or, for text, estimated from its size) before reading.
 MAX_POINTS = 60_000_000
 MIN_POINTS = 500
