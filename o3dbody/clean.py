@@ -94,6 +94,9 @@ class CleanCloud:
     normal_confidence : (K,) float32 array or None
         Per point, how sure the outward sign is, in [0, 1] (0: decided only
         from neighbours).
+    spacing : float
+        The link scale (input units): the voxel, or the raw point spacing
+        when the scan is sparser than the voxel grid; see :attr:`link`.
     """
 
     points: np.ndarray
@@ -105,6 +108,14 @@ class CleanCloud:
     reason: np.ndarray | None = None
     n_raw: int = 0
     normal_confidence: np.ndarray | None = None
+    spacing: float = 0.0
+
+    @property
+    def link(self) -> float:
+        """Working point spacing (input units): the voxel, or more on scans
+        sparser than the voxel grid. Later stages derive their tolerances
+        from it."""
+        return self.spacing if self.spacing > 0 else self.voxel
 
 
 def _stride(n: int, cap: int) -> int:
@@ -754,4 +765,4 @@ def clean_cloud(points: np.ndarray, normals: np.ndarray | None = None,
         removed = {"floor": int(counts[1]), **removed}
     return CleanCloud(points=body, normals=nrm, voxel=voxel, kept=kept,
                       floor_plane=plane, removed=removed, reason=reason,
-                      n_raw=len(points), normal_confidence=nconf)
+                      n_raw=len(points), normal_confidence=nconf, spacing=link)

@@ -16,7 +16,8 @@ from .clean import CleanCloud, clean_cloud
 from .features import find_features
 from .frame import Frame
 from .orient import check_standing_human, detect_frame
-from .read import InputGeometry, geometry_from_arrays, read_geometry, sample_surface
+from .read import (InputGeometry, geometry_from_arrays, largest_mesh_component, read_geometry,
+                   sample_surface)
 from .result import BodyResult
 from .skeleton import build_skeleton, initial_skeleton
 from .sweep import DEFAULT_RESOLUTION, build_sweep, check_resolution
@@ -50,22 +51,9 @@ def load_input(source) -> InputGeometry:
     return geometry_from_arrays(arr)
 
 
-def _largest_mesh_component(v: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Triangles of the mesh's largest connected piece (by area): stray
-    parts, props and detached bits are dropped."""
-    import open3d as o3d
-
-    mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(v), o3d.utility.Vector3iVector(t))
-    cl, _, area = mesh.cluster_connected_triangles()
-    cl, area = np.asarray(cl), np.asarray(area)
-    if len(area) <= 1:
-        return t
-    return t[cl == int(np.argmax(area))]
-
-
 def _mesh_to_cloud(geom: InputGeometry, seed: int):
     """Sample the mesh's surface; the triangles stay for exact slicing."""
-    tri = _largest_mesh_component(geom.vertices, geom.triangles)
+    tri = largest_mesh_component(geom.vertices, geom.triangles)
     pts, nrm = sample_surface(geom.vertices, tri, MESH_SAMPLES, seed=seed)
     return pts, nrm, tri
 
@@ -168,14 +156,14 @@ def process(source, *, up: str | None = None, front: str | None = None,
     timings = dict(it.timings)
 
     t = time.perf_counter()
-    feats = find_features(internal, normals, clean.voxel * frame.scale)
+    spacing = clean.link * frame.scale
+    feats = find_features(internal, normals, spacing)
     timings["features"] = time.perf_counter() - t
     t = time.perf_counter()
     skel = build_skeleton(feats)
     init = initial_skeleton(feats)
     timings["skeleton"] = time.perf_counter() - t
     t = time.perf_counter()
-    spacing = clean.voxel * frame.scale
     wf = build_wireframe(internal, normals, feats, skel.joints, spacing, density=density)
     timings["wireframe"] = time.perf_counter() - t
     t = time.perf_counter()

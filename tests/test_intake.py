@@ -318,9 +318,6 @@ def test_two_people_in_one_mesh_are_refused_by_the_component_filter():
     assert np.array_equal(tri, t)
 
 
-@pytest.mark.xfail(reason="pipeline._largest_mesh_component keeps the largest of two "
-                          "equal people silently; read.largest_mesh_component refuses",
-                   strict=False)
 def test_two_people_in_one_mesh_are_refused():
     v, t = load_body(BODIES[0])
     with pytest.raises(NotHumanError):

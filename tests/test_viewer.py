@@ -47,6 +47,22 @@ def scene(run_out):
     return viewer.load_scene(run_out[0])
 
 
+@pytest.fixture(scope="module")
+def bare_out(run_out, tmp_path_factory):
+    """The run's output folder without the wire frame and sweep files."""
+    import shutil
+
+    src, _ = run_out
+    dst = tmp_path_factory.mktemp("bare") / "out"
+    shutil.copytree(src, dst)
+    doc = json.loads((dst / "body.json").read_text())
+    for role in ("wireframe", "sweep"):
+        (dst / doc["files"].pop(role)).unlink()
+    doc.pop("sweep")
+    (dst / "body.json").write_text(json.dumps(doc))
+    return dst
+
+
 def _clean_rows(path: Path) -> int:
     return len(o3d.t.io.read_point_cloud(str(path)).point.positions)
 
@@ -78,8 +94,10 @@ def test_scene_layers_counts_from_outputs(run_out, scene):
     assert scene.layer("joints").count == len(doc["joints"]) > 15
     assert scene.layer("bones").count == len(doc["bones"]) == len(doc["joints"]) - 1
     assert scene.layer("raw").count > scene.layer("clean").count  # raw scan: floor, outliers
-    # no wire frame / sweep files yet: empty layers, silently
-    assert scene.layer("wireframe").empty and scene.layer("sweep").empty
+    # the wire frame and the sweep surface the run wrote
+    assert not scene.layer("wireframe").empty
+    (sw,) = scene.layer("sweep").geometries
+    assert len(sw.triangles) == doc["sweep"]["triangles"]
     assert scene.notes == ()
     # one sphere per landmark / joint, coloured as documented
     sphere = len(o3d.geometry.TriangleMesh.create_sphere(1.0, 10).vertices)
@@ -100,7 +118,7 @@ def test_scene_layers_counts_from_outputs(run_out, scene):
 def test_scene_in_memory_matches_outputs(run_out, scene):
     _, result = run_out
     mem = viewer.scene_from_result(result)
-    for name in ("clean", "landmarks", "joints", "bones"):
+    for name in ("clean", "landmarks", "joints", "bones", "sweep"):
         assert mem.layer(name).count == scene.layer(name).count, name
     assert mem.height == pytest.approx(scene.height, rel=1e-3)
     assert np.allclose(mem.up, scene.up, atol=1e-5)
@@ -221,14 +239,14 @@ def test_render_views_and_layers(scene):
     assert _near(joints, viewer.JOINT_COLOUR).sum() > 5
 
 
-def test_render_cli_errors(run_out, tmp_path, capsys):
+def test_render_cli_errors(run_out, bare_out, tmp_path, capsys):
     out, _ = run_out
     code = main(["render", str(out), "--png", str(tmp_path / "no" / "x.png")])
     assert code == 8 and "does not exist" in _one_line(capsys.readouterr().err)
     with pytest.raises(SystemExit) as e:
         main(["render", str(out), "--png", str(tmp_path / "x.png"), "--layers", "skin"])
     assert e.value.code == 2 and "unknown layer" in _one_line(capsys.readouterr().err)
-    code = main(["render", str(out), "--png", str(tmp_path / "x.png"), "--layers", "sweep"])
+    code = main(["render", str(bare_out), "--png", str(tmp_path / "x.png"), "--layers", "sweep"])
     assert code == 8 and "nothing to draw" in _one_line(capsys.readouterr().err)
     code = main(["render", str(tmp_path), "--png", str(tmp_path / "x.png")])
     assert code == 3 and "body.json" in _one_line(capsys.readouterr().err)
@@ -260,8 +278,10 @@ def test_view_without_display_fails_with_one_line(run_out):
     assert r.returncode == 8 and "cannot connect to X display ':93'" in _one_line(r.stderr)
 
 
-def test_key_map_lists_every_layer(scene):
+def test_key_map_lists_every_layer(scene, bare_out):
     text = viewer.key_map_text(scene)
     for i, name in enumerate(viewer.LAYERS, 1):
         assert f"  {i}  " in text and viewer.TITLES[name] in text
-    assert "n/a" in text  # wireframe / sweep not there yet
+    assert "n/a" not in text
+    # layers without files are listed as not available
+    assert "n/a" in viewer.key_map_text(viewer.load_scene(bare_out))
