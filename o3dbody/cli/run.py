@@ -20,18 +20,24 @@ def add_parser(sub) -> None:
     p.add_argument("input", metavar="INPUT",
                    help="mesh (PLY OBJ STL OFF glTF GLB) or point cloud (PLY PCD XYZ XYZN PTS)")
     p.add_argument("--out", metavar="DIR", help="output folder (default ./<input stem>.o3dbody/)")
-    p.add_argument("--up", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
-                   help="head-wards axis: auto (default) or x -x y -y z -z")
-    p.add_argument("--front", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
-                   help="axis the subject faces: auto (default) or x -x y -y z -z")
-    p.add_argument("--units", default="auto", choices=("auto", "m", "cm", "mm"),
-                   help="input units (default auto, from the body's size)")
+    add_frame_options(p)
     p.add_argument("--resolution", type=_resolution, default=DEFAULT_RESOLUTION, metavar="N",
                    help="vertices per sweep section, a multiple of 4 in 8..256 "
                         f"(default {DEFAULT_RESOLUTION})")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     p.set_defaults(func=run)
+
+
+def add_frame_options(p, note: str = "") -> None:
+    """--up, --front, --units: the overrides of the subject's frame and units
+    (shared by run, view and render); `note` prefixes their help."""
+    p.add_argument("--up", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
+                   help=f"{note}head-wards axis: auto (default) or x -x y -y z -z")
+    p.add_argument("--front", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
+                   help=f"{note}axis the subject faces: auto (default) or x -x y -y z -z")
+    p.add_argument("--units", default="auto", choices=("auto", "m", "cm", "mm"),
+                   help=f"{note}input units (default auto, from the body's size)")
 
 
 def _resolution(text: str) -> int:

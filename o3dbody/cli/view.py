@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .run import AXIS_CHOICES
+from .run import add_frame_options
 
 
 def image_size(text: str) -> int:
@@ -23,12 +23,7 @@ def add_common(p) -> None:
     p.add_argument("input", metavar="INPUT_OR_OUTDIR",
                    help="a folder written by 'o3dbody run' (with body.json), or an input mesh/"
                         "scan (then the pipeline runs in memory; nothing is written)")
-    p.add_argument("--up", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
-                   help="input files only: head-wards axis, auto (default) or x -x y -y z -z")
-    p.add_argument("--front", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
-                   help="input files only: axis the subject faces, auto (default) or x -x ...")
-    p.add_argument("--units", default="auto", choices=("auto", "m", "cm", "mm"),
-                   help="input files only: input units (default auto)")
+    add_frame_options(p, note="input files only: ")
     p.add_argument("--no-raw", action="store_true",
                    help="do not read the raw input (faster for big scans)")
     p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
