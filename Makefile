@@ -20,8 +20,13 @@ test: $(STAMP)
 	@$(VENV)/bin/python -m pytest -q -p no:cacheprovider; rc=$$?; \
 	if [ $$rc = 5 ]; then echo "no tests were collected" >&2; exit 1; fi; exit $$rc
 
+# Speed, memory and quality figures (minutes; not part of the tests).
 bench: $(STAMP)
-	$(VENV)/bin/python benchmarks/run_all.py
+	$(VENV)/bin/python benchmarks/bench_intake.py
+	$(VENV)/bin/python benchmarks/bench_slicing.py
+	$(VENV)/bin/python benchmarks/bench_synthetic.py
+	$(VENV)/bin/python benchmarks/bench_sweep.py
+	$(VENV)/bin/python scripts/evaluate.py --bodies all --scans 2
 
 clean:
 	rm -rf out .pytest_cache
