@@ -13,7 +13,7 @@ setup: $(STAMP)
 
 demo: $(STAMP)
 	$(VENV)/bin/o3dbody run $(DEMO) --out out/demo
-	@echo "outputs: $(CURDIR)/out/demo/ (body.json, clean.ply ...)"
+	@echo "outputs in $(CURDIR)/out/demo/: body.json sweep.ply wireframe.ply skeleton.ply clean.ply"
 
 # pytest exits 5 when it collects nothing: that is a failure too.
 test: $(STAMP)
