@@ -1,6 +1,8 @@
-"""The pipeline as one call: read -> clean -> orient -> (later stages).
+"""The pipeline as one call: read -> clean -> orient -> feature points ->
+skeleton -> wire frame -> sweep surface.
 
 ``process`` is the library's entry point; the CLI is a thin layer over it.
+``intake`` runs the first three stages alone.
 """
 
 from __future__ import annotations
@@ -38,13 +40,11 @@ def load_input(source) -> InputGeometry:
         return read_geometry(source)
     if isinstance(source, tuple):
         return geometry_from_arrays(*source)
-    try:
-        import open3d as o3d
-    except ImportError:  # pragma: no cover
-        o3d = None
-    if o3d is not None and isinstance(source, o3d.geometry.TriangleMesh):
+    import open3d as o3d
+
+    if isinstance(source, o3d.geometry.TriangleMesh):
         return geometry_from_arrays(np.asarray(source.vertices), np.asarray(source.triangles))
-    if o3d is not None and isinstance(source, o3d.geometry.PointCloud):
+    if isinstance(source, o3d.geometry.PointCloud):
         n = np.asarray(source.normals) if source.has_normals() else None
         return geometry_from_arrays(np.asarray(source.points), normals=n)
     arr = np.asarray(source)
@@ -52,7 +52,8 @@ def load_input(source) -> InputGeometry:
 
 
 def _mesh_to_cloud(geom: InputGeometry, seed: int):
-    """Sample the mesh's surface; the triangles stay for exact slicing."""
+    """Sample the mesh's largest piece; its triangles are kept on the Intake
+    (exact cuts: :func:`o3dbody.slicing.mesh_section`)."""
     tri = largest_mesh_component(geom.vertices, geom.triangles)
     pts, nrm = sample_surface(geom.vertices, tri, MESH_SAMPLES, seed=seed)
     return pts, nrm, tri
