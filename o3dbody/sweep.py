@@ -12,9 +12,11 @@ Contours
     rings at the openings) gets two vertices, the ends of its two arcs.
 
 Surfaces
-    Consecutive sections of a part are tiled regularly (quad strips, one
-    fixed diagonal). Parts are joined by transition strips between loops of
-    different vertex counts, matched by polar angle (fig. 11c):
+    Consecutive sections of a part are tiled regularly (quad strips; each
+    quad's diagonal comes from a fixed map over the position along the tube
+    and the column angle, ``_DIAG_FLIP``, chosen once on the bundled bodies).
+    Parts are joined by transition strips between loops of different vertex
+    counts, matched by polar angle (fig. 11c):
 
     * shoulder: the trunk's opening loop Ln (armpit, the front and back ends
       of the clipped rings, shoulder point) and the arm's armhole section;
@@ -193,13 +195,66 @@ def _merge(A, aa, B, bb) -> list[tuple[int, int, int]]:
     return tris
 
 
-def _quad_strip(A_start, A_end, B_start, B_end, intervals) -> np.ndarray:
+#: Quads whose diagonal is flipped (``a1-b0`` instead of ``a0-b1``), per tube
+#: (the trunk + head tube, each arm, leg and foot): 32 bins of the position
+#: along the tube (rows, 4 hex digits each) x 16 bins of the column angle
+#: (bit ``k`` = columns ``k N/16 ... (k+1) N/16``). Measured once on the 18
+#: bundled bodies at resolution 32 (the diagonal that leaves fewer triangles
+#: under 20 degrees, summed over the bodies), so the triangle list stays one
+#: fixed list, a function of (resolution, density) only.
+_DIAG_TB, _DIAG_CB = 32, 16
+_DIAG_FLIP = {
+    "trunk": (
+        "0000000000000000000000000000000000000000000002000000f83171370000"
+        "0000000080800f0f0f8607800fc00fe00fe00000000000000000000000000000"
+    ),
+    "arm_left": (
+        "fe00ff006e000000000000000000000000000000000000000000000000000000"
+        "00000000000000000000000000000000000000000000c00dc01f0000e003e033"
+    ),
+    "arm_right": (
+        "00ff00ff01f603e0000000000000000000000000000000000000000000000000"
+        "00000000000000000000000000000000000000000000108078000000f001f0f0"
+    ),
+    "leg_left": (
+        "0000000000000000000000000000000000060000000000000000000000000000"
+        "00000000000000000000000000000000000000001f0070000000000000005000"
+    ),
+    "leg_right": (
+        "0000000000000000000000000000000000000000000000000000000000000000"
+        "0000000000000000000000000000000000000000000070000000000000000000"
+    ),
+    "foot_left": (
+        "0000000000000000000000000000000000000000000000000000000000000000"
+        "0000000000000000000000000000000000000700000000001f0000000f070000"
+    ),
+    "foot_right": (
+        "000000f000000000000000000000000000000000000000000000000000000000"
+        "000000000000000000000000000000000000001000000000071f0000070e0000"
+    ),
+}
+
+
+def _diag_flips(tube: str, k: int, n_pairs: int, n: int) -> np.ndarray:
+    """Flip mask (N,) of the quads between the tube's sections k and k+1."""
+    hx = _DIAG_FLIP[tube]
+    tb = min(_DIAG_TB - 1, int((k + 0.5) / n_pairs * _DIAG_TB))
+    word = int(hx[4 * tb:4 * tb + 4], 16)
+    cb = (np.arange(n) * _DIAG_CB) // n
+    return ((word >> cb) & 1).astype(bool)
+
+
+def _quad_strip(A_start, A_end, B_start, B_end, intervals, flip=None) -> np.ndarray:
     c = np.asarray(list(intervals))
     c1 = (c + 1) % len(A_start)
     a0, a1 = A_start[c], A_end[c1]
     b0, b1 = B_start[c], B_end[c1]
     t1 = np.stack([a0, a1, b1], 1)
     t2 = np.stack([a0, b1, b0], 1)
+    if flip is not None:
+        f = np.asarray(flip, bool)[c]
+        t1[f] = np.stack([a0, a1, b0], 1)[f]
+        t2[f] = np.stack([a1, b1, b0], 1)[f]
     return np.stack([t1, t2], 1).reshape(-1, 3)
 
 
@@ -258,15 +313,16 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
     tris: list = []
     allc = range(N)
 
-    def tube(seq):
-        for a, b in zip(seq[:-1], seq[1:]):
-            tris.append(_quad_strip(starts[a], ends[a], starts[b], ends[b], allc))
+    def tube(seq, name):
+        for k, (a, b) in enumerate(zip(seq[:-1], seq[1:])):
+            flip = _diag_flips(name, k, len(seq) - 1, N)
+            tris.append(_quad_strip(starts[a], ends[a], starts[b], ends[b], allc, flip))
 
-    tube(pidx["torso"] + pidx["head"])
+    tube(pidx["torso"] + pidx["head"], "trunk")
     for side in ("left", "right"):
-        tube(pidx[f"arm_{side}"])
-        tube(pidx[f"leg_{side}"])
-        tube(pidx[f"foot_{side}"])
+        tube(pidx[f"arm_{side}"], f"arm_{side}")
+        tube(pidx[f"leg_{side}"], f"leg_{side}")
+        tube(pidx[f"foot_{side}"], f"foot_{side}")
     nominal = 2 * np.pi * np.arange(N) / N
     # --- crotch: the trunk's bottom ring + crotch vertex -> two leg loops
     bot = pidx["torso"][0]

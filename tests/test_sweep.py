@@ -60,6 +60,23 @@ def test_topology_depends_only_on_resolution_and_density():
     assert set(ring.tolist()) <= {16, 17, 18}
 
 
+def test_flipped_diagonals_are_fixed_and_split_whole_quads():
+    from o3dbody.sweep import _DIAG_CB, _DIAG_FLIP, _DIAG_TB
+    for hx in _DIAG_FLIP.values():
+        assert len(hx) == 4 * _DIAG_TB and int(hx, 16) >= 0
+    assert _DIAG_CB == 16
+    # some quads use the other diagonal; the list is still the same every call
+    lay = sweep_layout(32, 2.0)
+    T = lay.triangles
+    assert np.array_equal(T, sweep_topology(32, 2.0))
+    n = 32
+    s0, s1 = lay.ring_start[0], lay.ring_start[1]
+    tri0 = T[:2 * n].reshape(n, 2, 3)
+    for c in range(n):
+        quad = {s0 + c, s0 + (c + 1) % n, s1 + c, s1 + (c + 1) % n}
+        assert set(tri0[c].ravel()) == quad
+
+
 @pytest.mark.parametrize("bad", [0, 6, 10, 7.5, "x", 260, None])
 def test_resolution_validation(bad):
     with pytest.raises(ValueError, match="resolution"):
@@ -186,7 +203,7 @@ def test_coverage_and_triangle_quality(bodies):
     # the true mesh includes closed eye sockets and the mouth cavity that no
     # outside surface reaches (2.5 % of its area): 95 % within 5 mm overall
     assert (d < 0.005).mean() >= 0.95
-    assert (_min_angles(V, S.triangles) >= 20).mean() >= 0.95
+    assert (_min_angles(V, S.triangles) >= 20).mean() >= 0.975
 
 
 @pytest.mark.parametrize("n", [8, 16, 32])
