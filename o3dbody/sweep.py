@@ -562,6 +562,35 @@ class SweepSurface:
                 "triangles": int(len(self.triangles))}
 
 
+def _ray_band(dirs: np.ndarray, q: np.ndarray, rho_ref: np.ndarray, sp: float,
+              min_deg: float, max_deg: float):
+    """Cap rays: for each ray, the points in its cone and the outermost band.
+
+    Parameters
+    ----------
+    dirs : (R, 3) unit ray directions from the cap centre
+    q : (P, 3) points relative to the cap centre
+    rho_ref : (R,) expected radius along each ray; the cone spans about
+        1.6 spacings there, clipped to [min_deg, max_deg] degrees
+    sp : float
+        Point spacing.
+
+    Returns
+    -------
+    inside : (R, P) bool, points within the ray's cone
+    along : (R, P) float, their distance along the ray (-inf outside)
+    band : (R, P) bool, the points within 2.5 spacings of the outermost one
+    cnt : (R,) int, points in the band
+    """
+    dq = np.linalg.norm(q, axis=1)
+    cosang = dirs @ (q / np.maximum(dq, 1e-12)[:, None]).T
+    win = np.clip(1.6 * sp / np.maximum(rho_ref, 1e-3), np.radians(min_deg), np.radians(max_deg))
+    inside = cosang >= np.cos(win)[:, None]
+    along = np.where(inside, dq[None, :] * cosang, -np.inf)
+    band = inside & (along > along.max(axis=1)[:, None] - 2.5 * sp)
+    return inside, along, band, band.sum(axis=1)
+
+
 def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> None:
     info = lay.caps[name]
     cap = wf.caps[name]
@@ -602,20 +631,11 @@ def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> 
     rho = rho0.copy()
     sp = wf.spacing
     if len(pts):
-        q = pts - c0
-        dq = np.linalg.norm(q, axis=1)
-        qn = q / np.maximum(dq, 1e-12)[:, None]
-        cosang = D @ qn.T                                      # (R, P)
-        win = np.clip(1.6 * sp / np.maximum(rho0, 1e-3), np.radians(2.5), np.radians(25))
-        inside = cosang >= np.cos(win)[:, None]
-        along = np.where(inside, dq[None, :] * cosang, -np.inf)
-        top = along.max(axis=1)
-        band = inside & (along > top[:, None] - 2.5 * sp)
-        cnt = band.sum(axis=1)
+        inside, along, band, cnt = _ray_band(D, pts - c0, rho0, sp, 2.5, 25.0)
         # a lone outermost point with others inside the cone: a stray, drop it
         lone = (cnt < 2) & (inside.sum(axis=1) > 3)
         if lone.any():
-            al2 = np.where(band, -np.inf, along[lone] if False else along)
+            al2 = np.where(band, -np.inf, along)
             top2 = al2.max(axis=1)
             band2 = inside & ~band & (al2 > top2[:, None] - 2.5 * sp)
             band = np.where(lone[:, None], band2, band)
@@ -674,16 +694,7 @@ def _cap_vertices_long(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray
         if len(pts):
             sl = np.abs(ax_h - h) < 1.5 * sp
             if sl.any():
-                w = inpl[sl] - oc
-                dw = np.linalg.norm(w, axis=1)
-                wn = w / np.maximum(dw, 1e-12)[:, None]
-                cosang = d @ wn.T
-                win = np.clip(1.6 * sp / np.maximum(guess, 1e-3), np.radians(4), np.radians(30))
-                inside = cosang >= np.cos(win)[:, None]
-                along = np.where(inside, dw[None, :] * cosang, -np.inf)
-                top = along.max(axis=1)
-                band = inside & (along > top[:, None] - 2.5 * sp)
-                cnt = band.sum(axis=1)
+                _, along, band, cnt = _ray_band(d, inpl[sl] - oc, guess, sp, 4.0, 30.0)
                 mean = np.where(band, along, 0.0).sum(axis=1) / np.maximum(cnt, 1)
                 rho = np.where(cnt > 0, mean, guess)
         # stay within the dome's reach of the guess (no spikes across gaps)
