@@ -131,6 +131,7 @@ class SweepLayout:
     vertex_column: np.ndarray
     vertex_part: np.ndarray
     part_of_section: tuple
+    strips: dict = None
 
 
 def _plan_sections(density: float):
@@ -193,6 +194,68 @@ def _merge(A, aa, B, bb) -> list[tuple[int, int, int]]:
             tris.append((A[i % na], B[(j + 1) % nb], B[j % nb]))
             j += 1
     return tris
+
+
+def _strip_table(aa, eff) -> tuple[np.ndarray, np.ndarray]:
+    """A loop's nominal angles ``aa`` and their mapped angles ``eff`` as a
+    monotone periodic table (x in [0, 2 pi) ascending, y unwrapped)."""
+    x = np.mod(np.asarray(aa, float), 2 * np.pi)
+    o = np.argsort(x)
+    x, y = x[o], np.unwrap(np.asarray(eff, float)[o])
+    return x, y
+
+
+def _map_angles(aa, table) -> np.ndarray:
+    """Apply a :func:`_strip_table` to nominal angles (any resolution)."""
+    x, y = (np.asarray(t, float) for t in table)
+    xe = np.r_[x[-1] - 2 * np.pi, x, x[0] + 2 * np.pi]
+    ye = np.r_[y[-1] - 2 * np.pi, y, y[0] + 2 * np.pi]
+    return np.interp(np.mod(np.asarray(aa, float), 2 * np.pi), xe, ye)
+
+
+#: Transition strips' angle maps (:func:`_strip_table`): the first loop's
+#: nominal angles -> positions among the second loop's, from the triangulation
+#: with the fewest triangles under 20 degrees over the bundled bodies
+#: (``scripts/calibrate_sweep.py``, resolution 32, density 2). Strips not
+#: listed merge by their nominal angles.
+_STRIP_MAP: dict = {
+    'crotch_left': (
+        [0.0, 0.273, 0.5105, 0.6987, 0.8419, 0.9505, 1.1528, 1.3913, 1.666, 1.9671, 2.2766,
+         2.578, 2.8648, 3.1416, 3.4183, 3.7052, 4.0065, 4.3161, 4.6172, 4.8918, 5.1303, 5.3326,
+         5.4412, 5.5845, 5.7727, 6.0102],
+        [6.5777, 6.7413, 6.8068, 6.9377, 7.0031, 7.134, 7.1995, 7.3631, 7.5595, 7.7558, 8.1485,
+         8.5412, 8.7376, 9.1303, 9.523, 9.9157, 10.3084, 10.701, 11.0937, 11.4864, 11.8791,
+         12.0428, 12.1082, 12.2718, 12.4682, 12.6645]),
+    'crotch_right': (
+        [0.0, 0.2768, 0.5636, 0.865, 1.1745, 1.4756, 1.7502, 1.9887, 2.191, 2.2997, 2.4429,
+         2.6311, 2.8686, 3.1416, 3.4146, 3.6521, 3.8403, 3.9835, 4.0921, 4.2944, 4.5329,
+         4.8076, 5.1087, 5.4182, 5.7196, 6.0064],
+        [6.3814, 6.7741, 7.1668, 7.3631, 7.7558, 8.1485, 8.3449, 8.5412, 8.7048, 8.7703,
+         8.9012, 8.9666, 9.0975, 9.163, 9.3266, 9.523, 9.7193, 9.9157, 10.0793, 10.1447,
+         10.3084, 10.701, 11.0937, 11.4864, 11.8791, 12.2718]),
+    'shoulder_left': (
+        [0.0, 0.8411, 1.231, 1.5708, 1.9106, 2.3005, 3.1416, 3.9827, 4.3726, 4.7124, 5.0522,
+         5.4421],
+        [5.596, 6.9704, 7.7558, 7.9522, 8.3449, 8.7376, 9.1303, 9.7193, 10.3084, 10.701,
+         11.0937, 11.2901]),
+    'shoulder_right': (
+        [0.0, 0.8411, 1.231, 1.5708, 1.9106, 2.3005, 3.1416, 3.9827, 4.3726, 4.7124, 5.0522,
+         5.4421],
+        [6.185, 6.7741, 7.1668, 7.5595, 7.9522, 8.1485, 8.9339, 10.3084, 10.8974, 11.0937,
+         11.4864, 11.8791]),
+    'ankle_left': (
+        [0.0476, 0.2404, 0.4429, 0.6675, 0.9433, 1.5708, 2.1983, 2.4741, 2.6987, 2.9012, 3.094,
+         3.2849, 3.4814, 3.6929, 3.9372, 4.2724, 5.1524, 5.4876, 5.7319, 5.9433, 6.1398],
+        [6.9704, 7.3631, 7.5595, 7.7558, 7.9522, 8.1485, 8.3449, 8.5085, 8.5739, 8.7376,
+         8.9339, 9.1303, 9.3266, 9.523, 9.9157, 10.3084, 11.2901, 12.0755, 12.4682, 12.6645,
+         13.0572]),
+    'ankle_right': (
+        [0.0476, 0.2404, 0.4429, 0.6675, 0.9433, 1.5708, 2.1983, 2.4741, 2.6987, 2.9012, 3.094,
+         3.2849, 3.4814, 3.6929, 3.9372, 4.2724, 5.1524, 5.4876, 5.7319, 5.9433, 6.1398],
+        [6.7741, 6.9704, 7.1668, 7.3304, 7.3958, 7.5595, 7.7558, 7.9522, 8.1485, 8.3449,
+         8.5412, 8.9339, 9.1303, 9.523, 9.7193, 10.112, 10.8974, 11.8791, 12.2718, 12.6645,
+         12.8609]),
+}
 
 
 #: Quads whose diagonal is flipped (``a1-b0`` instead of ``a0-b1``), per tube
@@ -312,6 +375,17 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
     label_of = {i: plan[i][1] for i in range(S)}
     tris: list = []
     allc = range(N)
+    strips = {}
+
+    def strip(name, A, aa, B, bb):
+        """A transition strip, merged by its calibrated angle map if any;
+        its loops and nominal angles are kept (``scripts/calibrate_sweep.py``)."""
+        a_eff = _map_angles(aa, _STRIP_MAP[name]) if name in _STRIP_MAP else aa
+        t = np.asarray(_merge(A, a_eff, B, bb))
+        first = sum(len(x) for x in tris)
+        strips[name] = {"A": np.asarray(A), "aa": np.asarray(aa, float), "B": np.asarray(B),
+                        "bb": np.asarray(bb, float), "triangles": (first, first + len(t))}
+        tris.append(t)
 
     def tube(seq, name):
         for k, (a, b) in enumerate(zip(seq[:-1], seq[1:])):
@@ -349,7 +423,7 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
         pos = np.array(pos)
         ang = np.arctan2(-pos[:, 1], -(pos[:, 0] - xc))       # leg frame u=-X, v=-Z
         leg0 = pidx[f"leg_{side}"][0]
-        tris.append(np.asarray(_merge(ids, ang, list(starts[leg0]), nominal)))
+        strip(f"crotch_{side}", ids, ang, list(starts[leg0]), nominal)
     # --- shoulders: Ln (trunk opening) -> armhole ring
     tor = pidx["torso"]
     pit = [i for i in tor if label_of[i] == "armpit"][0]
@@ -371,7 +445,7 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
             ids = [starts[sho][c]] + [ends[i][c] for i in clipped[::-1]] + [starts[pit][c]] + \
                   [starts[i][c] for i in clipped]
             ang = np.r_[0.0, ang_b[::-1], np.pi, 2 * np.pi - ang_b]
-        tris.append(np.asarray(_merge(ids, ang, list(starts[arm0]), nominal)))
+        strip(f"shoulder_{side}", ids, ang, list(starts[arm0]), nominal)
     # --- ankles: Lf (leg opening across the instep) -> foot's first ring
     for side in ("left", "right"):
         leg = pidx[f"leg_{side}"]
@@ -385,7 +459,7 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
         ang = np.r_[np.pi / 2, np.arctan2(hh, -w), np.arctan2(hh[::-1], w[::-1])]
         foot0 = pidx[f"foot_{side}"][0]
         # Lf comes before the foot along the foot's direction
-        tris.append(np.asarray(_merge(ids, ang, list(starts[foot0]), nominal)))
+        strip(f"ankle_{side}", ids, ang, list(starts[foot0]), nominal)
     # --- caps
     caps = {}
     counts = _cap_rings(N)
@@ -436,7 +510,7 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
                        vertex_section=np.asarray(vsec, np.int64),
                        vertex_column=np.asarray(vcol, np.int64),
                        vertex_part=np.asarray(vpart, np.int8),
-                       part_of_section=tuple(p for p, _, _ in plan))
+                       part_of_section=tuple(p for p, _, _ in plan), strips=strips)
 
 
 def sweep_topology(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> np.ndarray:
@@ -591,11 +665,20 @@ def _ray_band(dirs: np.ndarray, q: np.ndarray, rho_ref: np.ndarray, sp: float,
     return inside, along, band, band.sum(axis=1)
 
 
-def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> None:
+def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray,
+                  guide: np.ndarray | None = None) -> None:
+    """Place one cap's ring and pole vertices in ``V`` (in place).
+
+    Without ``guide`` the rays follow the base ring's directions, slerped
+    towards the cap axis ring by ring; with ``guide`` ((len(rings' vertices)
+    + 1, 3) positions, rings then pole, e.g. relaxed ones) each ring vertex's
+    ray goes through its guide position instead, so the vertices stay on the
+    ray-sampled surface (star-shaped about the cap centre: no folds).
+    """
     info = lay.caps[name]
     cap = wf.caps[name]
     if cap["depth"] > 1.2 * cap["radius"] and cap.get("floor") is None:
-        return _cap_vertices_long(wf, name, lay, V)
+        return _cap_vertices_long(wf, name, lay, V, guide)
     c0, axis = np.asarray(cap["centre"]), np.asarray(cap["axis"])
     pts = np.asarray(cap["points"])
     base = V[np.asarray(info["base_ids"])]
@@ -627,6 +710,10 @@ def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> 
     dirs = np.vstack([dirs, axis])
     rho0 = np.concatenate([sv * rb + (1 - sv) * rt, [rt]])
     where = np.concatenate(where + [np.array([info["pole"]])])
+    if guide is not None:
+        g = np.asarray(guide, float) - c0
+        rho0 = np.linalg.norm(g, axis=1)
+        dirs = g / np.maximum(rho0, 1e-12)[:, None]
     D = dirs
     rho = rho0.copy()
     sp = wf.spacing
@@ -654,7 +741,8 @@ def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> 
     V[np.asarray(where)] = c0 + D * rho[:, None]
 
 
-def _cap_vertices_long(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> None:
+def _cap_vertices_long(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray,
+                       guide: np.ndarray | None = None) -> None:
     """An elongated cap (hands): ring l is the section at axial height
     ``depth * sqrt(1 - s^2)`` beyond the base (s = 1 - l/L, a dome profile),
     sampled by rays in that plane from the axis in the base vertices'
@@ -690,6 +778,13 @@ def _cap_vertices_long(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray
         d = bpt / np.maximum(rb, 1e-12)[:, None]
         oc = (1 - sv) * tip_off                                # drift of the axis to the tip
         guess = sv * rb
+        if guide is not None:
+            k0 = start - info["rings"][0][0]
+            g = np.asarray(guide[k0:k0 + m], float) - (cB + axis * h + oc)
+            g -= (g @ axis)[:, None] * axis
+            rg = np.linalg.norm(g, axis=1)
+            d = g / np.maximum(rg, 1e-12)[:, None]
+            guess = np.maximum(rg, 0.3 * guess)
         rho = guess.copy()
         if len(pts):
             sl = np.abs(ax_h - h) < 1.5 * sp
@@ -742,6 +837,8 @@ def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSur
     _seam_points(wf, lay, V)
     for name in lay.caps:
         _cap_vertices(wf, name, lay, V)
+    if np.isfinite(V).all():
+        _relax_caps(wf, lay, V)
     if not np.isfinite(V).all():
         bad = sorted({wf.sections[i].part if i >= 0 else "a cap"
                       for i in lay.vertex_section[~np.isfinite(V).all(axis=1)]})
@@ -750,6 +847,86 @@ def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSur
     return SweepSurface(vertices=V, triangles=lay.triangles, resolution=N,
                         n_sections=lay.n_sections, vertex_section=lay.vertex_section,
                         vertex_column=lay.vertex_column, vertex_part=lay.vertex_part)
+
+
+#: Tangential smoothing of the cap vertices: iterations and step.
+RELAX_ITERATIONS, RELAX_STEP = 10, 0.5
+
+
+@lru_cache(maxsize=32)
+def _relax_operators(resolution: int, density: float):
+    """Sparse operators of the cap relaxation (body independent).
+
+    Returns
+    -------
+    free : (K,) int64, the cap ring vertices (not the base rings, not the poles)
+    sub : (G, 3) int64, the triangles touching them
+    mean : (K, V) sparse, the mean of each free vertex's neighbours
+    inc : (K, G) sparse, free vertex x incident triangle (normal sums)
+    cap_of : (K,) int64, index of each free vertex's cap in ``lay.caps`` order
+    """
+    from scipy.sparse import csr_matrix
+
+    lay = sweep_layout(resolution, density)
+    T = lay.triangles
+    nv = lay.n_vertices
+    cap_of = np.full(nv, -1)
+    for ci, info in enumerate(lay.caps.values()):
+        for start, m in info["rings"]:
+            cap_of[start:start + m] = ci
+    free = np.flatnonzero(cap_of >= 0)
+    pos = np.full(nv, -1)
+    pos[free] = np.arange(len(free))
+    sub = T[(cap_of[T] >= 0).any(axis=1)]
+    e = np.concatenate([sub[:, [0, 1]], sub[:, [1, 2]], sub[:, [2, 0]]])
+    e = np.concatenate([e, e[:, ::-1]])
+    e = np.unique(e[pos[e[:, 0]] >= 0], axis=0)
+    adj = csr_matrix((np.ones(len(e)), (pos[e[:, 0]], e[:, 1])), shape=(len(free), nv))
+    deg = np.asarray(adj.sum(axis=1)).ravel()
+    mean = csr_matrix(adj.multiply(1.0 / deg[:, None]))
+    rows, cols = np.nonzero(pos[sub] >= 0)
+    inc = csr_matrix((np.ones(len(rows)), (pos[sub[rows, cols]], rows)),
+                     shape=(len(free), len(sub)))
+    return free, sub, mean, inc, cap_of[free]
+
+
+def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
+    """Even out the cap triangles without changing the triangle list.
+
+    The rays that place the cap vertices keep the base ring's directions,
+    which on flat or bent caps (hands, toes, heels) crowd some vertices and
+    stretch others. Each cap ring vertex moves ``RELAX_STEP`` of the way to
+    its neighbours' mean, within its tangent plane, ``RELAX_ITERATIONS``
+    times; then back onto the cap as first sampled (the closest point of
+    its first triangles) and above the floor under the feet. The base rings
+    (sections) and the poles stay put.
+    """
+    free, sub, mean, inc, cap_of = _relax_operators(lay.resolution, lay.density)
+    if not len(free):
+        return
+    X = V.copy()
+    for _ in range(RELAX_ITERATIONS):
+        fn = np.cross(X[sub[:, 1]] - X[sub[:, 0]], X[sub[:, 2]] - X[sub[:, 0]])
+        n = inc @ fn
+        n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+        d = mean @ X - X[free]
+        d -= (d * n).sum(axis=1)[:, None] * n
+        X[free] += RELAX_STEP * d
+    # back onto the caps as sampled: the closest points of their first
+    # triangles (tangential smoothing alone would shrink convex caps)
+    import open3d as o3d
+
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(V.astype(np.float32)),
+                        o3d.core.Tensor(sub.astype(np.uint32)))
+    P = scene.compute_closest_points(o3d.core.Tensor(X[free].astype(np.float32)))["points"]
+    P = P.numpy().astype(np.float64)
+    for ci, name in enumerate(lay.caps):
+        fl = wf.caps[name].get("floor")
+        if fl is not None:
+            sel = cap_of == ci
+            P[sel, 1] = np.maximum(P[sel, 1], float(fl))
+    V[free] = P
 
 
 def _seam_points(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
