@@ -52,6 +52,7 @@ __all__ = [
     "orient_normals_outward",
     "pca_normals",
     "clean_cloud",
+    "clean_mesh_samples",
 ]
 
 #: Working density: the body's height spans this many voxels (about 5 mm on
@@ -97,6 +98,9 @@ class CleanCloud:
     spacing : float
         The link scale (input units): the voxel, or the raw point spacing
         when the scan is sparser than the voxel grid; see :attr:`link`.
+    tree : scipy.spatial.cKDTree or None
+        A KD-tree over `points` when cleaning built one (later stages reuse
+        it instead of building their own), else None.
     """
 
     points: np.ndarray
@@ -109,6 +113,7 @@ class CleanCloud:
     n_raw: int = 0
     normal_confidence: np.ndarray | None = None
     spacing: float = 0.0
+    tree: object = field(default=None, repr=False, compare=False)
 
     @property
     def link(self) -> float:
@@ -203,11 +208,12 @@ def _group(keys: np.ndarray):
     return inverse, np.bincount(gid)
 
 
-def segment_floor(points: np.ndarray, voxel: float, seed: int = 0):
+def segment_floor(points: np.ndarray, voxel: float, seed: int = 0, sample: int = 12_000,
+                  screen: np.ndarray | None = None):
     """Find a floor or platform plane under the body.
 
     RANSAC proposes planes: the largest plane of a regular subsample (at
-    most 12 k points), then the largest near each end of each principal
+    most `sample` points), then the largest near each end of each principal
     axis (12 % of its length). Each is refitted by least squares on all its
     inliers and the first accepted only if (nearly) everything
     else lies on one side of it, its inliers span a wide area, and either
@@ -230,6 +236,13 @@ def segment_floor(points: np.ndarray, voxel: float, seed: int = 0):
     voxel : float
     seed : int
         RANSAC seed.
+    sample : int
+        Size of the RANSAC subsample (RANSAC costs points x iterations; the
+        tests always run on all points).
+    screen : (S, 3) float array, optional
+        A regular subsample of `points`: a plane is tested on all points
+        only after passing, on it, the tests that do not depend on the point
+        density (all but the outlines). Cheap where no floor is expected.
 
     Returns
     -------
@@ -240,7 +253,7 @@ def segment_floor(points: np.ndarray, voxel: float, seed: int = 0):
     """
     import open3d as o3d
 
-    sub = points[:: _stride(len(points), 12_000)]
+    sub = points[:: _stride(len(points), sample)]
     # Candidate point sets: the whole cloud (a booth floor is usually its
     # largest plane), then each end of each principal axis (a small platform
     # is only the largest plane near the feet).
@@ -263,14 +276,18 @@ def segment_floor(points: np.ndarray, voxel: float, seed: int = 0):
             continue
         if len(inliers) < 0.02 * len(sub):
             continue
-        found = _accept_floor(points, np.asarray(plane, float), voxel)
+        plane = np.asarray(plane, float)
+        if screen is not None and _accept_floor(screen, plane, voxel, outline=False) is None:
+            continue
+        found = _accept_floor(points, plane, voxel)
         if found is not None:
             return found
     return np.zeros(len(points), bool), None
 
 
-def _accept_floor(points: np.ndarray, plane: np.ndarray, voxel: float):
-    """The floor tests of :func:`segment_floor` for one RANSAC plane."""
+def _accept_floor(points: np.ndarray, plane: np.ndarray, voxel: float, outline: bool = True):
+    """The floor tests of :func:`segment_floor` for one RANSAC plane
+    (``outline=False``: all but the outline tests, which need full density)."""
     inl = np.abs(points @ plane[:3] + plane[3]) < 2.5 * voxel
     if inl.sum() < 10:
         return None
@@ -295,19 +312,22 @@ def _accept_floor(points: np.ndarray, plane: np.ndarray, voxel: float):
     uv = (q - c) @ basis[:2].T
     if np.ptp(uv, axis=0).min() < 0.2 * height:
         return None
-    body_uv = (points[d > 6 * voxel] - c) @ basis[:2].T
+    above = d > 6 * voxel
+    body = points[above]
     cell = 4 * voxel
     # At the feet end of a standing body: the rest is spread most along
     # the plane's normal (a standing body is taller than wide, arms spread
     # or not; a plane along a flank or an arm fails) and the floor reaches
     # beyond the outline of the feet (a sole lies within it).
-    feet = (d > 6 * voxel) & (d < 0.15 * height)
-    standing = (_along_main_axis(points[d > 6 * voxel], n)
-                and _outside_outline(uv, (points[feet] - c) @ basis[:2].T, cell) >= 0.3)
+    feet = above & (d < 0.15 * height)
+    standing = (_along_main_axis(body, n)
+                and (not outline
+                     or _outside_outline(uv, (points[feet] - c) @ basis[:2].T, cell) >= 0.3))
     # Under a body lying on it (or several people): a large share of the
     # points, most of them outside the outline of everything above it.
     if not standing and (len(q) < 0.1 * len(points)
-                         or _outside_outline(uv, body_uv, cell) < 0.3):
+                         or (outline
+                             and _outside_outline(uv, (body - c) @ basis[:2].T, cell) < 0.3)):
         return None
     sigma = 1.4826 * np.median(np.abs(d[np.abs(d) < 2.5 * voxel]))
     thr = max(3.0 * sigma, 0.6 * voxel)
@@ -683,6 +703,33 @@ def _estimate_outward_normals(points, voxel, hint=None, neighbours=None, dist=No
     return orient_normals_outward(points, nrm, voxel, neighbours[:, 1:11])
 
 
+def _working_grid(points: np.ndarray):
+    """The working voxel and the voxel-averaged cloud.
+
+    Returns
+    -------
+    extent, voxel : float
+    work : (K, 3) float64 array
+    inverse : (N,) int64 array
+        Voxel index of every raw point.
+    """
+    extent = robust_extent(points)
+    if not extent > 0:
+        raise GeometryError("the input's points are (almost) all in one place; "
+                            "give a whole-body scan")
+    voxel = extent / VOXELS_PER_HEIGHT
+    work, inverse = voxel_downsample(points, voxel)
+    return extent, voxel, work, inverse
+
+
+def _voxel_sum(values: np.ndarray, inverse: np.ndarray, k: int) -> np.ndarray:
+    """Per-voxel sums of (N, 3) values: (k, 3) float64 array."""
+    out = np.empty((k, 3))
+    for d in range(3):
+        out[:, d] = np.bincount(inverse, weights=values[:, d], minlength=k)
+    return out
+
+
 def clean_cloud(points: np.ndarray, normals: np.ndarray | None = None,
                 seed: int = 0) -> CleanCloud:
     """Clean a raw scan: floor, outliers, flying pixels, stray clusters.
@@ -711,12 +758,7 @@ def clean_cloud(points: np.ndarray, normals: np.ndarray | None = None,
     NotHumanError
         Two or more people-sized clusters.
     """
-    extent = robust_extent(points)
-    if not extent > 0:
-        raise GeometryError("the input's points are (almost) all in one place; "
-                            "give a whole-body scan")
-    voxel = extent / VOXELS_PER_HEIGHT
-    work, inverse = voxel_downsample(points, voxel)
+    extent, voxel, work, inverse = _working_grid(points)
     reason_w = np.zeros(len(work), np.int8)
 
     floor_mask, plane = segment_floor(work, voxel, seed=seed)
@@ -749,12 +791,7 @@ def clean_cloud(points: np.ndarray, normals: np.ndarray | None = None,
     pos = np.full(len(rest), -1, np.int64)
     pos[body_rest] = np.arange(len(body_rest))
     nb = pos[nbr[body_rest]]
-    hint = None
-    if normals is not None:
-        hint = np.zeros((len(work), 3))
-        for d in range(3):
-            hint[:, d] = np.bincount(inverse, weights=normals[:, d], minlength=len(work))
-        hint = hint[idx[body_rest]]
+    hint = None if normals is None else _voxel_sum(normals, inverse, len(work))[idx[body_rest]]
     nrm, nconf = _estimate_outward_normals(body, voxel, hint, nb, dist[body_rest])
 
     reason = reason_w[inverse]
@@ -766,3 +803,88 @@ def clean_cloud(points: np.ndarray, normals: np.ndarray | None = None,
     return CleanCloud(points=body, normals=nrm, voxel=voxel, kept=kept,
                       floor_plane=plane, removed=removed, reason=reason,
                       n_raw=len(points), normal_confidence=nconf, spacing=link)
+
+
+# Working points in clean_mesh_samples' RANSAC subsample (a mesh rarely
+# has a floor; RANSAC costs points x iterations) and winding check.
+_MESH_FLOOR_SUB = 1500
+_MESH_SUB = 8000
+
+
+def clean_mesh_samples(points: np.ndarray, face_normals: np.ndarray,
+                       seed: int = 0) -> CleanCloud:
+    """Clean the points sampled on a mesh (:func:`o3dbody.read.sample_surface`).
+
+    The light version of :func:`clean_cloud`: the samples lie exactly on
+    one connected surface, so there are no outliers or stray clusters to
+    remove, and the face normals are exact. Steps: working voxel grid as in
+    :func:`clean_cloud`; floor/platform search with RANSAC on a smaller
+    subsample, each plane screened on a subsample before the tests on all
+    points; normals = the mean face normal per voxel; their sign is
+    the mesh's winding, checked by the visibility vote of
+    :func:`orient_normals_outward` on a subsample: kept when it agrees,
+    flipped when the mesh is wound inside out, and when the winding is
+    inconsistent (mixed) the whole :func:`clean_cloud` without the face
+    normals runs instead.
+
+    Parameters
+    ----------
+    points : (N, 3) float64 array
+        Surface samples, input frame and units.
+    face_normals : (N, 3) float64 array
+        Unit normal of each sample's triangle (winding order).
+    seed : int
+        RANSAC seed (determinism).
+
+    Returns
+    -------
+    CleanCloud
+        ``removed`` counts zero outliers and stray clusters; ``normal_confidence``
+        is the mean resultant length of the face normals in each voxel.
+    """
+    _, voxel, work, inverse = _working_grid(points)
+    floor_mask, plane = segment_floor(work, voxel, seed=seed, sample=_MESH_FLOOR_SUB,
+                                      screen=work[:: _stride(len(work), _MESH_SUB)])
+    if floor_mask.sum() > len(work) - 200:
+        raise GeometryError("almost nothing is left after removing the floor; "
+                            "the input holds no dense body surface")
+    hint = _voxel_sum(face_normals, inverse, len(work))
+    length = np.linalg.norm(hint, axis=1)
+    nrm = hint / np.maximum(length, 1e-300)[:, None]
+    nrm[length == 0] = (0.0, 0.0, 1.0)
+    conf = length / np.bincount(inverse, minlength=len(work))
+    body = ~floor_mask
+    agree = _winding_agreement(work[body], nrm[body], voxel)
+    if 0.1 < agree < 0.9:
+        # Mixed winding: face normals cancel or lie; estimate them instead.
+        return clean_cloud(points, None, seed=seed)
+    if agree <= 0.1:  # wound inside out
+        nrm = -nrm
+    reason = floor_mask.astype(np.int8)[inverse]
+    removed = {"outliers": 0, "stray_clusters": 0}
+    if plane is not None:
+        removed = {"floor": int(np.count_nonzero(reason)), **removed}
+    pts = work[body]
+    tree = cKDTree(pts)
+    # The link scale of clean_cloud, from the 5-neighbour distances of a
+    # 5 k subsample (the median hardly moves; mesh samples are dense).
+    dist, _ = tree.query(pts[:: _stride(len(pts), 5000)], k=5)
+    return CleanCloud(points=pts, normals=nrm[body], voxel=voxel,
+                      kept=np.flatnonzero(reason == 0), floor_plane=plane, removed=removed,
+                      reason=reason, n_raw=len(points),
+                      normal_confidence=conf[body].astype(np.float32),
+                      spacing=_link_scale(dist, voxel), tree=tree)
+
+
+def _winding_agreement(points: np.ndarray, normals: np.ndarray, voxel: float) -> float:
+    """Share of the points seen from outside whose normal faces the viewers
+    (the visibility vote of :func:`orient_normals_outward`, 20 views, on a
+    subsample with pixels widened to its spacing): about 1 for a mesh
+    wound consistently outwards, 0 inside out, between for mixed winding."""
+    step = _stride(len(points), _MESH_SUB)
+    score, seen = _visibility_votes(points[::step], normals[::step], voxel, n_views=20,
+                                    pixel=2.5 * np.sqrt(step))
+    if not (seen > 0).any():
+        return 0.5
+    return float(np.mean(score[seen > 0] > 0))
+

@@ -64,7 +64,8 @@ def _subsample(points: np.ndarray, n: int) -> np.ndarray:
     return points[::step]
 
 
-def symmetry_error(points: np.ndarray, tree: cKDTree, normal: np.ndarray) -> float:
+def symmetry_error(points: np.ndarray, tree: cKDTree, normal: np.ndarray,
+                   bound: float = np.inf) -> float:
     """Mean distance between the points mirrored across the plane through
     their centroid with this normal and the original points.
 
@@ -75,11 +76,16 @@ def symmetry_error(points: np.ndarray, tree: cKDTree, normal: np.ndarray) -> flo
     tree : cKDTree
         Tree over the full cloud.
     normal : (3,) float array
+    bound : float
+        Distances are clipped at this (the tree search stops there: a
+        mirrored point far off the surface costs a long search and says no
+        more than "far").
     """
     c = points.mean(axis=0)
     d = (points - c) @ normal
     mirrored = points - 2.0 * d[:, None] * normal
-    dist, _ = tree.query(mirrored)
+    dist, _ = tree.query(mirrored, distance_upper_bound=bound)
+    np.minimum(dist, bound, out=dist)
     # Trimmed: noise and a raised hand should not decide it.
     return float(np.mean(np.sort(dist)[: int(0.9 * len(dist))]))
 
@@ -91,10 +97,11 @@ def _rotate(v, axis, deg):
             + axis * (axis @ v) * (1 - np.cos(t)))
 
 
-def _best_lateral(points, tree, candidates, fixed_up=None):
-    """Pick the symmetry normal among candidates, then refine it locally."""
-    sub = _subsample(points, 3000)
-    errs = [symmetry_error(sub, tree, c) for c in candidates]
+def _best_lateral(points, tree, candidates, fixed_up=None, bound=np.inf):
+    """Pick the symmetry normal among candidates, then refine it locally
+    (`bound`: see :func:`symmetry_error`)."""
+    sub = _subsample(points, 1500)
+    errs = [symmetry_error(sub, tree, c, bound) for c in candidates]
     best = _unit(candidates[int(np.argmin(errs))])
     err = min(errs)
     for step in (8.0, 4.0, 2.0, 1.0, 0.5):
@@ -109,7 +116,7 @@ def _best_lateral(points, tree, candidates, fixed_up=None):
             for ax in axes:
                 for s in (step, -step):
                     cand = _unit(_rotate(best, ax, s))
-                    e = symmetry_error(sub, tree, cand)
+                    e = symmetry_error(sub, tree, cand, bound)
                     if e < err - 1e-12:
                         best, err, improved = cand, e, True
     return best, err, sorted(errs)
@@ -181,7 +188,8 @@ def _front_sign(points, up, depth, lateral):
     return (1.0 if score >= 0 else -1.0), float(abs(score))
 
 
-def check_standing_human(internal: np.ndarray, voxel_m: float) -> None:
+def check_standing_human(internal: np.ndarray, voxel_m: float,
+                         link_m: float | None = None) -> None:
     """Refuse what is not one whole standing human, in the internal frame.
 
     Parameters
@@ -190,6 +198,9 @@ def check_standing_human(internal: np.ndarray, voxel_m: float) -> None:
         Cleaned points, paper frame, metres.
     voxel_m : float
         Working voxel size in metres.
+    link_m : float, optional
+        The cloud's link scale in metres when already measured (max(voxel,
+        median distance to the 4th neighbour / 1.2)); measured if absent.
 
     Raises
     ------
@@ -208,8 +219,10 @@ def check_standing_human(internal: np.ndarray, voxel_m: float) -> None:
     from .clean import cluster_labels
 
     # Sparse scans: slabs and links scale with the point spacing.
-    dist, _ = cKDTree(internal).query(internal[:: max(1, len(internal) // 5000)], k=5)
-    link = max(voxel_m, float(np.median(dist[:, 4])) / 1.2)
+    if link_m is None:
+        dist, _ = cKDTree(internal).query(internal[:: max(1, len(internal) // 5000)], k=5)
+        link_m = max(voxel_m, float(np.median(dist[:, 4])) / 1.2)
+    link = link_m
     y0 = y.min()
     for f in np.linspace(0.08, 0.35, 10):
         sel = np.abs(y - (y0 + f * height)) < 1.5 * link
@@ -250,7 +263,10 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         A body lying on the floor.
     """
     pts = clean.points
-    tree = cKDTree(pts)
+    tree = clean.tree if clean.tree is not None else cKDTree(pts)
+    # Symmetry errors that matter are a fraction of the spacing; beyond a
+    # few centimetres a candidate plane is simply wrong.
+    bound = 4.0 * clean.link
     conf: dict[str, float] = {}
     c = pts.mean(axis=0)
     evals, evecs = np.linalg.eigh(np.cov((pts - c).T))
@@ -266,7 +282,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
 
     if up_v is None and front_v is not None:
         # Lateral and up both lie in the plane perpendicular to front.
-        lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, front_v), front_v)
+        lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, front_v), front_v, bound)
         up_v = _unit(np.cross(front_v, lateral))
         s, strength = _up_sign(pts, up_v, 4 * clean.voxel)
         up_v = up_v * s
@@ -276,7 +292,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         up_from_floor = True
         conf["up"] = 0.99
     elif up_v is None:
-        lateral, _, _ = _best_lateral(pts, tree, list(evecs))
+        lateral, _, _ = _best_lateral(pts, tree, list(evecs), bound=bound)
         # Up: the long axis of the sagittal plane.
         proj = (pts - c) - np.outer((pts - c) @ lateral, lateral)
         w, v = np.linalg.eigh(np.cov(proj.T))
@@ -298,7 +314,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
                             "or not a person?); give a whole-body scan of one standing person")
 
     if front_v is None:
-        lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, up_v), up_v)
+        lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, up_v), up_v, bound)
         depth = _unit(np.cross(lateral, up_v))
         s, strength = _front_sign(pts, up_v, depth, lateral)
         front_v = depth * s

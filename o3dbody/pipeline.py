@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .clean import CleanCloud, clean_cloud
+from .clean import CleanCloud, clean_cloud, clean_mesh_samples
 from .features import find_features
 from .frame import Frame
 from .orient import check_standing_human, detect_frame
@@ -99,6 +99,10 @@ def intake(source, *, up: str | None = None, front: str | None = None,
     Parameters are those of :func:`process` (``up``/``front``/``units`` None
     detects). Raises the same typed errors.
     """
+    # Imported before the clock starts (about 1 s the first time): 'read'
+    # times reading, not loading Open3D.
+    import open3d  # noqa: F401
+
     timings = {}
     t0 = time.perf_counter()
     geom = load_input(source)
@@ -106,8 +110,9 @@ def intake(source, *, up: str | None = None, front: str | None = None,
     t = time.perf_counter()
     tri = None
     if geom.kind == "mesh":
+        # Exact samples with exact face normals: the light clean path.
         pts, nrm, tri = _mesh_to_cloud(geom, seed)
-        clean = clean_cloud(pts, nrm, seed=seed)
+        clean = clean_mesh_samples(pts, nrm, seed=seed)
     else:
         clean = clean_cloud(geom.vertices, geom.normals, seed=seed)
     timings["clean"] = time.perf_counter() - t
@@ -115,7 +120,10 @@ def intake(source, *, up: str | None = None, front: str | None = None,
     frame = detect_frame(clean, up=up, front=front, units=units)
     internal = frame.to_internal(clean.points)
     normals = clean.normals @ frame.rotation.T
-    check_standing_human(internal, clean.voxel * frame.scale)
+    # Mesh samples: the clean stage measured the link scale as this check
+    # would (a 5 k subsample's 4th-neighbour distances).
+    check_standing_human(internal, clean.voxel * frame.scale,
+                         clean.link * frame.scale if tri is not None else None)
     timings["orient"] = time.perf_counter() - t
     return Intake(geom=geom, triangles=tri, clean=clean, frame=frame, points=internal,
                   normals=normals, stature=_stature(geom, tri, frame, internal, clean),

@@ -687,8 +687,8 @@ def sample_surface(vertices: np.ndarray, triangles: np.ndarray, n: int, seed: in
 
 
 def largest_mesh_component(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Triangles of the mesh's largest connected piece (by area); refuse two
-    people.
+    """Triangles of the mesh's largest connected piece (by area; pieces
+    sharing a vertex are one); refuse two people.
 
     Stray parts, props and detached bits (eyes, teeth) are dropped. A second
     piece of at least 30 % of the largest's area whose bounding box does not
@@ -709,14 +709,24 @@ def largest_mesh_component(vertices: np.ndarray, triangles: np.ndarray) -> np.nd
     NotHumanError
         Two people-sized pieces apart from each other.
     """
-    o3d = _o3d()
-    mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(np.ascontiguousarray(vertices)),
-                                     o3d.utility.Vector3iVector(np.ascontiguousarray(triangles)))
-    cl, _, area = mesh.cluster_connected_triangles()
-    cl, area = np.asarray(cl), np.asarray(area)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     t = np.asarray(triangles, np.int64)
-    if len(area) <= 1:
+    n = len(vertices)
+    # Pieces = components of the vertex graph (two triangle edges link all
+    # three corners); a few ms where Open3D's edge clustering takes 30.
+    graph = coo_matrix((np.ones(2 * len(t), np.int8), (t[:, :2].ravel(), t[:, 1:].ravel())),
+                       shape=(n, n))
+    _, vlab = connected_components(graph, directed=False)
+    lab = vlab[t[:, 0]]
+    _, cl = np.unique(lab, return_inverse=True)
+    cl = cl.ravel()
+    if cl.max() == 0:
         return t
+    v = np.asarray(vertices, np.float64)
+    area = np.bincount(cl, weights=np.linalg.norm(
+        np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1))
     order = np.argsort(-area, kind="stable")
     big = t[cl == order[0]]
     lo, hi = vertices[big.ravel()].min(axis=0), vertices[big.ravel()].max(axis=0)
