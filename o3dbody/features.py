@@ -72,7 +72,7 @@ from scipy.spatial import ConvexHull, cKDTree
 
 from .errors import FeatureError
 from .result import Landmark
-from .slicing import GAP_FACTOR, split_loops
+from .slicing import GAP_FACTOR, _components, split_loops
 
 __all__ = ["PARTS", "RULES", "FeatureResult", "find_features"]
 
@@ -265,31 +265,21 @@ def _loop_labels(q2: np.ndarray, gap: float, min_points: int) -> np.ndarray:
     :func:`o3dbody.slicing.split_loops`): labels 0, 1, ... by decreasing
     size, -1 for components of fewer than `min_points` points.
 
-    Links from ``cKDTree.query_pairs``; components by a vectorized
-    union-find (hook the larger root to the smaller, then pointer jumping).
+    Links from ``cKDTree.query_pairs``; components by the vectorized
+    union-find of :mod:`o3dbody.slicing`.
     """
     n = len(q2)
     pr = cKDTree(q2, balanced_tree=False, compact_nodes=False).query_pairs(
         gap, output_type="ndarray")
-    lab = np.arange(n)
-    i, j = pr[:, 0], pr[:, 1]
-    while True:
-        li, lj = lab[i], lab[j]
-        diff = li != lj
-        if not diff.any():
-            break
-        np.minimum.at(lab, np.maximum(li[diff], lj[diff]), np.minimum(li[diff], lj[diff]))
-        while True:
-            nxt = lab[lab]
-            if np.array_equal(nxt, lab):
-                break
-            lab = nxt
-    roots, inv, cnt = np.unique(lab, return_inverse=True, return_counts=True)
+    lab = _components(n, pr[:, 0], pr[:, 1])   # each component's smallest index
+    cnt = np.bincount(lab, minlength=n)
+    roots = np.flatnonzero(cnt)
+    cnt = cnt[roots]
     rank = np.argsort(-cnt, kind="stable")           # biggest first
-    new = np.full(len(roots), -1, np.int64)
+    new = np.full(n, -1, np.int64)
     big = rank[cnt[rank] >= min_points]
-    new[big] = np.arange(len(big))
-    return new[inv]
+    new[roots[big]] = np.arange(len(big))
+    return new[lab]
 
 
 def _hull_perimeter(q2: np.ndarray) -> float:
@@ -385,17 +375,18 @@ class _Body:
                 cnt = np.bincount(c, minlength=nb)
                 mean = np.stack([np.bincount(c, qq[:, i], minlength=nb) for i in range(3)], 1)
                 mean /= cnt[:, None]
-                ext = []
-                for i in (0, 2):
-                    mn, mx = np.full(nb, np.inf), np.full(nb, -np.inf)
-                    np.minimum.at(mn, c, qq[:, i])
-                    np.maximum.at(mx, c, qq[:, i])
-                    ext += [mn, mx]
                 order = np.argsort(c, kind="stable")
-                members = np.split(keep[ok][order], np.cumsum(cnt)[:-1])
+                bounds = np.cumsum(cnt)[:-1]
+                # x and z ranges per loop over the grouped points (every loop
+                # has points: reduceat needs no empty groups).
+                xz = qq[order][:, [0, 2]]
+                starts = np.concatenate(([0], bounds))
+                mn = np.minimum.reduceat(xz, starts, axis=0).tolist()
+                mx = np.maximum.reduceat(xz, starts, axis=0).tolist()
+                members = np.split(keep[ok][order], bounds)
                 for b in range(nb):
-                    blobs.append(Blob(b, idx[members[b]], mean[b], float(ext[0][b]),
-                                      float(ext[1][b]), float(ext[2][b]), float(ext[3][b])))
+                    blobs.append(Blob(b, idx[members[b]], mean[b], mn[b][0], mx[b][0],
+                                      mn[b][1], mx[b][1]))
         return _Level(y, lo, hi, lab, blobs)
 
     def level(self, k: int) -> _Level:

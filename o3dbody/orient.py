@@ -99,8 +99,12 @@ def _rotate(v, axis, deg):
 
 def _best_lateral(points, tree, candidates, fixed_up=None, bound=np.inf):
     """Pick the symmetry normal among candidates, then refine it locally
-    (`bound`: see :func:`symmetry_error`)."""
-    sub = _subsample(points, 1500)
+    (`bound`: see :func:`symmetry_error`).
+
+    The free search (two rotation axes, no floor: meshes) mirrors 1500
+    points, the search about a known up (where the front comes from) 3000.
+    """
+    sub = _subsample(points, 1500 if fixed_up is None else 3000)
     errs = [symmetry_error(sub, tree, c, bound) for c in candidates]
     best = _unit(candidates[int(np.argmin(errs))])
     err = min(errs)
@@ -279,6 +283,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
                          "give two different axes")
     floor_n = clean.floor_plane[:3] if clean.floor_plane is not None else None
     up_from_floor = False
+    lateral = None  # symmetry normal, once found perpendicular to up
 
     if up_v is None and front_v is not None:
         # Lateral and up both lie in the plane perpendicular to front.
@@ -314,7 +319,10 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
                             "or not a person?); give a whole-body scan of one standing person")
 
     if front_v is None:
-        lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, up_v), up_v, bound)
+        if lateral is None:
+            lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, up_v), up_v, bound)
+        # (Found with up: up lies in its plane, and the free search has
+        # already refined it about every axis in that plane, up included.)
         depth = _unit(np.cross(lateral, up_v))
         s, strength = _front_sign(pts, up_v, depth, lateral)
         front_v = depth * s

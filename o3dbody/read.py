@@ -676,14 +676,44 @@ def sample_surface(vertices: np.ndarray, triangles: np.ndarray, n: int, seed: in
     if not keep.any():
         raise GeometryError("mesh has only degenerate (zero-area) triangles")
     cdf = np.cumsum(area2 * keep)
-    face = np.searchsorted(cdf, rng.random(n) * cdf[-1], side="right")
+    face = _search_right(cdf, rng.random(n) * cdf[-1])
     face = np.minimum(face, len(triangles) - 1)
     r1, r2 = rng.random(n), rng.random(n)
     s = np.sqrt(r1)
     u, w = 1.0 - s, s * r2
-    pts = u[:, None] * a[face] + (s * (1 - r2))[:, None] * b[face] + w[:, None] * c[face]
-    nrm = cross[face] / np.maximum(area2[face], 1e-300)[:, None]
+    # u a + v b + w c, in place (the same sums, fewer temporaries).
+    pts = a[face]
+    pts *= u[:, None]
+    tmp = b[face]
+    tmp *= (s * (1 - r2))[:, None]
+    pts += tmp
+    np.take(c, face, axis=0, out=tmp)
+    tmp *= w[:, None]
+    pts += tmp
+    nrm = cross[face]
+    nrm /= np.maximum(area2[face], 1e-300)[:, None]
     return pts, nrm
+
+
+def _search_right(cdf: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``np.searchsorted(cdf, x, side='right')`` for many unordered `x` in
+    [0, cdf[-1]] (`cdf` non-decreasing, positive last value), without its
+    cache-missing binary search per query: a table over equal-width buckets
+    gives a start at or before each answer, a few vectorized steps finish.
+    """
+    m = len(cdf)
+    width = cdf[-1] / m
+    table = np.searchsorted(cdf, np.arange(m + 1) * width, side="right")  # sorted: fast
+    # One bucket back: its start lies below x whatever the rounding.
+    idx = table[np.clip((x / width).astype(np.int64) - 1, 0, m)]
+    todo = np.arange(len(x))
+    while len(todo):
+        i = idx[todo]
+        step = i < m
+        step[step] = cdf[i[step]] <= x[todo[step]]
+        todo = todo[step]
+        idx[todo] += 1
+    return idx
 
 
 def largest_mesh_component(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:

@@ -370,7 +370,8 @@ def _components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
 
     Vectorized union-find (hook larger root to smaller, then pointer
     jumping): O(log n) numpy rounds, several times cheaper than building a
-    scipy sparse graph for the few hundred points of a slab.
+    scipy sparse graph for the few hundred points of a slab. Each label is
+    the smallest node index of its component.
     """
     lab = np.arange(n)
     while True:
@@ -378,7 +379,8 @@ def _components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
         diff = li != lj
         if not diff.any():
             return lab
-        li, lj = li[diff], lj[diff]
+        # A link inside one component stays inside it: drop it.
+        i, j, li, lj = i[diff], j[diff], li[diff], lj[diff]
         np.minimum.at(lab, np.maximum(li, lj), np.minimum(li, lj))
         while True:                                   # shortcut to the roots
             nxt = lab[lab]
