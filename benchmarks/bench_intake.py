@@ -118,26 +118,31 @@ def _timing_body():
     return paths[0]
 
 
+def scan_of_size(v, t, target: int):
+    """Booth 1 of ``random_config`` with the sensor resolution scaled until
+    the scan holds about `target` points. Returns the scan and (H, W)."""
+    from o3dbody.synthetic import random_config, simulate_scan
+
+    res = (240, 320)
+    for _ in range(3):
+        n = len(simulate_scan(v, t, random_config(1, resolution=res,
+                                                  with_surface_distance=False)).points)
+        f = np.sqrt(target / n)
+        if abs(f - 1) < 0.03:
+            break
+        res = (int(round(res[0] * f)), int(round(res[1] * f)))
+    return simulate_scan(v, t, random_config(1, resolution=res, with_surface_distance=False)), res
+
+
 def timing(repeat: int) -> None:
     import open3d as o3d
-
-    from o3dbody.synthetic import random_config, simulate_scan
 
     body = _timing_body()
     v, t = _load_mesh(body)
     print(f"machine: {os.cpu_count()} cores; body {body.name}")
     with tempfile.TemporaryDirectory() as tmp:
         for name, target in (("250k", 250_000), ("1M", 1_000_000)):
-            # Sensor resolution scaled until the scan holds about `target` points.
-            res = (240, 320)
-            for _ in range(3):
-                n = len(simulate_scan(v, t, random_config(1, resolution=res,
-                                                          with_surface_distance=False)).points)
-                f = np.sqrt(target / n)
-                if abs(f - 1) < 0.03:
-                    break
-                res = (int(round(res[0] * f)), int(round(res[1] * f)))
-            scan = simulate_scan(v, t, random_config(1, resolution=res, with_surface_distance=False))
+            scan, res = scan_of_size(v, t, target)
             path = Path(tmp) / f"scan_{name}.ply"
             pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(scan.points))
             o3d.io.write_point_cloud(str(path), pcd)

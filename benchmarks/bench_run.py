@@ -41,6 +41,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # bench_intake's scan helper
 
 STAGES = ("read", "clean", "orient", "features", "skeleton", "wireframe", "sweep")
 
@@ -84,19 +85,9 @@ def make_scan(mesh: Path, target: int, out: Path) -> int:
     """Simulate a raw scan of `mesh` with about `target` points into `out`."""
     import open3d as o3d
 
-    from o3dbody.synthetic import random_config, simulate_scan
+    from bench_intake import _load_mesh, scan_of_size
 
-    m = o3d.io.read_triangle_mesh(str(mesh))
-    v, t = np.asarray(m.vertices).copy(), np.asarray(m.triangles).copy()
-    res = (240, 320)
-    for _ in range(3):  # scale the sensors until the scan holds about `target` points
-        n = len(simulate_scan(v, t, random_config(1, resolution=res,
-                                                  with_surface_distance=False)).points)
-        f = np.sqrt(target / n)
-        if abs(f - 1) < 0.03:
-            break
-        res = (int(round(res[0] * f)), int(round(res[1] * f)))
-    scan = simulate_scan(v, t, random_config(1, resolution=res, with_surface_distance=False))
+    scan, _ = scan_of_size(*_load_mesh(mesh), target)
     o3d.io.write_point_cloud(str(out), o3d.geometry.PointCloud(
         o3d.utility.Vector3dVector(scan.points)))
     return len(scan.points)
