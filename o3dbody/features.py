@@ -404,7 +404,10 @@ class _Body:
             return set()
         la = a.lab[r0 - a.lo:r1 - a.lo]
         lb = b.lab[r0 - b.lo:r1 - b.lo]
-        m = np.isin(la, list(labels)) & (lb >= 0)
+        want = np.fromiter(labels, np.int64, len(labels))
+        lut = np.zeros(max(len(a.blobs), int(want.max()) + 1) + 1, bool)  # index label + 1
+        lut[want + 1] = True
+        m = lut[la + 1] & (lb >= 0)
         return set(np.unique(lb[m]).tolist())
 
     def follow(self, a: _Level, labels, b: _Level) -> set:

@@ -384,7 +384,7 @@ def _components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
         np.minimum.at(lab, np.maximum(li, lj), np.minimum(li, lj))
         while True:                                   # shortcut to the roots
             nxt = lab[lab]
-            if np.array_equal(nxt, lab):
+            if (nxt == lab).all():
                 break
             lab = nxt
 
