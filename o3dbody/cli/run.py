@@ -158,6 +158,20 @@ def write_outputs(result, out: Path) -> dict:
     return files
 
 
+def _one_blas_thread():
+    """BLAS limited to one thread while the pipeline runs: its matrix
+    products are (N, 3) x (3, 3), where threads never pay, and on a busy
+    machine each product can wait milliseconds for a second thread to be
+    scheduled. (threadpoolctl comes with scikit-learn; without it, no limit.)"""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def run(args) -> int:
     from ..pipeline import process
 
@@ -165,8 +179,9 @@ def run(args) -> int:
     out = Path(args.out) if args.out else Path.cwd() / f"{src.stem}.o3dbody"
     body_json = out / "body.json"
     try:
-        result = process(src, up=args.up, front=args.front, units=args.units,
-                         resolution=args.resolution)
+        with _one_blas_thread():
+            result = process(src, up=args.up, front=args.front, units=args.units,
+                             resolution=args.resolution)
     except BaseException:
         # A failed run must not leave an older body.json looking like its result.
         try:
