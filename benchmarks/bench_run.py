@@ -59,7 +59,7 @@ print(json.dumps({"open3d": t1 - t0, "o3dbody": t2 - t1}))
 def import_cost(n: int) -> dict:
     """Best-of-n seconds of ``import open3d`` and of o3dbody on top of it."""
     runs = [json.loads(subprocess.run([sys.executable, "-c", _IMPORT_CHILD], check=True,
-                                      capture_output=True, text=True).stdout)
+                                      capture_output=True, text=True, cwd=ROOT).stdout)
             for _ in range(n)]
     return {k: min(r[k] for r in runs) for k in runs[0]}
 
