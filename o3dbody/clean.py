@@ -820,8 +820,9 @@ def clean_mesh_samples(points: np.ndarray, face_normals: np.ndarray,
     remove, and the face normals are exact. Steps: working voxel grid as in
     :func:`clean_cloud`; floor/platform search with RANSAC on a smaller
     subsample, each plane screened on a subsample before the tests on all
-    points; normals = the mean face normal per voxel; their sign is
-    the mesh's winding, checked by the visibility vote of
+    points; normals = the mean face normal over each voxel and its 6 face
+    neighbours; their sign is the mesh's winding, checked by the visibility
+    vote of
     :func:`orient_normals_outward` on a subsample: kept when it agrees,
     flipped when the mesh is wound inside out, and when the winding is
     inconsistent (mixed) the whole :func:`clean_cloud` without the face
@@ -849,10 +850,13 @@ def clean_mesh_samples(points: np.ndarray, face_normals: np.ndarray,
         raise GeometryError("almost nothing is left after removing the floor; "
                             "the input holds no dense body surface")
     hint = _voxel_sum(face_normals, inverse, len(work))
+    conf = np.linalg.norm(hint, axis=1) / np.bincount(inverse, minlength=len(work))
+    # Over the voxel and its 6 face neighbours: about the 16-neighbour
+    # support of the PCA normals the feature rules were calibrated with.
+    hint = _with_voxel_neighbours(hint, work, points.min(axis=0), voxel)
     length = np.linalg.norm(hint, axis=1)
     nrm = hint / np.maximum(length, 1e-300)[:, None]
     nrm[length == 0] = (0.0, 0.0, 1.0)
-    conf = length / np.bincount(inverse, minlength=len(work))
     body = ~floor_mask
     agree = _winding_agreement(work[body], nrm[body], voxel)
     if 0.1 < agree < 0.9:
@@ -874,6 +878,29 @@ def clean_mesh_samples(points: np.ndarray, face_normals: np.ndarray,
                       reason=reason, n_raw=len(points),
                       normal_confidence=conf[body].astype(np.float32),
                       spacing=_link_scale(dist, voxel), tree=tree)
+
+
+def _with_voxel_neighbours(values: np.ndarray, work: np.ndarray, lo: np.ndarray,
+                           voxel: float) -> np.ndarray:
+    """Per working point, its (K, 3) `values` plus those of the occupied
+    voxels sharing a face with its voxel (grid origin `lo`, as in
+    :func:`voxel_downsample`)."""
+    ijk = np.floor((work - lo) / voxel).astype(np.int64)
+    dims = ijk.max(axis=0) + 2                       # room for the +1 neighbour
+    key = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
+    order = np.argsort(key, kind="stable")           # sorted already, but be sure
+    skey = key[order]
+    out = values.copy()
+    for axis in range(3):
+        stride = int(np.prod(dims[axis + 1:]))
+        for step in (1, -1):
+            ok = ijk[:, axis] + step >= 0            # no wrap into the next row
+            q = key[ok] + step * stride
+            j = np.minimum(np.searchsorted(skey, q), len(skey) - 1)
+            hit = skey[j] == q
+            src = np.flatnonzero(ok)[hit]
+            out[src] += values[order[j[hit]]]
+    return out
 
 
 def _winding_agreement(points: np.ndarray, normals: np.ndarray, voxel: float) -> float:

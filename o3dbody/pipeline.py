@@ -197,7 +197,7 @@ def _stature(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud) -
     frame's origin lies on it) and from the lowest point otherwise.
     """
     if tri is not None:
-        used = np.unique(tri)
+        used = np.flatnonzero(np.bincount(tri.ravel(), minlength=len(geom.vertices)))
         y = frame.to_internal(geom.vertices[used])[:, 1]
         return float(y.max() - y.min())
     y = internal[:, 1]

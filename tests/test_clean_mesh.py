@@ -117,3 +117,20 @@ def test_largest_component_pieces_share_vertices():
                   [5, 5, 5], [5.1, 5, 5], [5, 5.1, 5]], float)
     t = np.array([[0, 1, 2], [0, 3, 4], [5, 6, 7]])
     assert np.array_equal(largest_mesh_component(v, t), t[:2])
+
+
+def test_voxel_neighbour_sums_do_not_wrap_rows():
+    from o3dbody.clean import _with_voxel_neighbours
+
+    # Voxels (0,0,0), (0,0,1), (0,1,0) and (0,0,3), plus (1,0,0); (0,0,3)
+    # is nobody's face neighbour, and the last voxel of a row never links
+    # to the first of the next.
+    ijk = np.array([[0, 0, 0], [0, 0, 1], [0, 1, 0], [0, 0, 3], [1, 0, 0]])
+    work = (ijk + 0.5) * 0.1
+    vals = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0], [10.0, 0, 0], [0, 10.0, 0]])
+    out = _with_voxel_neighbours(vals, work, np.zeros(3), 0.1)
+    assert np.allclose(out[0], vals[0] + vals[1] + vals[2] + vals[4])
+    assert np.allclose(out[1], vals[1] + vals[0])
+    assert np.allclose(out[2], vals[2] + vals[0])
+    assert np.allclose(out[3], vals[3])
+    assert np.allclose(out[4], vals[4] + vals[0])
