@@ -349,9 +349,8 @@ def _dense_cells(uv: np.ndarray, cell: float, lo: np.ndarray, shape) -> np.ndarr
     """Grid of the cells holding at least 4 of the points (stray flying
     pixels do not count)."""
     ij = ((uv - lo) / cell).astype(np.int64)
-    count = np.zeros(tuple(shape), np.int32)
-    np.add.at(count, (ij[:, 0], ij[:, 1]), 1)
-    return count >= 4
+    count = np.bincount(ij[:, 0] * shape[1] + ij[:, 1], minlength=int(shape[0] * shape[1]))
+    return count.reshape(tuple(shape)) >= 4
 
 
 def _outside_outline(plane_uv: np.ndarray, body_uv: np.ndarray, cell: float) -> float:
@@ -886,20 +885,18 @@ def _with_voxel_neighbours(values: np.ndarray, work: np.ndarray, lo: np.ndarray,
     voxels sharing a face with its voxel (grid origin `lo`, as in
     :func:`voxel_downsample`)."""
     ijk = np.floor((work - lo) / voxel).astype(np.int64)
-    dims = ijk.max(axis=0) + 2                       # room for the +1 neighbour
+    dims = ijk.max(axis=0) + 2                       # room for the +1 neighbour: no wrap
     key = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
-    order = np.argsort(key, kind="stable")           # sorted already, but be sure
+    order = np.argsort(key, kind="stable")           # voxel_downsample sorted them already
     skey = key[order]
     out = values.copy()
-    for axis in range(3):
-        stride = int(np.prod(dims[axis + 1:]))
-        for step in (1, -1):
-            ok = ijk[:, axis] + step >= 0            # no wrap into the next row
-            q = key[ok] + step * stride
-            j = np.minimum(np.searchsorted(skey, q), len(skey) - 1)
-            hit = skey[j] == q
-            src = np.flatnonzero(ok)[hit]
-            out[src] += values[order[j[hit]]]
+    for stride in (1, dims[2], dims[1] * dims[2]):   # +z, +y, +x; each pair added both ways
+        q = skey + stride
+        j = np.minimum(np.searchsorted(skey, q), len(skey) - 1)
+        a = np.flatnonzero(skey[j] == q)
+        a, b = order[a], order[j[a]]
+        out[a] += values[b]
+        out[b] += values[a]
     return out
 
 
