@@ -904,14 +904,33 @@ def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
     free, sub, mean, inc, cap_of = _relax_operators(lay.resolution, lay.density)
     if not len(free):
         return
+    pos = np.full(len(V), -1)
+    pos[free] = np.arange(len(free))
+    n0 = _unit_rows(np.cross(V[sub[:, 1]] - V[sub[:, 0]], V[sub[:, 2]] - V[sub[:, 0]]))
+    moving = np.ones(len(free), bool)
+
+    def guard(Xn, Xo):
+        """Undo the moves that turn a triangle by more than 30 degrees (a
+        fold in the making) and stop those vertices."""
+        for _ in range(4):
+            fn = _unit_rows(np.cross(Xn[sub[:, 1]] - Xn[sub[:, 0]], Xn[sub[:, 2]] - Xn[sub[:, 0]]))
+            bad = (fn * n0).sum(axis=1) < 0.85
+            if not bad.any():
+                break
+            k = pos[sub[bad]].ravel()
+            k = k[k >= 0]
+            moving[k] = False
+            Xn[free[k]] = Xo[free[k]]
+        return Xn
+
     X = V.copy()
     for _ in range(RELAX_ITERATIONS):
-        fn = np.cross(X[sub[:, 1]] - X[sub[:, 0]], X[sub[:, 2]] - X[sub[:, 0]])
-        n = inc @ fn
-        n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+        n = _unit_rows(inc @ np.cross(X[sub[:, 1]] - X[sub[:, 0]], X[sub[:, 2]] - X[sub[:, 0]]))
         d = mean @ X - X[free]
         d -= (d * n).sum(axis=1)[:, None] * n
-        X[free] += RELAX_STEP * d
+        Xn = X.copy()
+        Xn[free] += RELAX_STEP * d * moving[:, None]
+        X = guard(Xn, X)
     # back onto the caps as sampled: the closest points of their first
     # triangles (tangential smoothing alone would shrink convex caps)
     import open3d as o3d
@@ -926,7 +945,13 @@ def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
         if fl is not None:
             sel = cap_of == ci
             P[sel, 1] = np.maximum(P[sel, 1], float(fl))
-    V[free] = P
+    Xp = X.copy()
+    Xp[free] = P
+    V[free] = guard(Xp, X)[free]
+
+
+def _unit_rows(a: np.ndarray) -> np.ndarray:
+    return a / np.maximum(np.linalg.norm(a, axis=1), 1e-300)[:, None]
 
 
 def _seam_points(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
