@@ -203,7 +203,55 @@ def test_coverage_and_triangle_quality(bodies):
     # the true mesh includes closed eye sockets and the mouth cavity that no
     # outside surface reaches (2.5 % of its area): 95 % within 5 mm overall
     assert (d < 0.005).mean() >= 0.95
-    assert (_min_angles(V, S.triangles) >= 20).mean() >= 0.975
+    assert (_min_angles(V, S.triangles) >= 20).mean() >= 0.985
+
+
+def test_strip_maps_beat_nominal_angle_matching(bodies):
+    """The calibrated strips (scripts/calibrate_sweep.py) leave fewer thin
+    triangles than merging the same loops by their nominal angles."""
+    from o3dbody.sweep import _STRIP_MAP, _map_angles, _merge
+    lay = sweep_layout(DEFAULT_RESOLUTION, default_density(DEFAULT_RESOLUTION))
+    assert set(lay.strips) == set(_STRIP_MAP)
+    for tab in _STRIP_MAP.values():                       # monotone, one turn
+        y = _map_angles(np.linspace(0, 2 * np.pi, 400, endpoint=False), tab)
+        assert (np.diff(y) >= 0).all() and y[-1] - y[0] < 2 * np.pi
+    n_map = n_nom = 0
+    for name in ("f_avg", "c_girl_8y"):
+        r, wf, *_ = bodies[name]
+        V = build_sweep(wf).vertices
+        for st in lay.strips.values():
+            a, b = st["triangles"]
+            T = lay.triangles[a:b]
+            nominal = np.asarray(_merge(st["A"], st["aa"], st["B"], st["bb"]))
+            assert len(nominal) == len(T)                  # same vertices, re-paired
+            n_map += int((_min_angles(V, T) < 20).sum())
+            n_nom += int((_min_angles(V, nominal) < 20).sum())
+    assert n_map < 0.6 * n_nom
+
+
+def test_cap_relaxation(bodies, monkeypatch):
+    """Relaxing the cap vertices thins out the bad triangles, keeps the base
+    rings and poles, and keeps the caps on the body."""
+    import o3dbody.sweep as sw
+    r, wf, tV, tT, _ = bodies["m_avg_abd70"]
+    S1 = build_sweep(wf)
+    monkeypatch.setattr(sw, "RELAX_ITERATIONS", 0)
+    S0 = build_sweep(wf)
+    lay = sweep_layout(DEFAULT_RESOLUTION, wf.density)
+    cap = np.zeros(len(S1.vertices), bool)
+    for info in lay.caps.values():
+        for start, m in info["rings"]:
+            cap[start:start + m] = True
+    assert np.array_equal(S0.vertices[~cap], S1.vertices[~cap])
+    assert not np.array_equal(S0.vertices[cap], S1.vertices[cap])
+    in_cap = cap[S1.triangles].any(axis=1)
+    bad0 = (_min_angles(S0.vertices, S1.triangles)[in_cap] < 20).sum()
+    bad1 = (_min_angles(S1.vertices, S1.triangles)[in_cap] < 20).sum()
+    assert bad1 < 0.5 * bad0
+    d0 = _distances(_to_truth(r, None, S0.vertices[cap]), None, tV, tT)
+    d1 = _distances(_to_truth(r, None, S1.vertices[cap]), None, tV, tT)
+    assert d1.mean() < d0.mean() + 0.0005
+    _check_mesh(_to_truth(r, None, S1.vertices), S1.triangles)
 
 
 @pytest.mark.parametrize("n", [8, 16, 32])
