@@ -819,8 +819,8 @@ def clean_mesh_samples(points: np.ndarray, face_normals: np.ndarray,
     remove, and the face normals are exact. Steps: working voxel grid as in
     :func:`clean_cloud`; floor/platform search with RANSAC on a smaller
     subsample, each plane screened on a subsample before the tests on all
-    points; normals = the mean face normal over each voxel and its 6 face
-    neighbours; their sign is the mesh's winding, checked by the visibility
+    points; normals = the mean face normal over each voxel and those of its
+    6 face neighbours facing the same way; their sign is the mesh's winding, checked by the visibility
     vote of
     :func:`orient_normals_outward` on a subsample: kept when it agrees,
     flipped when the mesh is wound inside out, and when the winding is
@@ -879,24 +879,27 @@ def clean_mesh_samples(points: np.ndarray, face_normals: np.ndarray,
                       spacing=_link_scale(dist, voxel), tree=tree)
 
 
-def _with_voxel_neighbours(values: np.ndarray, work: np.ndarray, lo: np.ndarray,
+def _with_voxel_neighbours(normals: np.ndarray, work: np.ndarray, lo: np.ndarray,
                            voxel: float) -> np.ndarray:
-    """Per working point, its (K, 3) `values` plus those of the occupied
+    """Per working point, its (K, 3) normal sum plus those of the occupied
     voxels sharing a face with its voxel (grid origin `lo`, as in
-    :func:`voxel_downsample`)."""
+    :func:`voxel_downsample`) that point the same way: the other side of
+    a thin part (an ear, a lip, a finger) is left out."""
     ijk = np.floor((work - lo) / voxel).astype(np.int64)
     dims = ijk.max(axis=0) + 2                       # room for the +1 neighbour: no wrap
     key = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
     order = np.argsort(key, kind="stable")           # voxel_downsample sorted them already
     skey = key[order]
-    out = values.copy()
+    out = normals.copy()
     for stride in (1, dims[2], dims[1] * dims[2]):   # +z, +y, +x; each pair added both ways
         q = skey + stride
         j = np.minimum(np.searchsorted(skey, q), len(skey) - 1)
         a = np.flatnonzero(skey[j] == q)
         a, b = order[a], order[j[a]]
-        out[a] += values[b]
-        out[b] += values[a]
+        same = np.einsum("ij,ij->i", normals[a], normals[b]) > 0
+        a, b = a[same], b[same]
+        out[a] += normals[b]
+        out[b] += normals[a]
     return out
 
 

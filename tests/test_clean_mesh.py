@@ -123,14 +123,16 @@ def test_voxel_neighbour_sums_do_not_wrap_rows():
     from o3dbody.clean import _with_voxel_neighbours
 
     # Voxels (0,0,0), (0,0,1), (0,1,0) and (0,0,3), plus (1,0,0); (0,0,3)
-    # is nobody's face neighbour, and the last voxel of a row never links
-    # to the first of the next.
+    # is nobody's face neighbour (the last voxel of a row never links to
+    # the first of the next).
     ijk = np.array([[0, 0, 0], [0, 0, 1], [0, 1, 0], [0, 0, 3], [1, 0, 0]])
     work = (ijk + 0.5) * 0.1
-    vals = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0], [10.0, 0, 0], [0, 10.0, 0]])
+    # Normal sums; (0,1,0) faces away from (0,0,0): the other side of a
+    # thin part, left out.
+    vals = np.array([[1.0, 0.2, 0], [0.5, 1.0, 0], [-1.0, 0, 0.3], [10.0, 0, 0], [1.0, 10.0, 0]])
     out = _with_voxel_neighbours(vals, work, np.zeros(3), 0.1)
-    assert np.allclose(out[0], vals[0] + vals[1] + vals[2] + vals[4])
+    assert np.allclose(out[0], vals[0] + vals[1] + vals[4])
     assert np.allclose(out[1], vals[1] + vals[0])
-    assert np.allclose(out[2], vals[2] + vals[0])
+    assert np.allclose(out[2], vals[2])
     assert np.allclose(out[3], vals[3])
     assert np.allclose(out[4], vals[4] + vals[0])
