@@ -482,6 +482,26 @@ def _fill_circular(r: np.ndarray) -> np.ndarray:
     return out
 
 
+def _fill_chords(r: np.ndarray, seen: np.ndarray) -> np.ndarray:
+    """Close each unseen run of a radial profile with the straight chord
+    between its two seen ends (radius along each ray to the chord)."""
+    out = r.copy()
+    if seen.all() or not seen.any():
+        return out
+    for s0, ln in _runs(~seen):
+        a, b = (s0 - 1) % ANGLES, (s0 + ln) % ANGLES
+        pa = r[a] * np.array([_COS[a], _SIN[a]])
+        pb = r[b] * np.array([_COS[b], _SIN[b]])
+        k = (s0 + np.arange(ln)) % ANGLES
+        d = np.stack([_COS[k], _SIN[k]], 1)
+        e = pb - pa
+        den = d[:, 0] * e[1] - d[:, 1] * e[0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (pa[0] * e[1] - pa[1] * e[0]) / den
+        out[k] = np.where(np.isfinite(t) & (t > 0), t, np.nan)
+    return out
+
+
 def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
     """Outer radial profile of planar band points about ``c``.
 
@@ -672,9 +692,10 @@ def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, main_on
         if support < 0.15:
             return None
         if floor is not None:
-            fr = _floor_r(c2, o, u, v, floor)
-            down = (~seen) & np.isfinite(fr)
-            r[down] = fr[down]
+            # the soles on the floor are hidden from a scanner: close the
+            # unseen arc straight across (then clip at the floor), not down
+            # to the floor, which would widen the foot under its rounded edges
+            r = _fill_chords(r, seen)
         r = _fill_circular(r)
         if floor is not None:
             r = np.minimum(r, _floor_r(c2, o, u, v, floor))
