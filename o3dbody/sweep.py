@@ -819,7 +819,7 @@ def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSur
     N = lay.resolution
     V = np.zeros((lay.n_vertices, 3))
     plain = [i for i, s in enumerate(wf.sections) if not s.split
-             and np.allclose(s.axes, _AXES0, atol=1e-12)]
+             and float(np.abs(s.axes - _AXES0).max()) <= 1e-12]
     if plain:
         rings = _sample_plain([wf.sections[i] for i in plain], N)
         for i, ring in zip(plain, rings):
