@@ -868,7 +868,7 @@ def clean_mesh_samples(points: np.ndarray, face_normals: np.ndarray,
     if plane is not None:
         removed = {"floor": int(np.count_nonzero(reason)), **removed}
     pts = work[body]
-    tree = cKDTree(pts)
+    tree = cKDTree(pts, balanced_tree=False)         # faster to build, as fast to query
     # The link scale of clean_cloud, from the 5-neighbour distances of a
     # 5 k subsample (the median hardly moves; mesh samples are dense).
     dist, _ = tree.query(pts[:: _stride(len(pts), 5000)], k=5)
