@@ -424,14 +424,27 @@ class _Cloud:
         self.p = points[idx]
         self.n = normals[idx] if normals is not None else None
         self.c = np.ascontiguousarray(self.p.T.astype(np.float32))
+        self._ysort = None
 
     def slab(self, o: np.ndarray, n: np.ndarray, half: float, rlim: float):
         n32 = n.astype(np.float32)
-        d = self.c[0] * n32[0]
-        d += self.c[1] * n32[1]
-        d += self.c[2] * n32[2]
         off = np.float32(o @ n)
-        sel = np.flatnonzero(np.abs(d - off) <= half)
+        if n32[0] == 0 and n32[2] == 0 and abs(n32[1]) == 1:
+            # horizontal sections (trunk, legs): a range of the points sorted
+            # by height, then the same test on it (same points, same order)
+            if self._ysort is None:
+                o_ = np.argsort(self.c[1], kind="stable")
+                self._ysort = (o_, self.c[1][o_])
+            perm, ys = self._ysort
+            lo, hi = np.searchsorted(ys, [abs(off) - half - 1e-3, abs(off) + half + 1e-3])
+            cand = np.sort(perm[lo:hi])
+            d = self.c[1][cand] * n32[1]
+            sel = cand[np.abs(d - off) <= half]
+        else:
+            d = self.c[0] * n32[0]
+            d += self.c[1] * n32[1]
+            d += self.c[2] * n32[2]
+            sel = np.flatnonzero(np.abs(d - off) <= half)
         p = self.p[sel]
         q = p - o
         dist = q @ n
@@ -600,7 +613,7 @@ def _ray_polygon_slow(a: np.ndarray) -> np.ndarray:
 
 def _polygon_centroid(poly: np.ndarray) -> np.ndarray:
     x, y = poly[:, 0], poly[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))
     cr = x * yn - xn * y
     a = cr.sum() / 2.0
     if abs(a) < 1e-12:
