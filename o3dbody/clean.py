@@ -896,10 +896,10 @@ def _with_voxel_neighbours(normals: np.ndarray, work: np.ndarray, lo: np.ndarray
         j = np.minimum(np.searchsorted(skey, q), len(skey) - 1)
         a = np.flatnonzero(skey[j] == q)
         a, b = order[a], order[j[a]]
-        same = np.einsum("ij,ij->i", normals[a], normals[b]) > 0
-        a, b = a[same], b[same]
-        out[a] += normals[b]
-        out[b] += normals[a]
+        na, nb = np.take(normals, a, axis=0), np.take(normals, b, axis=0)
+        same = np.einsum("ij,ij->i", na, nb) > 0
+        out[a[same]] += nb[same]
+        out[b[same]] += na[same]
     return out
 
 

@@ -681,17 +681,18 @@ def sample_surface(vertices: np.ndarray, triangles: np.ndarray, n: int, seed: in
     r1, r2 = rng.random(n), rng.random(n)
     s = np.sqrt(r1)
     u, w = 1.0 - s, s * r2
-    # u a + v b + w c, in place (the same sums, fewer temporaries).
-    pts = a[face]
+    # u a + v b + w c, in place (the same sums, fewer temporaries); np.take
+    # gathers rows several times faster than fancy indexing.
+    pts = np.take(a, face, axis=0)
     pts *= u[:, None]
-    tmp = b[face]
+    tmp = np.take(b, face, axis=0)
     tmp *= (s * (1 - r2))[:, None]
     pts += tmp
-    np.take(c, face, axis=0, out=tmp)
+    tmp = np.take(c, face, axis=0)
     tmp *= w[:, None]
     pts += tmp
-    nrm = cross[face]
-    nrm /= np.maximum(area2[face], 1e-300)[:, None]
+    nrm = np.take(cross, face, axis=0)
+    nrm /= np.maximum(np.take(area2, face), 1e-300)[:, None]
     return pts, nrm
 
 
