@@ -849,8 +849,9 @@ def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSur
                         vertex_column=lay.vertex_column, vertex_part=lay.vertex_part)
 
 
-#: Tangential smoothing of the cap vertices: iterations and step.
-RELAX_ITERATIONS, RELAX_STEP = 10, 0.5
+#: Tangential smoothing of the cap vertices: iterations, step, and how far
+#: (in mean edge lengths) a vertex may move.
+RELAX_ITERATIONS, RELAX_STEP, RELAX_REACH = 10, 0.5, 0.35
 
 
 @lru_cache(maxsize=32)
@@ -897,7 +898,8 @@ def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
     which on flat or bent caps (hands, toes, heels) crowd some vertices and
     stretch others. Each cap ring vertex moves ``RELAX_STEP`` of the way to
     its neighbours' mean, within its tangent plane, ``RELAX_ITERATIONS``
-    times; then back onto the cap as first sampled (the closest point of
+    times, never further than ``RELAX_REACH`` times its mean edge length
+    from where it started; then back onto the cap as first sampled (the closest point of
     its first triangles) and above the floor under the feet. The base rings
     (sections) and the poles stay put.
     """
@@ -923,6 +925,14 @@ def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
             Xn[free[k]] = Xo[free[k]]
         return Xn
 
+    e = np.concatenate([sub[:, [0, 1]], sub[:, [1, 2]], sub[:, [2, 0]]])
+    el = np.linalg.norm(V[e[:, 0]] - V[e[:, 1]], axis=1)
+    ends = pos[e]
+    tot = np.bincount(ends[ends[:, 0] >= 0, 0], el[ends[:, 0] >= 0], len(free)) + \
+        np.bincount(ends[ends[:, 1] >= 0, 1], el[ends[:, 1] >= 0], len(free))
+    cnt = np.bincount(ends[ends[:, 0] >= 0, 0], minlength=len(free)) + \
+        np.bincount(ends[ends[:, 1] >= 0, 1], minlength=len(free))
+    reach = RELAX_REACH * tot / np.maximum(cnt, 1)
     X = V.copy()
     for _ in range(RELAX_ITERATIONS):
         n = _unit_rows(inc @ np.cross(X[sub[:, 1]] - X[sub[:, 0]], X[sub[:, 2]] - X[sub[:, 0]]))
@@ -930,6 +940,11 @@ def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
         d -= (d * n).sum(axis=1)[:, None] * n
         Xn = X.copy()
         Xn[free] += RELAX_STEP * d * moving[:, None]
+        # no vertex wanders further than RELAX_REACH of its mean edge
+        # (thin caps: a long slide could cross the other side)
+        off = Xn[free] - V[free]
+        ln = np.linalg.norm(off, axis=1)
+        Xn[free] = V[free] + off * np.minimum(1.0, reach / np.maximum(ln, 1e-300))[:, None]
         X = guard(Xn, X)
     # back onto the caps as sampled: the closest points of their first
     # triangles (tangential smoothing alone would shrink convex caps)
