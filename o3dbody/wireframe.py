@@ -108,6 +108,8 @@ _Y = np.array([0.0, 1.0, 0.0])
 _Z = np.array([0.0, 0.0, 1.0])
 _TH = np.arange(ANGLES) * (2.0 * np.pi / ANGLES)
 _COS, _SIN = np.cos(_TH), np.sin(_TH)
+#: Quadrant axes of an ordinary section (see :attr:`WireSection.axes`).
+_AXES0 = np.tile((np.arange(4) * (np.pi / 2))[:, None], (1, 2))
 #: Smallest half-angle of a split axis's opening (the clipped part), radians:
 #: the two ends of a split stay apart even where the clip barely cuts.
 _MIN_SPLIT = 2.0 * np.pi / ANGLES
@@ -466,21 +468,6 @@ def _tilt(d: np.ndarray, m: np.ndarray, n: np.ndarray, B: np.ndarray, half: floa
     return f[:, None] * g
 
 
-def _circ_smooth(r: np.ndarray, w: np.ndarray, sigma_bins: float) -> tuple[np.ndarray, np.ndarray]:
-    """Weighted circular Gaussian smoothing; returns (value, weight sum)."""
-    m = len(r)
-    if sigma_bins < 0.3:
-        return r, w
-    h = int(min(m // 2, np.ceil(3 * sigma_bins)))
-    k = np.exp(-0.5 * (np.arange(-h, h + 1) / sigma_bins) ** 2)
-    rw = np.where(w > 0, r * w, 0.0)
-    pad = lambda x: np.concatenate((x[-h:], x, x[:h]))  # noqa: E731
-    num = np.convolve(pad(rw), k, mode="valid")
-    den = np.convolve(pad(w), k, mode="valid")
-    out = np.where(den > 0, num / np.maximum(den, 1e-300), np.nan)
-    return out, den
-
-
 def _fill_circular(r: np.ndarray) -> np.ndarray:
     ok = np.isfinite(r)
     if ok.all() or not ok.any():
@@ -515,23 +502,59 @@ def _fill_chords(r: np.ndarray, seen: np.ndarray) -> np.ndarray:
     return out
 
 
-def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
-    """Outer radial profile of planar band points about ``c``.
+#: Half-width (bins) of the radial profiles' Gaussian smoothing (sigma 0.8
+#: bins: 3 sigma, never more than half the smallest bin count, 12).
+_SMOOTH_SIGMA, _SMOOTH_H = 0.8, 3
+_SMOOTH_K = np.exp(-0.5 * (np.arange(-_SMOOTH_H, _SMOOTH_H + 1) / _SMOOTH_SIGMA) ** 2)
+
+
+def _bin_centres(m: int) -> np.ndarray:
+    """Centres of ``m`` equal angle bins, repeated over three turns, (3 m,)."""
+    x = (np.arange(m) + 0.5) * (2 * np.pi / m)
+    return np.concatenate((x - 2 * np.pi, x, x + 2 * np.pi))
+
+
+def _radial_profiles(bands: list, spacing: float) -> list:
+    """Outer radial profiles of many sections' planar band points, in one pass.
+
+    Per section, about its centre ``c``: the points are binned by angle into
+    ``m`` bins of about 1.2 spacings of arc; per bin the outermost cluster of
+    radii (gaps over 2.5 spacings split clusters) with enough points
+    (stray points, the gaps between fingers are skipped); a circular
+    median-of-3 spike filter; Gaussian smoothing over 0.8 bins; linear
+    interpolation to the fixed :data:`ANGLES`. The bins of all sections are
+    numbered consecutively (section offsets), so the sorting, clustering and
+    smoothing run once for all of them (per-section small numpy calls were
+    the cost).
+
+    Parameters
+    ----------
+    bands : list of (p2 (K_i, 2) float, c (2,) float)
+        Each section's in-plane points and centre.
+    spacing : float
 
     Returns
     -------
-    r : (ANGLES,) float, NaN where no data
-    seen : (ANGLES,) bool
+    list of (r (ANGLES,) float, NaN where no data; seen (ANGLES,) bool)
     """
-    d = p2 - c
+    out = [(np.full(ANGLES, np.nan), np.zeros(ANGLES, bool))] * len(bands)
+    use = [i for i, (p2, _) in enumerate(bands) if len(p2) >= 3]
+    if not use:
+        return out
+    cnt = np.array([len(bands[i][0]) for i in use])
+    P = np.concatenate([bands[i][0] for i in use])
+    d = P - np.repeat(np.array([bands[i][1] for i in use], float), cnt, axis=0)
     r = np.hypot(d[:, 0], d[:, 1])
-    if len(r) < 3:
-        return np.full(ANGLES, np.nan), np.zeros(ANGLES, bool)
     th = np.mod(np.arctan2(d[:, 1], d[:, 0]), 2 * np.pi)
-    rm = float(r.mean())
-    # estimation bins of ~1.2 spacings of arc
-    m = int(np.clip(2 * np.pi * max(rm, spacing) / (1.2 * spacing), 12, ANGLES))
-    b = (th * (m / (2 * np.pi))).astype(np.int64) % m
+    pstart = np.concatenate(([0], np.cumsum(cnt)))
+    # estimation bins of ~1.2 spacings of arc (the mean radius per section)
+    ms = np.array([int(np.clip(2 * np.pi * max(float(r[a:b].mean()), spacing) / (1.2 * spacing),
+                               12, ANGLES)) for a, b in zip(pstart[:-1], pstart[1:])])
+    boff = np.concatenate(([0], np.cumsum(ms)))           # first global bin of each section
+    M = int(boff[-1])
+    mp = np.repeat(ms, cnt)
+    b = (th * np.repeat(ms / (2 * np.pi), cnt)).astype(np.int64) % mp + np.repeat(boff[:-1], cnt)
+    # clusters along each bin, outermost first
     order = np.lexsort((-r, b))
     rs, bs = r[order], b[order]
     newbin = np.concatenate(([True], bs[1:] != bs[:-1]))
@@ -541,42 +564,56 @@ def _radial(p2: np.ndarray, c: np.ndarray, spacing: float):
     ccount = np.bincount(cid)
     csum = np.bincount(cid, rs)
     cbin = bs[brk]
-    bcount = np.bincount(bs, minlength=m)
+    bcount = np.bincount(bs, minlength=M)
     need = np.maximum(1, np.minimum(2, np.ceil(0.25 * bcount[cbin])))
-    good = ccount >= need
-    # first (outermost) good cluster of each bin
-    first = np.full(m, -1)
-    gi = np.flatnonzero(good)
-    # clusters are in order bin asc, r desc: the first good one per bin
+    # the first (outermost) good cluster of each bin
+    gi = np.flatnonzero(ccount >= need)
     cg = cbin[gi]
     fst = np.concatenate(([True], cg[1:] != cg[:-1])) if len(cg) else np.zeros(0, bool)
+    first = np.full(M, -1)
     first[cg[fst]] = gi[fst]
-    val = np.full(m, np.nan)
-    w = np.zeros(m)
+    val = np.full(M, np.nan)
+    w = np.zeros(M)
     ok = first >= 0
     val[ok] = csum[first[ok]] / ccount[first[ok]]
     w[ok] = ccount[first[ok]]
-    # spike removal: circular median of 3
-    if ok.sum() >= 3:
-        vf = np.where(ok, val, np.nan)
-        lo_, hi_ = np.concatenate((vf[-1:], vf[:-1])), np.concatenate((vf[1:], vf[:1]))
-        lo_ = np.where(np.isfinite(lo_), lo_, vf)
-        hi_ = np.where(np.isfinite(hi_), hi_, vf)
-        med = np.maximum(np.minimum(lo_, vf), np.minimum(np.maximum(lo_, vf), hi_))
-        spike = ok & np.isfinite(med) & (np.abs(val - med) > 3.0 * spacing)
-        w[spike] = 0.0
-        val[spike] = np.nan
-    sm, den = _circ_smooth(np.where(ok, val, 0.0), w, 0.8)
+    # spike removal: circular median of 3 (sections with >= 3 seen bins)
+    sec = np.repeat(np.arange(len(use)), ms)
+    j = np.arange(M)
+    prv, nxt = j - 1, j + 1
+    prv[boff[:-1]] = boff[1:] - 1
+    nxt[boff[1:] - 1] = boff[:-1]
+    vf = np.where(ok, val, np.nan)
+    lo_, hi_ = vf[prv], vf[nxt]
+    lo_ = np.where(np.isfinite(lo_), lo_, vf)
+    hi_ = np.where(np.isfinite(hi_), hi_, vf)
+    med = np.maximum(np.minimum(lo_, vf), np.minimum(np.maximum(lo_, vf), hi_))
+    spike = (ok & np.isfinite(med) & (np.abs(val - med) > 3.0 * spacing)
+             & (np.bincount(sec, ok, len(use)) >= 3)[sec])
+    w[spike] = 0.0
+    val[spike] = np.nan
+    # weighted circular Gaussian smoothing: one convolution over the
+    # sections' circularly padded bins laid end to end (each output only
+    # sees its own section's window)
+    h = _SMOOTH_H
+    rw = np.where(w > 0, np.where(ok, val, 0.0) * w, 0.0)
+    pad = np.concatenate([np.arange(-h, m + h) % m + o for m, o in zip(ms, boff[:-1])])
+    valid = np.concatenate([np.arange(m) + o + 2 * h * i for i, (m, o) in
+                            enumerate(zip(ms, boff[:-1]))])
+    num = np.convolve(rw[pad], _SMOOTH_K, mode="valid")[valid]
+    den = np.convolve(w[pad], _SMOOTH_K, mode="valid")[valid]
+    sm = np.where(den > 0, num / np.maximum(den, 1e-300), np.nan)
+    seen_b = den > 0.05
     # to the fixed angles
-    x = (np.arange(m) + 0.5) * (2 * np.pi / m)
-    seen_m = den > 0.05
-    xs = np.concatenate((x - 2 * np.pi, x, x + 2 * np.pi))
-    ys = np.concatenate((sm, sm, sm))
-    ss = np.concatenate((seen_m, seen_m, seen_m))
-    out = np.interp(_TH, xs[ss], ys[ss]) if ss.any() else np.full(ANGLES, np.nan)
-    seen = np.interp(_TH, xs, ss.astype(float)) > 0.5
-    out[~seen] = np.nan
-    return out, seen
+    for i, m, o in zip(use, ms, boff[:-1]):
+        xs = _bin_centres(int(m))
+        ys = np.tile(sm[o:o + m], 3)
+        ss = np.tile(seen_b[o:o + m], 3)
+        ri = np.interp(_TH, xs[ss], ys[ss]) if ss.any() else np.full(ANGLES, np.nan)
+        seen = np.interp(_TH, xs, ss.astype(float)) > 0.5
+        ri[~seen] = np.nan
+        out[i] = (ri, seen)
+    return out
 
 
 def _ray_polygon(poly: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -676,15 +713,22 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
-def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, main_only=False):
-    """Estimate one section's contour.
+def _cut_band(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), main_only=False):
+    """A section's band points in its plane, the first half of a cut.
 
-    Returns (centre (3,), radius (ANGLES,), axes (4, 2), support)."""
+    Returns
+    -------
+    (p2 (K, 2) float, c2 (2,) float) or None
+        The slab points (two spacings thick), moved along their tangent
+        planes into the cutting plane, in the ``u, v`` basis (the main loop
+        only with ``main_only``), and the centre of their bounding box
+        within the clip half-spaces; None with fewer than 8 points.
+    """
     half = spacing                                     # slab 2 spacings thick
     p, m, dist = cloud.slab(o, n, half, rlim)
-    B = np.stack([u, v])
     if len(p) < 8:
         return None
+    B = np.array([u, v])
     p2 = (p - o) @ B.T
     if m is not None:
         p2 = p2 + _tilt(dist, m, n, B, half)
@@ -698,76 +742,81 @@ def _cut(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), floor=None, main_on
     for cl in clips:
         keep &= (p - cl.point) @ cl.normal <= 3 * spacing
     pk = p2[keep] if keep.sum() >= 8 else p2
-    c2 = 0.5 * (pk.min(0) + pk.max(0))
-    if True:
-        r, seen = _radial(p2, c2, spacing)
-        support = float(seen.mean())
-        if support < 0.15:
-            return None
-        if floor is not None:
-            # the soles on the floor are hidden from a scanner: close the
-            # unseen arc straight across (then clip at the floor), not down
-            # to the floor, which would widen the foot under its rounded edges
-            r = _fill_chords(r, seen)
-        r = _fill_circular(r)
-        if floor is not None:
-            r = np.minimum(r, _floor_r(c2, o, u, v, floor))
-        rc = r.copy()
-        for cl in clips:
-            rc = np.minimum(rc, _clip_r(c2, o, u, v, n, cl))
-        poly = c2 + np.stack([rc * _COS, rc * _SIN], 1)
-        g = _polygon_centroid(poly)
-        # resample the unclipped profile about the centroid, clip again
-        poly_u = c2 + np.stack([r * _COS, r * _SIN], 1)
-        ru = _ray_polygon(poly_u, g)
-        if (ru <= 0).any():
-            ru[ru <= 0] = np.nan
-            ru = _fill_circular(ru)
-        rcl = ru.copy()
-        axes = np.tile((np.arange(4) * (np.pi / 2))[:, None], (1, 2))
-        for cl in clips:
-            rk = _clip_r(g, o, u, v, n, cl)
-            active = rk < ru
-            rcl = np.minimum(rcl, rk)
-            if cl.mode == "cut":
-                continue
-            runs = _runs(active)
-            if not runs:
-                if cl.mode == "split":       # keep the two ends apart
-                    q = cl.axis
-                    axes[q] = (q * np.pi / 2 - _MIN_SPLIT, q * np.pi / 2 + _MIN_SPLIT)
-                continue
-            # the run nearest the clip's axis direction
-            q = cl.axis
-            qa = q * ANGLES // 4
-            best = min(runs, key=lambda sl: min(
-                (abs(((sl[0] + k) - qa + ANGLES / 2) % ANGLES - ANGLES / 2) for k in range(sl[1]))))
-            s0, ln = best
-            # refine the ends by interpolation of (ru - rk)
-            diff = ru - np.minimum(rk, 1e9)
-            e0 = s0                                       # first active sample
-            e1 = (s0 + ln - 1) % ANGLES                   # last active sample
-            pb, nb = (e0 - 1) % ANGLES, e0
-            fb = diff[pb] / (diff[pb] - diff[nb]) if diff[pb] != diff[nb] else 0.5
-            th_b = (pb + np.clip(fb, 0, 1)) * (2 * np.pi / ANGLES)
-            pa, na = e1, (e1 + 1) % ANGLES
-            fa = diff[pa] / (diff[pa] - diff[na]) if diff[pa] != diff[na] else 0.5
-            th_a = (pa + np.clip(fa, 0, 1)) * (2 * np.pi / ANGLES)
-            # express around the axis angle
-            ax = q * np.pi / 2
-            tb = ax + (((th_b - ax) + np.pi) % (2 * np.pi) - np.pi)
-            ta = ax + (((th_a - ax) + np.pi) % (2 * np.pi) - np.pi)
-            lim = np.pi / 2 * 0.8
-            tb = float(np.clip(tb, ax - lim, ax - _MIN_SPLIT))
-            ta = float(np.clip(ta, ax + _MIN_SPLIT, ax + lim))
-            if cl.mode == "split":
-                axes[q] = (tb, ta)
-            else:
-                mid = 0.5 * (tb + ta)
-                axes[q] = (mid, mid)
-        centre = o + g[0] * u + g[1] * v
-        return centre, rcl, axes, support
-    return None
+    return p2, 0.5 * (pk.min(0) + pk.max(0))
+
+
+def _cut_contour(r, seen, c2, o, n, u, v, spacing, clips=(), floor=None):
+    """A section's contour from its radial profile, the second half of a cut
+    (:func:`_cut_band`, then :func:`_radial_profiles`).
+
+    Returns (centre (3,), radius (ANGLES,), axes (4, 2), support) or None
+    when the profile saw under 15 % of the contour."""
+    support = float(seen.mean())
+    if support < 0.15:
+        return None
+    if floor is not None:
+        # the soles on the floor are hidden from a scanner: close the
+        # unseen arc straight across (then clip at the floor), not down
+        # to the floor, which would widen the foot under its rounded edges
+        r = _fill_chords(r, seen)
+    r = _fill_circular(r)
+    if floor is not None:
+        r = np.minimum(r, _floor_r(c2, o, u, v, floor))
+    rc = r.copy()
+    for cl in clips:
+        rc = np.minimum(rc, _clip_r(c2, o, u, v, n, cl))
+    poly = c2 + np.stack([rc * _COS, rc * _SIN], 1)
+    g = _polygon_centroid(poly)
+    # resample the unclipped profile about the centroid, clip again
+    poly_u = c2 + np.stack([r * _COS, r * _SIN], 1)
+    ru = _ray_polygon(poly_u, g)
+    if (ru <= 0).any():
+        ru[ru <= 0] = np.nan
+        ru = _fill_circular(ru)
+    rcl = ru.copy()
+    axes = _AXES0.copy()
+    for cl in clips:
+        rk = _clip_r(g, o, u, v, n, cl)
+        active = rk < ru
+        rcl = np.minimum(rcl, rk)
+        if cl.mode == "cut":
+            continue
+        runs = _runs(active)
+        if not runs:
+            if cl.mode == "split":       # keep the two ends apart
+                q = cl.axis
+                axes[q] = (q * np.pi / 2 - _MIN_SPLIT, q * np.pi / 2 + _MIN_SPLIT)
+            continue
+        # the run nearest the clip's axis direction
+        q = cl.axis
+        qa = q * ANGLES // 4
+        best = min(runs, key=lambda sl: min(
+            (abs(((sl[0] + k) - qa + ANGLES / 2) % ANGLES - ANGLES / 2) for k in range(sl[1]))))
+        s0, ln = best
+        # refine the ends by interpolation of (ru - rk)
+        diff = ru - np.minimum(rk, 1e9)
+        e0 = s0                                       # first active sample
+        e1 = (s0 + ln - 1) % ANGLES                   # last active sample
+        pb, nb = (e0 - 1) % ANGLES, e0
+        fb = diff[pb] / (diff[pb] - diff[nb]) if diff[pb] != diff[nb] else 0.5
+        th_b = (pb + np.clip(fb, 0, 1)) * (2 * np.pi / ANGLES)
+        pa, na = e1, (e1 + 1) % ANGLES
+        fa = diff[pa] / (diff[pa] - diff[na]) if diff[pa] != diff[na] else 0.5
+        th_a = (pa + np.clip(fa, 0, 1)) * (2 * np.pi / ANGLES)
+        # express around the axis angle
+        ax = q * np.pi / 2
+        tb = ax + (((th_b - ax) + np.pi) % (2 * np.pi) - np.pi)
+        ta = ax + (((th_a - ax) + np.pi) % (2 * np.pi) - np.pi)
+        lim = np.pi / 2 * 0.8
+        tb = float(np.clip(tb, ax - lim, ax - _MIN_SPLIT))
+        ta = float(np.clip(ta, ax + _MIN_SPLIT, ax + lim))
+        if cl.mode == "split":
+            axes[q] = (tb, ta)
+        else:
+            mid = 0.5 * (tb + ta)
+            axes[q] = (mid, mid)
+    centre = o + g[0] * u + g[1] * v
+    return centre, rcl, axes, support
 
 
 # --------------------------------------------------------------------------- building
@@ -887,15 +936,23 @@ class _Builder:
         """specs: list of (label, origin, normal, clips) in plan order;
         sections from index ``main_from`` on keep only their main loop."""
         first = len(self.sections)
+        frames, bands = [], []
         for i, (label, o, n, clips, key) in enumerate(specs):
             n = _unit(n)
             u, v = _basis(n, foot)
-            cl = cloud_for(i)
-            res = _cut(cl, o, n, u, v, self.s, rlim, clips, floor,
-                       main_only=main_from is not None and i >= main_from)
+            frames.append((n, u, v))
+            bands.append(_cut_band(cloud_for(i), o, n, u, v, self.s, rlim, clips,
+                                   main_only=main_from is not None and i >= main_from))
+        # the radial profiles of all the part's sections at once
+        got = [i for i, bd in enumerate(bands) if bd is not None]
+        profiles = dict(zip(got, _radial_profiles([bands[i] for i in got], self.s)))
+        for i, (label, o, n, clips, key) in enumerate(specs):
+            n, u, v = frames[i]
+            res = None
+            if i in profiles:
+                res = _cut_contour(*profiles[i], bands[i][1], o, n, u, v, self.s, clips, floor)
             if res is None:
-                centre, radius, axes, sup = o.copy(), np.full(ANGLES, np.nan), \
-                    np.tile((np.arange(4) * (np.pi / 2))[:, None], (1, 2)), 0.0
+                centre, radius, axes, sup = o.copy(), np.full(ANGLES, np.nan), _AXES0.copy(), 0.0
             else:
                 centre, radius, axes, sup = res
             split = tuple(sorted(c.axis for c in clips if c.mode == "split"))
