@@ -63,6 +63,7 @@ rebuilds every section from the key sections and those residuals, and
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -508,12 +509,6 @@ _SMOOTH_SIGMA, _SMOOTH_H = 0.8, 3
 _SMOOTH_K = np.exp(-0.5 * (np.arange(-_SMOOTH_H, _SMOOTH_H + 1) / _SMOOTH_SIGMA) ** 2)
 
 
-def _bin_centres(m: int) -> np.ndarray:
-    """Centres of ``m`` equal angle bins, repeated over three turns, (3 m,)."""
-    x = (np.arange(m) + 0.5) * (2 * np.pi / m)
-    return np.concatenate((x - 2 * np.pi, x, x + 2 * np.pi))
-
-
 def _radial_profiles(bands: list, spacing: float) -> list:
     """Outer radial profiles of many sections' planar band points, in one pass.
 
@@ -548,14 +543,18 @@ def _radial_profiles(bands: list, spacing: float) -> list:
     th = np.mod(np.arctan2(d[:, 1], d[:, 0]), 2 * np.pi)
     pstart = np.concatenate(([0], np.cumsum(cnt)))
     # estimation bins of ~1.2 spacings of arc (the mean radius per section)
-    ms = np.array([int(np.clip(2 * np.pi * max(float(r[a:b].mean()), spacing) / (1.2 * spacing),
-                               12, ANGLES)) for a, b in zip(pstart[:-1], pstart[1:])])
+    rm = np.array([r[a:b].mean() for a, b in zip(pstart[:-1], pstart[1:])])
+    ms = np.clip(2 * np.pi * np.maximum(rm, spacing) / (1.2 * spacing), 12, ANGLES).astype(np.int64)
     boff = np.concatenate(([0], np.cumsum(ms)))           # first global bin of each section
     M = int(boff[-1])
     mp = np.repeat(ms, cnt)
     b = (th * np.repeat(ms / (2 * np.pi), cnt)).astype(np.int64) % mp + np.repeat(boff[:-1], cnt)
-    # clusters along each bin, outermost first
-    order = np.lexsort((-r, b))
+    # clusters along each bin, outermost first: by radius, then a stable
+    # (radix) sort by bin (as np.lexsort((-r, b)) up to equal radii, which
+    # are interchangeable, at a fraction of its cost)
+    order = np.argsort(-r)
+    order = order[np.argsort(b[order].astype(np.uint16 if M <= 1 << 16 else np.int64),
+                             kind="stable")]
     rs, bs = r[order], b[order]
     newbin = np.concatenate(([True], bs[1:] != bs[:-1]))
     gap = np.concatenate(([0.0], rs[:-1] - rs[1:]))
@@ -578,7 +577,7 @@ def _radial_profiles(bands: list, spacing: float) -> list:
     val[ok] = csum[first[ok]] / ccount[first[ok]]
     w[ok] = ccount[first[ok]]
     # spike removal: circular median of 3 (sections with >= 3 seen bins)
-    sec = np.repeat(np.arange(len(use)), ms)
+    sec = np.repeat(np.arange(len(use)), ms)                  # section of each bin
     j = np.arange(M)
     prv, nxt = j - 1, j + 1
     prv[boff[:-1]] = boff[1:] - 1
@@ -597,23 +596,87 @@ def _radial_profiles(bands: list, spacing: float) -> list:
     # sees its own section's window)
     h = _SMOOTH_H
     rw = np.where(w > 0, np.where(ok, val, 0.0) * w, 0.0)
-    pad = np.concatenate([np.arange(-h, m + h) % m + o for m, o in zip(ms, boff[:-1])])
-    valid = np.concatenate([np.arange(m) + o + 2 * h * i for i, (m, o) in
-                            enumerate(zip(ms, boff[:-1]))])
+    ns = len(use)
+    ps = np.repeat(np.arange(ns), ms + 2 * h)                  # section of each padded slot
+    t = np.arange(len(ps)) - (boff[:-1] + 2 * h * np.arange(ns))[ps] - h
+    pad = t % ms[ps] + boff[ps]
+    valid = np.arange(M) + 2 * h * sec
     num = np.convolve(rw[pad], _SMOOTH_K, mode="valid")[valid]
     den = np.convolve(w[pad], _SMOOTH_K, mode="valid")[valid]
     sm = np.where(den > 0, num / np.maximum(den, 1e-300), np.nan)
-    seen_b = den > 0.05
-    # to the fixed angles
-    for i, m, o in zip(use, ms, boff[:-1]):
-        xs = _bin_centres(int(m))
-        ys = np.tile(sm[o:o + m], 3)
-        ss = np.tile(seen_b[o:o + m], 3)
-        ri = np.interp(_TH, xs[ss], ys[ss]) if ss.any() else np.full(ANGLES, np.nan)
-        seen = np.interp(_TH, xs, ss.astype(float)) > 0.5
-        ri[~seen] = np.nan
-        out[i] = (ri, seen)
+    r_out, seen = _bins_to_angles(sm, den > 0.05, ms, boff)
+    for k, i in enumerate(use):
+        out[i] = (r_out[k], seen[k])
     return out
+
+
+@lru_cache(maxsize=None)
+def _bin_centres(m: int) -> np.ndarray:
+    """Centres of ``m`` equal angle bins, repeated over three turns, (3 m,)."""
+    x = (np.arange(m) + 0.5) * (2 * np.pi / m)
+    return np.concatenate((x - 2 * np.pi, x, x + 2 * np.pi))
+
+
+def _bins_to_angles(val: np.ndarray, seen: np.ndarray, ms: np.ndarray, boff: np.ndarray):
+    """Periodic linear interpolation of binned profiles to the fixed angles.
+
+    For every section ``s`` (bins ``boff[s] ... boff[s+1] - 1``, ``ms[s]`` of
+    them, centred at ``(i + 1/2) 2 pi / m``): the profile interpolated
+    between its seen bins, and whether the nearer bins were seen, at
+    :data:`_TH`. Bit for bit what ``np.interp`` gives per section on the
+    bin centres over three turns (same bracketing, same formula
+    ``slope * (x - xp[j]) + fp[j]``), for all sections at once.
+
+    Parameters
+    ----------
+    val : (M,) float
+        Bin values (finite where ``seen``).
+    seen : (M,) bool
+    ms : (S,) int
+        Bins per section (>= 1).
+    boff : (S + 1,) int
+        First bin of each section, and ``M``.
+
+    Returns
+    -------
+    r : (S, ANGLES) float
+        NaN where not seen.
+    seen : (S, ANGLES) bool
+    """
+    ns = len(ms)
+    # the bins over three turns, section after section
+    sec3 = np.repeat(np.arange(ns), 3 * ms)
+    o3 = 3 * boff[:-1]
+    t = np.arange(3 * boff[-1]) - o3[sec3]
+    b3 = t % ms[sec3] + boff[sec3]
+    X = np.concatenate([_bin_centres(int(m)) for m in ms])
+    S = seen[b3]
+    # bracket each angle: the last bin centre <= x (a first guess from the
+    # bin width, then exact comparisons)
+    x = np.broadcast_to(_TH, (ns, ANGLES))
+    mm = ms[:, None]
+    i = np.clip(np.floor(x * (mm / (2 * np.pi)) - 0.5).astype(np.int64) + mm, 0, 3 * mm - 2)
+    i = i + o3[:, None]
+    for _ in range(2):
+        i += X[i + 1] <= x
+        i -= X[i] > x
+    # fraction seen: interpolation of the 0/1 flags over all bins
+    s0, s1 = S[i].astype(float), S[i + 1].astype(float)
+    f = (s1 - s0) / (X[i + 1] - X[i]) * (x - X[i]) + s0
+    vis = np.where(X[i] == x, s0, f) > 0.5
+    # values: interpolation between the seen bins only
+    cs = np.cumsum(S)
+    j = cs[i] - 1                                         # last seen bin centre <= x
+    XP, FP = X[S], val[b3[S]]
+    has = (cs[o3 + 3 * ms - 1] - np.concatenate(([0], cs[o3[1:] - 1]))) > 0
+    j = np.clip(j, 0, max(len(XP) - 2, 0))
+    if len(XP) >= 2:
+        xp0, xp1, fp0, fp1 = XP[j], XP[j + 1], FP[j], FP[j + 1]
+        r = np.where(xp0 == x, fp0, (fp1 - fp0) / (xp1 - xp0) * (x - xp0) + fp0)
+    else:
+        r = np.full((ns, ANGLES), np.nan)
+    r = np.where(has[:, None] & vis, r, np.nan)
+    return r, vis & has[:, None]
 
 
 def _ray_polygon(poly: np.ndarray, c: np.ndarray) -> np.ndarray:
