@@ -1437,12 +1437,14 @@ def _make_region(part, sections, members) -> Region:
     cres = np.empty((k, 3))
     rres = np.empty((k, ANGLES))
     ares = np.empty((k, 4, 2))
+    rl = _rot_log(Fs.T @ Fe)                 # the slerp's rotation, once per region
     for j, i in enumerate(members):
         S = sections[i]
-        R[j] = S.frame @ Fs.T
+        F = S.frame
+        R[j] = F @ Fs.T
         d[j] = S.centre - Ss.centre
-        Fi = _slerp_frame(Fs, Fe, t[j])
-        fres[j] = Fi.T @ S.frame
+        Fi = Fs @ _rot_exp(t[j] * rl)          # _slerp_frame(Fs, Fe, t[j])
+        fres[j] = Fi.T @ F
         ci = (1 - t[j]) * Ss.centre + t[j] * Se.centre
         cres[j] = Fi.T @ (S.centre - ci)
         rres[j] = S.radius - ((1 - t[j]) * Ss.radius + t[j] * Se.radius)
