@@ -166,34 +166,49 @@ def _cap_rings(n: int) -> list[int]:
     return out
 
 
-def _merge(A, aa, B, bb) -> list[tuple[int, int, int]]:
+def _merge(A, aa, B, bb) -> np.ndarray:
     """Closed triangle strip between loops A (before) and B (after) along a
     common direction, both counter-clockwise about it, matched by angle.
 
-    A, B : vertex ids; aa, bb : their nominal angles (radians)."""
-    A, B = list(A), list(B)
+    Parameters
+    ----------
+    A, B : (na,), (nb,) int
+        Vertex ids of the loops.
+    aa, bb : (na,), (nb,) float
+        Their nominal angles (radians).
+
+    Returns
+    -------
+    (na + nb, 3) int64
+        Walking both loops from their smallest angle, the next triangle
+        advances along A (``A[i], A[i+1], B[j]``) when A's next angle is no
+        larger than B's, else along B (``A[i], B[j+1], B[j]``).
+    """
+    A, B = np.asarray(A, np.int64), np.asarray(B, np.int64)
     aa = np.mod(np.asarray(aa, float), 2 * np.pi)
     bb = np.mod(np.asarray(bb, float), 2 * np.pi)
     ia, ib = int(np.argmin(aa)), int(np.argmin(bb))
-    A = A[ia:] + A[:ia]
-    B = B[ib:] + B[:ib]
-    aa = np.r_[aa[ia:], aa[:ia]]
-    bb = np.r_[bb[ib:], bb[:ib]]
-    aa = np.unwrap(aa)
-    bb = np.unwrap(bb)
-    aa = np.r_[aa, aa[0] + 2 * np.pi]
-    bb = np.r_[bb, bb[0] + 2 * np.pi]
+    A, B = np.roll(A, -ia), np.roll(B, -ib)
+    aa = np.unwrap(np.roll(aa, -ia))
+    bb = np.unwrap(np.roll(bb, -ib))
     na, nb = len(A), len(B)
-    i = j = 0
-    tris = []
-    while i < na or j < nb:
-        if j >= nb or (i < na and aa[i + 1] <= bb[j + 1]):
-            tris.append((A[i % na], A[(i + 1) % na], B[j % nb]))
-            i += 1
-        else:
-            tris.append((A[i % na], B[(j + 1) % nb], B[j % nb]))
-            j += 1
-    return tris
+    nxt_a = np.r_[aa[1:], aa[0] + 2 * np.pi]                 # A's next angle at each step
+    nxt_b = np.r_[bb[1:], bb[0] + 2 * np.pi]
+    if (np.diff(nxt_a) >= 0).all() and (np.diff(nxt_b) >= 0).all():
+        # both sorted: the walk is a stable merge of the next angles, A first on ties
+        alongA = np.argsort(np.r_[nxt_a, nxt_b], kind="stable") < na
+    else:
+        alongA = np.zeros(na + nb, bool)
+        i = j = 0
+        for s in range(na + nb):
+            alongA[s] = j >= nb or (i < na and nxt_a[i] <= nxt_b[j])
+            i, j = i + alongA[s], j + (not alongA[s])
+    i = np.cumsum(alongA) - alongA                             # A, B steps before each one
+    j = np.cumsum(~alongA) - ~alongA
+    ai, bj = A[i % na], B[j % nb]
+    return np.where(alongA[:, None],
+                    np.stack([ai, A[(i + 1) % na], bj], 1),
+                    np.stack([ai, B[(j + 1) % nb], bj], 1))
 
 
 def _strip_table(aa, eff) -> tuple[np.ndarray, np.ndarray]:
@@ -298,27 +313,38 @@ _DIAG_FLIP = {
 }
 
 
-def _diag_flips(tube: str, k: int, n_pairs: int, n: int) -> np.ndarray:
-    """Flip mask (N,) of the quads between the tube's sections k and k+1."""
+def _diag_flips(tube: str, n_pairs: int, n: int) -> np.ndarray:
+    """Flip mask (n_pairs, N) of the quads between the tube's consecutive
+    sections k and k+1."""
     hx = _DIAG_FLIP[tube]
-    tb = min(_DIAG_TB - 1, int((k + 0.5) / n_pairs * _DIAG_TB))
-    word = int(hx[4 * tb:4 * tb + 4], 16)
+    words = np.array([int(hx[4 * t:4 * t + 4], 16) for t in range(_DIAG_TB)])
+    tb = np.minimum(_DIAG_TB - 1, ((np.arange(n_pairs) + 0.5) / n_pairs * _DIAG_TB).astype(int))
     cb = (np.arange(n) * _DIAG_CB) // n
-    return ((word >> cb) & 1).astype(bool)
+    return ((words[tb][:, None] >> cb) & 1).astype(bool)
 
 
-def _quad_strip(A_start, A_end, B_start, B_end, intervals, flip=None) -> np.ndarray:
-    c = np.asarray(list(intervals))
-    c1 = (c + 1) % len(A_start)
-    a0, a1 = A_start[c], A_end[c1]
-    b0, b1 = B_start[c], B_end[c1]
-    t1 = np.stack([a0, a1, b1], 1)
-    t2 = np.stack([a0, b1, b0], 1)
-    if flip is not None:
-        f = np.asarray(flip, bool)[c]
-        t1[f] = np.stack([a0, a1, b0], 1)[f]
-        t2[f] = np.stack([a1, b1, b0], 1)[f]
-    return np.stack([t1, t2], 1).reshape(-1, 3)
+def _quad_strips(A_start, A_end, B_start, B_end, flip) -> np.ndarray:
+    """Triangles of the quad strips between rings A[k] and B[k] (k = 0 ... K-1).
+
+    Parameters
+    ----------
+    A_start, A_end, B_start, B_end : (K, N) int
+        Per ring and column, the vertex starting its arc after the column
+        and the vertex ending its arc before it (different on a split axis).
+    flip : (K, N) bool
+        Quads taking the ``a1-b0`` diagonal instead of ``a0-b1``.
+
+    Returns
+    -------
+    (2 K N, 3) int64
+        Per strip, per column ``c``, the quad's two triangles.
+    """
+    c1 = (np.arange(A_start.shape[1]) + 1) % A_start.shape[1]
+    a0, a1 = A_start, A_end[:, c1]
+    b0, b1 = B_start, B_end[:, c1]
+    t1 = np.where(flip[..., None], np.stack([a0, a1, b0], -1), np.stack([a0, a1, b1], -1))
+    t2 = np.where(flip[..., None], np.stack([a1, b1, b0], -1), np.stack([a0, b1, b0], -1))
+    return np.stack([t1, t2], 2).reshape(-1, 3)
 
 
 @lru_cache(maxsize=32)
@@ -374,7 +400,6 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
         pidx[part].append(i)
     label_of = {i: plan[i][1] for i in range(S)}
     tris: list = []
-    allc = range(N)
     strips = {}
 
     def strip(name, A, aa, B, bb):
@@ -387,10 +412,11 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
                         "bb": np.asarray(bb, float), "triangles": (first, first + len(t))}
         tris.append(t)
 
+    St, En = np.array(starts), np.array(ends)
+
     def tube(seq, name):
-        for k, (a, b) in enumerate(zip(seq[:-1], seq[1:])):
-            flip = _diag_flips(name, k, len(seq) - 1, N)
-            tris.append(_quad_strip(starts[a], ends[a], starts[b], ends[b], allc, flip))
+        a, b = seq[:-1], seq[1:]
+        tris.append(_quad_strips(St[a], En[a], St[b], En[b], _diag_flips(name, len(a), N)))
 
     tube(pidx["torso"] + pidx["head"], "trunk")
     for side in ("left", "right"):
@@ -881,7 +907,9 @@ def _relax_operators(resolution: int, density: float):
     sub = T[(cap_of[T] >= 0).any(axis=1)]
     e = np.concatenate([sub[:, [0, 1]], sub[:, [1, 2]], sub[:, [2, 0]]])
     e = np.concatenate([e, e[:, ::-1]])
-    e = np.unique(e[pos[e[:, 0]] >= 0], axis=0)
+    e = e[pos[e[:, 0]] >= 0]
+    key = np.unique(e[:, 0] * nv + e[:, 1])      # as np.unique(e, axis=0), without its slow row sort
+    e = np.stack([key // nv, key % nv], 1)
     adj = csr_matrix((np.ones(len(e)), (pos[e[:, 0]], e[:, 1])), shape=(len(free), nv))
     deg = np.asarray(adj.sum(axis=1)).ravel()
     mean = csr_matrix(adj.multiply(1.0 / deg[:, None]))
