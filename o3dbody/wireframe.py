@@ -721,6 +721,83 @@ def _polygon_centroid(poly: np.ndarray) -> np.ndarray:
     return np.array([((x + xn) * cr).sum(), ((y + yn) * cr).sum()]) / (6.0 * a)
 
 
+def _plain_contours(profiles: list, c2: np.ndarray, o: np.ndarray, u: np.ndarray,
+                    v: np.ndarray) -> list:
+    """:func:`_cut_contour` of many sections without clips or floor at once.
+
+    Parameters
+    ----------
+    profiles : list of (r (ANGLES,) float, seen (ANGLES,) bool)
+        From :func:`_radial_profiles`.
+    c2 : (S, 2) float
+        The profiles' centres (in-plane).
+    o, u, v : (S, 3) float
+        The planes' origins and bases.
+
+    Returns
+    -------
+    list of (centre (3,), radius (ANGLES,), axes (4, 2), support) or None
+        The same values as :func:`_cut_contour`, section by section.
+    """
+    R = np.stack([r for r, _ in profiles])
+    support = np.stack([s for _, s in profiles]).mean(axis=1)
+    for k in np.flatnonzero(~np.isfinite(R).all(axis=1)):
+        R[k] = _fill_circular(R[k])
+    # the profile's polygon (S, ANGLES, 2), laid out as _cut_contour's
+    poly = np.empty(R.shape + (2,))
+    poly[..., 0] = c2[:, :1] + R * _COS
+    poly[..., 1] = c2[:, 1:] + R * _SIN
+    g = _polygon_centroids(poly)
+    ru = _ray_polygons(poly, g)
+    out = []
+    for k in range(len(R)):
+        if support[k] < 0.15:
+            out.append(None)
+            continue
+        rk = ru[k]
+        if (rk <= 0).any():
+            rk[rk <= 0] = np.nan
+            rk = _fill_circular(rk)
+        out.append((o[k] + g[k, 0] * u[k] + g[k, 1] * v[k], rk, _AXES0.copy(),
+                    float(support[k])))
+    return out
+
+
+def _polygon_centroids(poly: np.ndarray) -> np.ndarray:
+    """:func:`_polygon_centroid` of S closed polygons (S, M, 2) -> (S, 2)."""
+    x, y = poly[..., 0], poly[..., 1]
+    xn = np.concatenate((x[:, 1:], x[:, :1]), axis=1)
+    yn = np.concatenate((y[:, 1:], y[:, :1]), axis=1)
+    cr = x * yn - xn * y
+    a = cr.sum(axis=1) / 2.0
+    g = np.stack([((x + xn) * cr).sum(axis=1), ((y + yn) * cr).sum(axis=1)], 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g /= (6.0 * a)[:, None]
+    for k in np.flatnonzero(np.abs(a) < 1e-12):
+        g[k] = poly[k].mean(0)
+    return g
+
+
+def _ray_polygons(poly: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """:func:`_ray_polygon` of S polygons (S, M, 2) about centres (S, 2) ->
+    (S, ANGLES)."""
+    a = poly - c[:, None, :]
+    ang = np.arctan2(a[..., 1], a[..., 0])
+    d = np.diff(np.concatenate([ang, ang[:, :1]], axis=1), axis=1)
+    d = np.mod(d + np.pi, 2 * np.pi) - np.pi
+    star = (d > 0).all(axis=1) & (np.abs(d.sum(axis=1) - 2 * np.pi) < 1e-6)
+    un = ang[:, :1] + np.concatenate([np.zeros((len(a), 1)), np.cumsum(d[:, :-1], axis=1)], axis=1)
+    rad = np.hypot(a[..., 0], a[..., 1])
+    out = np.empty((len(a), ANGLES))
+    for k in range(len(a)):
+        if star[k]:
+            x = np.concatenate([un[k] - 2 * np.pi, un[k], un[k] + 2 * np.pi])
+            out[k] = np.interp(_TH, x, np.tile(rad[k], 3))
+        else:
+            out[k] = _ray_polygon_slow(a[k])
+    return out
+
+
 @dataclass
 class _Clip:
     """Half-space ``(p - point) . normal <= 0`` kept; ``axis`` = which quadrant
@@ -1006,13 +1083,21 @@ class _Builder:
             frames.append((n, u, v))
             bands.append(_cut_band(cloud_for(i), o, n, u, v, self.s, rlim, clips,
                                    main_only=main_from is not None and i >= main_from))
-        # the radial profiles of all the part's sections at once
+        # the radial profiles of all the part's sections at once, and the
+        # contours of those without clips or floor
         got = [i for i, bd in enumerate(bands) if bd is not None]
         profiles = dict(zip(got, _radial_profiles([bands[i] for i in got], self.s)))
+        plain = [i for i in got if not specs[i][3] and floor is None]
+        contours = {}
+        if plain:
+            contours = dict(zip(plain, _plain_contours(
+                [profiles[i] for i in plain], np.array([bands[i][1] for i in plain]),
+                np.array([specs[i][1] for i in plain], float),
+                np.array([frames[i][1] for i in plain]), np.array([frames[i][2] for i in plain]))))
         for i, (label, o, n, clips, key) in enumerate(specs):
             n, u, v = frames[i]
-            res = None
-            if i in profiles:
+            res = contours.get(i)
+            if i in profiles and i not in contours:
                 res = _cut_contour(*profiles[i], bands[i][1], o, n, u, v, self.s, clips, floor)
             if res is None:
                 centre, radius, axes, sup = o.copy(), np.full(ANGLES, np.nan), _AXES0.copy(), 0.0
