@@ -448,13 +448,13 @@ class _Cloud:
             d += self.c[1] * n32[1]
             d += self.c[2] * n32[2]
             sel = np.flatnonzero(np.abs(d - off) <= half)
-        p = self.p[sel]
-        q = p - o
+        q = np.take(self.p, sel, axis=0) - o             # (np.take: fast row gathers)
         dist = q @ n
         inpl = q - dist[:, None] * n
-        keep = (inpl * inpl).sum(1) <= rlim * rlim
+        keep = np.flatnonzero((inpl * inpl).sum(1) <= rlim * rlim)
         sel = sel[keep]
-        return self.p[sel], (self.n[sel] if self.n is not None else None), dist[keep]
+        return (np.take(self.p, sel, axis=0),
+                np.take(self.n, sel, axis=0) if self.n is not None else None, dist[keep])
 
 
 def _tilt(d: np.ndarray, m: np.ndarray, n: np.ndarray, B: np.ndarray, half: float) -> np.ndarray:
