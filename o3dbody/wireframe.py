@@ -1512,31 +1512,27 @@ class _Builder:
 
 
 def _make_region(part, sections, members) -> Region:
+    """Equation (1) and the residuals of one region's sections (see :class:`Region`)."""
     k = len(members)
     t = np.linspace(0.0, 1.0, k)
     Ss, Se = sections[members[0]], sections[members[-1]]
     Fs, Fe = Ss.frame, Se.frame
-    R = np.empty((k, 3, 3))
-    d = np.empty((k, 3))
-    fres = np.empty((k, 3, 3))
-    cres = np.empty((k, 3))
-    rres = np.empty((k, ANGLES))
-    ares = np.empty((k, 4, 2))
+    secs = [sections[i] for i in members]
+    F = np.stack([s.frame for s in secs])                       # (k, 3, 3)
+    C = np.stack([s.centre for s in secs])
     rl = _rot_log(Fs.T @ Fe)                 # the slerp's rotation, once per region
-    for j, i in enumerate(members):
-        S = sections[i]
-        F = S.frame
-        R[j] = F @ Fs.T
-        d[j] = S.centre - Ss.centre
-        Fi = Fs @ _rot_exp(t[j] * rl)          # _slerp_frame(Fs, Fe, t[j])
-        fres[j] = Fi.T @ F
-        ci = (1 - t[j]) * Ss.centre + t[j] * Se.centre
-        cres[j] = Fi.T @ (S.centre - ci)
-        rres[j] = S.radius - ((1 - t[j]) * Ss.radius + t[j] * Se.radius)
-        ares[j] = S.axes - ((1 - t[j]) * Ss.axes + t[j] * Se.axes)
+    # slerp(Fs, Fe, t) per member (scalar trigonometry, as _slerp_frame)
+    Fi = np.stack([Fs @ _rot_exp(tj * rl) for tj in t])
+    FiT = Fi.transpose(0, 2, 1)
+    ci = (1 - t)[:, None] * Ss.centre + t[:, None] * Se.centre
+    rres = np.stack([s.radius for s in secs]) - ((1 - t)[:, None] * Ss.radius
+                                                 + t[:, None] * Se.radius)
+    ares = np.stack([s.axes for s in secs]) - ((1 - t)[:, None, None] * Ss.axes
+                                               + t[:, None, None] * Se.axes)
     return Region(part=part, start=int(members[0]), end=int(members[-1]),
-                  members=np.asarray(members), t=t, R=R, d=d, frame_residual=fres,
-                  centre_residual=cres, radius_residual=rres, axes_residual=ares)
+                  members=np.asarray(members), t=t, R=F @ Fs.T, d=C - Ss.centre,
+                  frame_residual=FiT @ F, centre_residual=(FiT @ (C - ci)[:, :, None])[:, :, 0],
+                  radius_residual=rres, axes_residual=ares)
 
 
 def region_frames(region: Region, Ss: WireSection, Se: WireSection) -> list[dict]:
