@@ -368,13 +368,16 @@ def _basis(n: np.ndarray, foot: bool = False) -> tuple[np.ndarray, np.ndarray]:
     return u, _cross3(n, u)
 
 
-def _slerp_dir(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
+def _slerp_dirs(a: np.ndarray, b: np.ndarray, ts) -> list[np.ndarray]:
+    """Unit directions slerped from ``a`` to ``b`` at each parameter of ``ts``
+    (the angle between them computed once)."""
     a, b = _unit(a), _unit(b)
     c = float(np.clip(a @ b, -1.0, 1.0))
     w = np.arccos(c)
     if w < 1e-8:
-        return _unit((1 - t) * a + t * b)
-    return _unit((np.sin((1 - t) * w) * a + np.sin(t * w) * b) / np.sin(w))
+        return [_unit((1 - t) * a + t * b) for t in ts]
+    sw = np.sin(w)
+    return [_unit((np.sin((1 - t) * w) * a + np.sin(t * w) * b) / sw) for t in ts]
 
 
 def _rot_log(R: np.ndarray) -> np.ndarray:
@@ -1123,10 +1126,10 @@ class _Builder:
             oa, na = keys[a]
             ob, nb = keys[b]
             rng = range(0, k + 1) if ri == 0 else range(1, k + 1)
-            for j in rng:
+            normals = _slerp_dirs(na, nb, [j / k for j in rng])
+            for j, nn in zip(rng, normals):
                 t = j / k
                 o = (1 - t) * oa + t * ob
-                nn = _slerp_dir(na, nb, t)
                 label = a if j == 0 else (b if j == k else None)
                 kind = plan[idx][2]
                 out.append((label, o, nn, kind, label is not None))
