@@ -188,12 +188,12 @@ def _merge(A, aa, B, bb) -> np.ndarray:
     aa = np.mod(np.asarray(aa, float), 2 * np.pi)
     bb = np.mod(np.asarray(bb, float), 2 * np.pi)
     ia, ib = int(np.argmin(aa)), int(np.argmin(bb))
-    A, B = np.roll(A, -ia), np.roll(B, -ib)
-    aa = np.unwrap(np.roll(aa, -ia))
-    bb = np.unwrap(np.roll(bb, -ib))
+    A, B = np.concatenate((A[ia:], A[:ia])), np.concatenate((B[ib:], B[:ib]))
+    aa = np.unwrap(np.concatenate((aa[ia:], aa[:ia])))
+    bb = np.unwrap(np.concatenate((bb[ib:], bb[:ib])))
     na, nb = len(A), len(B)
-    nxt_a = np.r_[aa[1:], aa[0] + 2 * np.pi]                 # A's next angle at each step
-    nxt_b = np.r_[bb[1:], bb[0] + 2 * np.pi]
+    nxt_a = np.append(aa[1:], aa[0] + 2 * np.pi)             # A's next angle at each step
+    nxt_b = np.append(bb[1:], bb[0] + 2 * np.pi)
     if (np.diff(nxt_a) >= 0).all() and (np.diff(nxt_b) >= 0).all():
         # both sorted: the walk is a stable merge of the next angles, A first on ties
         alongA = np.argsort(np.r_[nxt_a, nxt_b], kind="stable") < na
