@@ -40,14 +40,17 @@ def _truth_map(r, inv):
     return f
 
 
-def evaluate(S, to_truth, tV, tT, samples, vis, o3d) -> dict:
+def evaluate(S, to_truth, tV, tT, samples, vis, o3d, closed_checks: bool = True) -> dict:
+    """Quality of one surface (``S.vertices`` internal frame, ``S.triangles``)
+    against the true mesh; ``closed_checks=False`` skips the (slow on big
+    meshes) self-intersection and watertightness tests."""
     V = to_truth(S.vertices)
     T = S.triangles
     m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(V), o3d.utility.Vector3iVector(T))
     out = {"edge_manifold": m.is_edge_manifold(allow_boundary_edges=False),
            "vertex_manifold": m.is_vertex_manifold(),
-           "self_intersecting": m.is_self_intersecting()}
-    out["watertight"] = m.is_watertight()
+           "self_intersecting": m.is_self_intersecting() if closed_checks else None}
+    out["watertight"] = m.is_watertight() if closed_checks else None
     _, cnt, _ = m.cluster_connected_triangles()
     out["one_component"] = len(cnt) == 1
     a, b, c = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
