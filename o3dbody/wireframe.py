@@ -427,8 +427,8 @@ class _Cloud:
 
     def __init__(self, points: np.ndarray, normals: np.ndarray, mask: np.ndarray):
         idx = np.flatnonzero(mask)
-        self.p = points[idx]
-        self.n = normals[idx] if normals is not None else None
+        self.p = np.take(points, idx, axis=0)
+        self.n = np.take(normals, idx, axis=0) if normals is not None else None
         self.c = np.ascontiguousarray(self.p.T.astype(np.float32))
         self._ysort = None
 
@@ -791,13 +791,11 @@ def _ray_polygons(poly: np.ndarray, c: np.ndarray) -> np.ndarray:
     star = (d > 0).all(axis=1) & (np.abs(d.sum(axis=1) - 2 * np.pi) < 1e-6)
     un = ang[:, :1] + np.concatenate([np.zeros((len(a), 1)), np.cumsum(d[:, :-1], axis=1)], axis=1)
     rad = np.hypot(a[..., 0], a[..., 1])
+    x3 = np.concatenate([un - 2 * np.pi, un, un + 2 * np.pi], axis=1)
+    y3 = np.concatenate([rad, rad, rad], axis=1)
     out = np.empty((len(a), ANGLES))
     for k in range(len(a)):
-        if star[k]:
-            x = np.concatenate([un[k] - 2 * np.pi, un[k], un[k] + 2 * np.pi])
-            out[k] = np.interp(_TH, x, np.tile(rad[k], 3))
-        else:
-            out[k] = _ray_polygon_slow(a[k])
+        out[k] = np.interp(_TH, x3[k], y3[k]) if star[k] else _ray_polygon_slow(a[k])
     return out
 
 
