@@ -878,11 +878,14 @@ def _cut_band(cloud: _Cloud, o, n, u, v, spacing, rlim, clips=(), main_only=Fals
         if comps:
             keep = comps[0]
             p, p2 = p[keep], p2[keep]
-    # keep points inside the clip half-spaces (a little beyond, for the ends)
-    keep = np.ones(len(p2), bool)
-    for cl in clips:
-        keep &= (p - cl.point) @ cl.normal <= 3 * spacing
-    pk = p2[keep] if keep.sum() >= 8 else p2
+    # the centre of the points inside the clip half-spaces (a little beyond,
+    # for the ends)
+    pk = p2
+    if clips:
+        keep = np.ones(len(p2), bool)
+        for cl in clips:
+            keep &= (p - cl.point) @ cl.normal <= 3 * spacing
+        pk = p2[keep] if keep.sum() >= 8 else p2
     return p2, 0.5 * (pk.min(0) + pk.max(0))
 
 
