@@ -506,8 +506,8 @@ def _fill_chords(r: np.ndarray, seen: np.ndarray) -> np.ndarray:
     return out
 
 
-#: Half-width (bins) of the radial profiles' Gaussian smoothing (sigma 0.8
-#: bins: 3 sigma, never more than half the smallest bin count, 12).
+#: Gaussian smoothing of the radial profiles across angle bins: sigma 0.8
+#: bins, truncated at 3 bins (3 sigma; at most half of a section's >= 12 bins).
 _SMOOTH_SIGMA, _SMOOTH_H = 0.8, 3
 _SMOOTH_K = np.exp(-0.5 * (np.arange(-_SMOOTH_H, _SMOOTH_H + 1) / _SMOOTH_SIGMA) ** 2)
 
