@@ -927,9 +927,11 @@ def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
     stretch others. Each cap ring vertex moves ``RELAX_STEP`` of the way to
     its neighbours' mean, within its tangent plane, ``RELAX_ITERATIONS``
     times, never further than ``RELAX_REACH`` times its mean edge length
-    from where it started; then back onto the cap as first sampled (the closest point of
-    its first triangles) and above the floor under the feet. The base rings
-    (sections) and the poles stay put.
+    from where it started; then back onto the cap as first sampled (the
+    closest point of its first triangles) and above the floor under the
+    feet. A move that turns a triangle by more than 30 degrees is undone;
+    a cap whose relaxed triangles still cross each other keeps its first
+    vertices. The base rings (sections) and the poles stay put.
     """
     free, sub, mean, inc, cap_of = _relax_operators(lay.resolution, lay.density)
     if not len(free):
@@ -990,7 +992,21 @@ def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
             P[sel, 1] = np.maximum(P[sel, 1], float(fl))
     Xp = X.copy()
     Xp[free] = P
-    V[free] = guard(Xp, X)[free]
+    X = guard(Xp, X)
+    # last resort: a cap whose relaxed triangles cross each other (thin,
+    # bent hands) keeps its vertices as first sampled
+    cv = np.full(len(V), -1)
+    cv[free] = cap_of
+    tcap = cv[sub].max(axis=1)
+    for ci in range(len(lay.caps)):
+        tri = sub[tcap == ci]
+        ids, loc = np.unique(tri, return_inverse=True)
+        m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(X[ids]),
+                                      o3d.utility.Vector3iVector(loc.reshape(-1, 3)))
+        if len(tri) and m.is_self_intersecting():
+            k = free[cap_of == ci]
+            X[k] = V[k]
+    V[free] = X[free]
 
 
 def _unit_rows(a: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ from o3dbody.wireframe import build_wireframe, default_density
 
 o3d = pytest.importorskip("open3d")
 
-BODIES = ["f_avg", "m_avg_abd70", "c_girl_8y"]
+BODIES = ["f_avg", "m_avg_abd70", "c_girl_8y", "c_boy_9y_abd60_flexp5"]
 
 
 def _edges_ok(T: np.ndarray, nv: int) -> dict:
