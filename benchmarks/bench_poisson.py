@@ -29,7 +29,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_sweep import evaluate, visible_samples  # noqa: E402
+from bench_sweep import evaluate, print_table, visible_samples  # noqa: E402
 
 
 def poisson(points, normals, depth: int, o3d):
@@ -102,16 +102,7 @@ def main(argv=None) -> int:
             print("# " + " ".join(rows[-1]), file=sys.stderr)
     head = ["scan", "surface", "mean mm", "p95 mm", "cover vis %", "cover all %", "watertight",
             "components", "V", "F", "surface s", "pipeline s"]
-    if a.markdown:
-        print("| " + " | ".join(head) + " |")
-        print("|" + "---|" * len(head))
-        for r_ in rows:
-            print("| " + " | ".join(r_) + " |")
-    else:
-        w = [max(len(h), *(len(r_[i]) for r_ in rows)) for i, h in enumerate(head)]
-        print("  ".join(h.rjust(x) for h, x in zip(head, w)))
-        for r_ in rows:
-            print("  ".join(c.rjust(x) for c, x in zip(r_, w)))
+    print_table(head, rows, a.markdown)
     return 0
 
 

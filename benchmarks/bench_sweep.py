@@ -93,6 +93,20 @@ def visible_samples(tV, tT, n, o3d, seed=0):
     return pts, vis
 
 
+def print_table(head: list, rows: list, markdown: bool) -> None:
+    """Rows of strings as a Markdown table or right-aligned columns."""
+    if markdown:
+        print("| " + " | ".join(head) + " |")
+        print("|" + "---|" * len(head))
+        for r_ in rows:
+            print("| " + " | ".join(r_) + " |")
+        return
+    w = [max(len(h), *(len(r_[i]) for r_ in rows)) for i, h in enumerate(head)]
+    print("  ".join(h.rjust(x) for h, x in zip(head, w)))
+    for r_ in rows:
+        print("  ".join(c.rjust(x) for c, x in zip(r_, w)))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--bodies", nargs="*", default=None, help="bundled body names (default all)")
@@ -180,16 +194,7 @@ def main(argv=None) -> int:
     head = ["res", "density", "sections", "V", "F", "mean mm", "max mean", "p95 mm", "max p95",
             "cover all %", "cover vis %", "min cover vis", "closed ok %", "angle>=20 %",
             "min angle>=20", "time s", "bodies"]
-    if a.markdown:
-        print("| " + " | ".join(head) + " |")
-        print("|" + "---|" * len(head))
-        for r_ in rows:
-            print("| " + " | ".join(r_) + " |")
-    else:
-        w = [max(len(h), *(len(r_[i]) for r_ in rows)) for i, h in enumerate(head)]
-        print("  ".join(h.rjust(x) for h, x in zip(head, w)))
-        for r_ in rows:
-            print("  ".join(c.rjust(x) for c, x in zip(r_, w)))
+    print_table(head, rows, a.markdown)
     print("targets (default resolution): mean <= 2 mm, p95 <= 6 mm, cover >= 97 %, "
           "closed 100 %, angle>=20 >= 99 %")
     return 0
