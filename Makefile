@@ -26,6 +26,9 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_slicing.py
 	$(VENV)/bin/python benchmarks/bench_synthetic.py
 	$(VENV)/bin/python benchmarks/bench_sweep.py
+	$(VENV)/bin/python benchmarks/bench_wireframe.py
+	$(VENV)/bin/python benchmarks/bench_run.py
+	$(VENV)/bin/python benchmarks/bench_poisson.py
 	$(VENV)/bin/python scripts/evaluate.py --bodies all --scans 2
 
 clean:
