@@ -46,7 +46,7 @@ to the input's frame (``Frame.to_input``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
@@ -116,6 +116,12 @@ class SweepLayout:
     vertex_part : (V,) int8
         Part label (``o3dbody.features.PARTS``) of each vertex.
     part_of_section : tuple of str
+    strips : dict of str -> dict
+        Per transition strip (``crotch_left``, ``shoulder_left``,
+        ``ankle_left`` ...): its loops ``A``, ``B`` (vertex ids), their
+        nominal angles ``aa``, ``bb`` and its ``triangles`` (first, end) range
+        in :attr:`triangles` (``scripts/calibrate_sweep.py`` re-triangulates
+        them).
     """
 
     resolution: int
@@ -131,7 +137,7 @@ class SweepLayout:
     vertex_column: np.ndarray
     vertex_part: np.ndarray
     part_of_section: tuple
-    strips: dict = None
+    strips: dict = field(default_factory=dict)
 
 
 def _plan_sections(density: float):
