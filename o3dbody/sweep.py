@@ -697,20 +697,14 @@ def _ray_band(dirs: np.ndarray, q: np.ndarray, rho_ref: np.ndarray, sp: float,
     return inside, along, band, band.sum(axis=1)
 
 
-def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray,
-                  guide: np.ndarray | None = None) -> None:
-    """Place one cap's ring and pole vertices in ``V`` (in place).
-
-    Without ``guide`` the rays follow the base ring's directions, slerped
-    towards the cap axis ring by ring; with ``guide`` ((len(rings' vertices)
-    + 1, 3) positions, rings then pole, e.g. relaxed ones) each ring vertex's
-    ray goes through its guide position instead, so the vertices stay on the
-    ray-sampled surface (star-shaped about the cap centre: no folds).
-    """
+def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> None:
+    """Place one cap's ring and pole vertices in ``V`` (in place): the rays
+    follow the base ring's directions, slerped towards the cap axis ring by
+    ring."""
     info = lay.caps[name]
     cap = wf.caps[name]
     if cap["depth"] > 1.2 * cap["radius"] and cap.get("floor") is None:
-        return _cap_vertices_long(wf, name, lay, V, guide)
+        return _cap_vertices_long(wf, name, lay, V)
     c0, axis = np.asarray(cap["centre"]), np.asarray(cap["axis"])
     pts = np.asarray(cap["points"])
     base = V[np.asarray(info["base_ids"])]
@@ -742,10 +736,6 @@ def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray,
     dirs = np.vstack([dirs, axis])
     rho0 = np.concatenate([sv * rb + (1 - sv) * rt, [rt]])
     where = np.concatenate(where + [np.array([info["pole"]])])
-    if guide is not None:
-        g = np.asarray(guide, float) - c0
-        rho0 = np.linalg.norm(g, axis=1)
-        dirs = g / np.maximum(rho0, 1e-12)[:, None]
     D = dirs
     rho = rho0.copy()
     sp = wf.spacing
@@ -773,11 +763,10 @@ def _cap_vertices(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray,
     V[np.asarray(where)] = c0 + D * rho[:, None]
 
 
-def _cap_vertices_long(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray,
-                       guide: np.ndarray | None = None) -> None:
-    """An elongated cap (hands): ring l is the section at axial height
-    ``depth * sqrt(1 - s^2)`` beyond the base (s = 1 - l/L, a dome profile),
-    sampled by rays in that plane from the axis in the base vertices'
+def _cap_vertices_long(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray) -> None:
+    """An elongated cap (hands): ring l of L - 1 is the section at axial
+    height ``depth * l / L`` beyond the base, sampled by rays in that plane
+    from the axis (drifting towards the tip) in the base vertices'
     directions; the pole is the tip."""
     info = lay.caps[name]
     cap = wf.caps[name]
@@ -810,13 +799,6 @@ def _cap_vertices_long(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray
         d = bpt / np.maximum(rb, 1e-12)[:, None]
         oc = (1 - sv) * tip_off                                # drift of the axis to the tip
         guess = sv * rb
-        if guide is not None:
-            k0 = start - info["rings"][0][0]
-            g = np.asarray(guide[k0:k0 + m], float) - (cB + axis * h + oc)
-            g -= (g @ axis)[:, None] * axis
-            rg = np.linalg.norm(g, axis=1)
-            d = g / np.maximum(rg, 1e-12)[:, None]
-            guess = np.maximum(rg, 0.3 * guess)
         rho = guess.copy()
         if len(pts):
             sl = np.abs(ax_h - h) < 1.5 * sp
