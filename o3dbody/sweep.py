@@ -879,6 +879,9 @@ def _relax_operators(resolution: int, density: float):
     mean : (K, V) sparse, the mean of each free vertex's neighbours
     inc : (K, G) sparse, free vertex x incident triangle (normal sums)
     cap_of : (K,) int64, index of each free vertex's cap in ``lay.caps`` order
+    pos : (V,) int64, each vertex's index in ``free`` (-1 if not free)
+    edges : (3G, 2) int64, the triangles' edges (vertex ids)
+    tri_cap : (G,) int64, the cap of each triangle of ``sub``
     """
     from scipy.sparse import csr_matrix
 
@@ -904,7 +907,8 @@ def _relax_operators(resolution: int, density: float):
     rows, cols = np.nonzero(pos[sub] >= 0)
     inc = csr_matrix((np.ones(len(rows)), (pos[sub[rows, cols]], rows)),
                      shape=(len(free), len(sub)))
-    return free, sub, mean, inc, cap_of[free]
+    edges = np.concatenate([sub[:, [0, 1]], sub[:, [1, 2]], sub[:, [2, 0]]])
+    return free, sub, mean, inc, cap_of[free], pos, edges, cap_of[sub].max(axis=1)
 
 
 def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
@@ -921,11 +925,9 @@ def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
     a cap whose relaxed triangles still cross each other keeps its first
     vertices. The base rings (sections) and the poles stay put.
     """
-    free, sub, mean, inc, cap_of = _relax_operators(lay.resolution, lay.density)
+    free, sub, mean, inc, cap_of, pos, e, tcap = _relax_operators(lay.resolution, lay.density)
     if not len(free):
         return
-    pos = np.full(len(V), -1)
-    pos[free] = np.arange(len(free))
     n0 = _unit_rows(np.cross(V[sub[:, 1]] - V[sub[:, 0]], V[sub[:, 2]] - V[sub[:, 0]]))
     moving = np.ones(len(free), bool)
 
@@ -943,7 +945,6 @@ def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
             Xn[free[k]] = Xo[free[k]]
         return Xn
 
-    e = np.concatenate([sub[:, [0, 1]], sub[:, [1, 2]], sub[:, [2, 0]]])
     el = np.linalg.norm(V[e[:, 0]] - V[e[:, 1]], axis=1)
     ends = pos[e]
     tot = np.bincount(ends[ends[:, 0] >= 0, 0], el[ends[:, 0] >= 0], len(free)) + \
@@ -983,9 +984,6 @@ def _relax_caps(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
     X = guard(Xp, X)
     # last resort: a cap whose relaxed triangles cross each other (thin,
     # bent hands) keeps its vertices as first sampled
-    cv = np.full(len(V), -1)
-    cv[free] = cap_of
-    tcap = cv[sub].max(axis=1)
     for ci in range(len(lay.caps)):
         tri = sub[tcap == ci]
         ids, loc = np.unique(tri, return_inverse=True)
