@@ -44,6 +44,8 @@ def evaluate(S, to_truth, tV, tT, samples, vis, o3d, closed_checks: bool = True)
     """Quality of one surface (``S.vertices`` internal frame, ``S.triangles``)
     against the true mesh; ``closed_checks=False`` skips the (slow on big
     meshes) self-intersection and watertightness tests."""
+    from o3dbody.sweep import min_angles
+
     V = to_truth(S.vertices)
     T = S.triangles
     m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(V), o3d.utility.Vector3iVector(T))
@@ -65,15 +67,7 @@ def evaluate(S, to_truth, tV, tT, samples, vis, o3d, closed_checks: bool = True)
     dc = s2.compute_distance(o3d.core.Tensor(samples.astype(np.float32))).numpy()
     out["cover_all"] = 100 * float((dc < 0.005).mean())
     out["cover_vis"] = 100 * float((dc[vis] < 0.005).mean())
-    ang = []
-    P = V[T]
-    for i in range(3):
-        u = P[:, (i + 1) % 3] - P[:, i]
-        w = P[:, (i + 2) % 3] - P[:, i]
-        cs = np.einsum("ij,ij->i", u, w) / np.maximum(
-            np.linalg.norm(u, axis=1) * np.linalg.norm(w, axis=1), 1e-30)
-        ang.append(np.degrees(np.arccos(np.clip(cs, -1, 1))))
-    out["minangle20"] = 100 * float((np.min(ang, axis=0) >= 20).mean())
+    out["minangle20"] = 100 * float((min_angles(V[T]) >= 20).mean())
     return out
 
 

@@ -32,18 +32,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import o3dbody  # noqa: E402
 from o3dbody import makehuman as mh  # noqa: E402
-from o3dbody.sweep import _map_angles, _merge, _strip_table, sweep_layout  # noqa: E402
+from o3dbody.sweep import (_map_angles, _merge, _strip_table, min_angles,  # noqa: E402
+                           sweep_layout)
 from o3dbody.wireframe import default_density  # noqa: E402
-
-
-def min_angle(P0, P1, P2):
-    """Smallest angle (degrees) of triangles given by corner arrays (..., 3)."""
-    a = np.linalg.norm(P1 - P2, axis=-1)
-    b = np.linalg.norm(P0 - P2, axis=-1)
-    c = np.linalg.norm(P0 - P1, axis=-1)
-    A0 = np.arccos(np.clip((b * b + c * c - a * a) / np.maximum(2 * b * c, 1e-30), -1, 1))
-    A1 = np.arccos(np.clip((a * a + c * c - b * b) / np.maximum(2 * a * c, 1e-30), -1, 1))
-    return np.degrees(np.minimum(np.minimum(A0, A1), np.pi - A0 - A1))
 
 
 def _cost(m):
@@ -65,8 +56,10 @@ def best_strip(VA, VB):
     I, J = np.meshgrid(np.arange(na + 1), np.arange(nb + 1), indexing="ij")
     for off in range(nb):
         B = np.roll(VB, -off, axis=1)
-        cA = _cost(min_angle(VA[:, I % na], VA[:, (I + 1) % na], B[:, J % nb])).sum(0)
-        cB = _cost(min_angle(VA[:, I % na], B[:, (J + 1) % nb], B[:, J % nb])).sum(0)
+        a0, a1 = VA[:, I % na], VA[:, (I + 1) % na]
+        b0, b1 = B[:, J % nb], B[:, (J + 1) % nb]
+        cA = _cost(min_angles(np.stack([a0, a1, b0], -2))).sum(0)
+        cB = _cost(min_angles(np.stack([a0, b1, b0], -2))).sum(0)
         D = np.full((na + 1, nb + 1), np.inf)
         W = np.zeros((na + 1, nb + 1), np.int8)             # 1: came by an A step
         D[0, 0] = 0.0
@@ -109,7 +102,7 @@ def main(argv=None) -> int:
         A, aa, B, bb = st["A"], st["aa"], st["B"], st["bb"]
         t0, t1 = st["triangles"]
         T = lay.triangles[t0:t1]
-        cur = (min_angle(Vs[:, T[:, 0]], Vs[:, T[:, 1]], Vs[:, T[:, 2]]) < 20).sum()
+        cur = (min_angles(Vs[:, T]) < 20).sum()
         # A in _merge's order: from its smallest angle, counter-clockwise
         ia = int(np.argmin(np.mod(aa, 2 * np.pi)))
         order = np.r_[np.arange(ia, len(A)), np.arange(ia)]
@@ -131,7 +124,7 @@ def main(argv=None) -> int:
         tab = _strip_table(aa, eff)
         new = np.asarray(_merge(A, _map_angles(aa, tab),
                                 B, bb))
-        got = (min_angle(Vs[:, new[:, 0]], Vs[:, new[:, 1]], Vs[:, new[:, 2]]) < 20).sum()
+        got = (min_angles(Vs[:, new]) < 20).sum()
         print(f"{name}: {cur / len(Vs):.1f} -> {got / len(Vs):.1f} triangles under 20 degrees "
               f"per body (optimum {int(cost // 1000) / len(Vs):.1f})", file=sys.stderr)
         out[name] = tab

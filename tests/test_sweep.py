@@ -11,8 +11,8 @@ import pytest
 
 import o3dbody
 from o3dbody.makehuman import load_body
-from o3dbody.sweep import (DEFAULT_RESOLUTION, build_sweep, check_resolution, sample_section,
-                           sweep_layout, sweep_topology)
+from o3dbody.sweep import (DEFAULT_RESOLUTION, build_sweep, check_resolution, min_angles,
+                           sample_section, sweep_layout, sweep_topology)
 from o3dbody.wireframe import build_wireframe, default_density
 
 o3d = pytest.importorskip("open3d")
@@ -144,14 +144,7 @@ def _distances(V, T, tV, tT):
 
 
 def _min_angles(V, T):
-    P = V[T]
-    ang = []
-    for i in range(3):
-        u = P[:, (i + 1) % 3] - P[:, i]
-        w = P[:, (i + 2) % 3] - P[:, i]
-        c = np.einsum("ij,ij->i", u, w) / np.linalg.norm(u, axis=1) / np.linalg.norm(w, axis=1)
-        ang.append(np.degrees(np.arccos(np.clip(c, -1, 1))))
-    return np.min(ang, axis=0)
+    return min_angles(V[T])
 
 
 @pytest.mark.parametrize("name", BODIES)
