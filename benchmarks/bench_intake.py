@@ -35,7 +35,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 UP_NAMES = ("x", "-x", "y", "-y", "z", "-z")
 UNIT_NAMES = ("m", "cm", "mm")
@@ -84,8 +83,8 @@ def intake(source, *, up=None, front=None, units=None, seed=0):
 def _child(path: str) -> None:
     import open3d  # noqa: F401
 
-    import o3dbody.clean  # noqa: F401
-    import o3dbody.orient  # noqa: F401
+    import o3dbody.intake.clean  # noqa: F401
+    import o3dbody.intake.orient  # noqa: F401
 
     base = _current_rss_mb()
     r = intake(path)
@@ -99,7 +98,7 @@ def _body_paths():
     if not paths and "O3DBODY_TEST_BODY" in os.environ:
         paths = [Path(os.environ["O3DBODY_TEST_BODY"])]
     if not paths:
-        raise SystemExit("no bodies: run scripts/make_bodies.py or set O3DBODY_TEST_BODY")
+        raise SystemExit("no bodies: run python -m tools.make_bodies or set O3DBODY_TEST_BODY")
     return paths
 
 
@@ -121,7 +120,7 @@ def _timing_body():
 def scan_of_size(v, t, target: int):
     """Booth 1 of ``random_config`` with the sensor resolution scaled until
     the scan holds about `target` points. Returns the scan and (H, W)."""
-    from o3dbody.synthetic import random_config, simulate_scan
+    from o3dbody.testing.simulate import random_config, simulate_scan
 
     res = (240, 320)
     for _ in range(3):
@@ -170,7 +169,7 @@ def _angle(a, b) -> float:
 
 def frame_config(i: int, **overrides):
     """Frame i of the sweep: up axis i mod 6, units (i div 6) mod 3."""
-    from o3dbody.synthetic import random_config
+    from o3dbody.testing.simulate import random_config
 
     return random_config(i, up=UP_NAMES[i % 6], units=UNIT_NAMES[(i // 6) % 3], **overrides)
 
@@ -181,7 +180,7 @@ class TrueNormals:
     def __init__(self, v, t, n=400_000):
         from scipy.spatial import cKDTree
 
-        from o3dbody.read import sample_surface
+        from o3dbody.geometry.sampling import sample_surface
 
         p, self.normals = sample_surface(v, t, n, seed=12345)
         self.tree = cKDTree(p)
@@ -193,8 +192,8 @@ class TrueNormals:
 
 def evaluate_scan(v, t, truth, cfg, normals: TrueNormals | None = None) -> dict:
     """Intake on one simulated raw scan, scored against the simulator."""
-    from o3dbody.read import geometry_from_arrays
-    from o3dbody.synthetic import LABEL_BODY, LABEL_FLOOR, LABEL_FLYING, LABEL_OUTLIER, simulate_scan
+    from o3dbody.io.read import geometry_from_arrays
+    from o3dbody.testing.simulate import LABEL_BODY, LABEL_FLOOR, LABEL_FLYING, LABEL_OUTLIER, simulate_scan
 
     scan = simulate_scan(v, t, cfg)
     rec = {"kind": "scan", "up_axis": cfg.up, "units_true": cfg.units, "n": len(scan.points)}
@@ -227,8 +226,8 @@ def evaluate_scan(v, t, truth, cfg, normals: TrueNormals | None = None) -> dict:
 
 def evaluate_mesh(v, t, truth, cfg) -> dict:
     """Intake on the body mesh itself, moved to the configuration's frame/units."""
-    from o3dbody.read import geometry_from_arrays
-    from o3dbody.synthetic import scan_transform
+    from o3dbody.io.read import geometry_from_arrays
+    from o3dbody.testing.simulate import scan_transform
 
     m = scan_transform(cfg)
     rec = {"kind": "mesh", "up_axis": cfg.up, "units_true": cfg.units}

@@ -27,9 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from bench_sweep import evaluate, print_table, visible_samples  # noqa: E402
+from benchmarks.bench_sweep import evaluate, print_table, visible_samples
 
 
 def poisson(points, normals, depth: int, o3d):
@@ -59,8 +57,8 @@ def main(argv=None) -> int:
     import open3d as o3d
 
     import o3dbody
-    from o3dbody.makehuman import load_body
-    from o3dbody.synthetic import random_config, simulate_scan
+    from tools.makehuman import load_body
+    from o3dbody.testing.simulate import random_config, simulate_scan
 
     names = ["m_avg", "f_heavy", "c_girl_8y", "m_slim_tall", "f_avg"]
     rows = []

@@ -21,7 +21,7 @@ interpreter start-up, argument parsing and writing the five output files.
 The scan is simulated from the mesh (``o3dbody.synthetic``, booth 1 of
 ``random_config``: floor, noise, flying pixels, outliers, a random frame and
 units) with the sensor resolution scaled to about ``--scan-points`` points,
-and written as a binary PLY, as ``scripts/simulate_scan.py`` would.
+and written as a binary PLY, as ``tools/simulate_scan.py`` would.
 
 Timings on a shared machine are noisy: use best-of-N, N >= 5.
 """
@@ -40,8 +40,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # bench_intake's scan helper
 
 STAGES = ("read", "clean", "orient", "features", "skeleton", "wireframe", "sweep")
 
@@ -85,7 +83,7 @@ def make_scan(mesh: Path, target: int, out: Path) -> int:
     """Simulate a raw scan of `mesh` with about `target` points into `out`."""
     import open3d as o3d
 
-    from bench_intake import _load_mesh, scan_of_size
+    from benchmarks.bench_intake import _load_mesh, scan_of_size
 
     scan, _ = scan_of_size(*_load_mesh(mesh), target)
     o3d.io.write_point_cloud(str(out), o3d.geometry.PointCloud(

@@ -35,9 +35,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
-from o3dbody.slicing import (PointSlicer, mesh_section,  # noqa: E402
+from o3dbody.geometry.sections import (PointSlicer, mesh_section,
                              mesh_sections_parallel)
 
 

@@ -72,7 +72,7 @@ def evaluate(S, to_truth, tV, tT, samples, vis, o3d, closed_checks: bool = True)
 
 
 def visible_samples(tV, tT, n, o3d, seed=0):
-    from o3dbody.read import sample_surface
+    from o3dbody.geometry.sampling import sample_surface
     pts, nrm = sample_surface(tV, tT, n, seed=seed)
     sc = o3d.t.geometry.RaycastingScene()
     sc.add_triangles(o3d.core.Tensor(tV.astype(np.float32)), o3d.core.Tensor(tT.astype(np.uint32)))
@@ -115,9 +115,9 @@ def main(argv=None) -> int:
     import open3d as o3d
 
     import o3dbody
-    from o3dbody.makehuman import list_bodies, load_body
+    from tools.makehuman import list_bodies, load_body
     from o3dbody.sweep import build_sweep
-    from o3dbody.synthetic import random_config, simulate_scan
+    from o3dbody.testing.simulate import random_config, simulate_scan
     from o3dbody.wireframe import build_wireframe, default_density
 
     names = a.bodies if a.bodies is not None else list_bodies()

@@ -20,9 +20,8 @@ import numpy as np
 import open3d as o3d
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
-from o3dbody.synthetic import LABEL_NAMES, ScanConfig, random_config, simulate_scan  # noqa: E402
+from o3dbody.testing.simulate import LABEL_NAMES, ScanConfig, random_config, simulate_scan
 
 
 def _mesh(path: str | None):

@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
 
     import o3dbody
-    from o3dbody.makehuman import load_body
+    from tools.makehuman import load_body
     from o3dbody.sweep import build_sweep
     from o3dbody.wireframe import build_wireframe, default_density
 

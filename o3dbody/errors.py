@@ -16,6 +16,7 @@ __all__ = [
     "FrameError",
     "FeatureError",
     "OutputError",
+    "RenderError",
     "EXIT_CODES",
 ]
 
@@ -70,6 +71,15 @@ class FeatureError(O3dBodyError):
 class OutputError(O3dBodyError):
     """The output directory or a file in it cannot be written, or (viewer)
     no display or renderer is available."""
+
+    exit_code = 8
+
+
+class RenderError(OutputError):
+    """No display for the viewer window, or no way to render offscreen.
+
+    Exit code 8 (output cannot be produced), like :class:`OutputError`.
+    """
 
     exit_code = 8
 

@@ -13,10 +13,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["UNIT_SCALE", "AXES", "Frame", "axis_vector"]
+__all__ = ["METRES_PER_UNIT", "UNITS_PER_METRE", "AXES", "Frame", "axis_vector"]
 
-#: metres per input unit
-UNIT_SCALE = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+#: Metres per input unit.
+METRES_PER_UNIT = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+#: Input units per metre (exact reciprocals: 1, 100, 1000).
+UNITS_PER_METRE = {k: 1.0 / v for k, v in METRES_PER_UNIT.items()}
 AXES = ("x", "-x", "y", "-y", "z", "-z")
 
 
@@ -61,7 +63,7 @@ class Frame:
     @property
     def scale(self) -> float:
         """Metres per input unit."""
-        return UNIT_SCALE[self.units]
+        return METRES_PER_UNIT[self.units]
 
     @property
     def rotation(self) -> np.ndarray:

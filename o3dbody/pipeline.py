@@ -1,8 +1,12 @@
-"""The pipeline as one call: read -> clean -> orient -> feature points ->
-skeleton -> wire frame -> sweep surface.
+"""The pipeline, the only place the stages are chained:
+
+    read -> clean -> orient -> feature points + joints -> skeleton
+         -> wire frame -> sweep surface
 
 ``process`` is the library's entry point; the CLI is a thin layer over it.
-``intake`` runs the first three stages alone.
+``intake`` runs the first three stages alone, ``find_points`` the feature
+points and joints in the paper's order (class I -> joints -> class II /
+III), ``sweep_at`` a sweep at another resolution from a result.
 """
 
 from __future__ import annotations
@@ -14,18 +18,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .clean import CleanCloud, clean_cloud, clean_mesh_samples
-from .features import find_features
 from .frame import Frame
-from .orient import check_standing_human, detect_frame
-from .read import (InputGeometry, geometry_from_arrays, largest_mesh_component, read_geometry,
-                   sample_surface)
+from .intake.clean import CleanCloud, clean_cloud, clean_mesh_samples, largest_mesh_component
+from .intake.orient import check_standing_human, detect_frame
+from .io.read import InputGeometry, geometry_from_arrays, read_geometry
+from .geometry.sampling import sample_surface
+from .landmarks import (BodySlabs, LandmarkSet, find_class_one, find_tips, gap_apexes,
+                        limb_points, segment_parts, torso_points)
 from .result import BodyResult
-from .skeleton import build_skeleton, initial_skeleton
+from .skeleton import Joints, build_skeleton, initial_skeleton, limb_joints, trunk_joints
 from .sweep import DEFAULT_RESOLUTION, build_sweep, check_resolution
 from .wireframe import build_wireframe, default_density
 
-__all__ = ["process", "intake", "Intake", "load_input", "MESH_SAMPLES"]
+__all__ = ["process", "intake", "Intake", "load_input", "find_points", "sweep_at",
+           "MESH_SAMPLES"]
 
 #: Points sampled on a mesh for the point path (about 2 per working voxel).
 MESH_SAMPLES = 160_000
@@ -51,14 +57,6 @@ def load_input(source) -> InputGeometry:
     return geometry_from_arrays(arr)
 
 
-def _mesh_to_cloud(geom: InputGeometry, seed: int):
-    """Sample the mesh's largest piece; its triangles are kept on the Intake
-    (exact cuts: :func:`o3dbody.slicing.mesh_section`)."""
-    tri = largest_mesh_component(geom.vertices, geom.triangles)
-    pts, nrm = sample_surface(geom.vertices, tri, MESH_SAMPLES, seed=seed)
-    return pts, nrm, tri
-
-
 @dataclass(frozen=True)
 class Intake:
     """What the intake stages (read, clean, orient) hand to the rest.
@@ -68,7 +66,8 @@ class Intake:
     geom : InputGeometry
         As read, input frame and units.
     triangles : (M, 3) int64 array or None
-        The mesh's largest component (meshes only), for exact slicing.
+        The mesh's largest component (meshes only): its exact vertices give
+        the stature.
     clean : CleanCloud
         Cleaned body, input frame and units.
     frame : Frame
@@ -110,8 +109,10 @@ def intake(source, *, up: str | None = None, front: str | None = None,
     t = time.perf_counter()
     tri = None
     if geom.kind == "mesh":
-        # Exact samples with exact face normals: the light clean path.
-        pts, nrm, tri = _mesh_to_cloud(geom, seed)
+        # The mesh's largest piece, sampled: exact samples with exact face
+        # normals take the light clean path.
+        tri = largest_mesh_component(geom.vertices, geom.triangles)
+        pts, nrm = sample_surface(geom.vertices, tri, MESH_SAMPLES, seed=seed)
         clean = clean_mesh_samples(pts, nrm, seed=seed)
     else:
         clean = clean_cloud(geom.vertices, geom.normals, seed=seed)
@@ -128,6 +129,53 @@ def intake(source, *, up: str | None = None, front: str | None = None,
     return Intake(geom=geom, triangles=tri, clean=clean, frame=frame, points=internal,
                   normals=normals, stature=_stature(geom, tri, frame, internal, clean),
                   timings=timings)
+
+
+def find_points(points: np.ndarray, normals: np.ndarray,
+                spacing: float) -> tuple[LandmarkSet, Joints]:
+    """Feature points and joints of a standing body, in the paper's order.
+
+    1. class I on the whole body, the six parts, the tips;
+    2. the trunk's joints (shoulder depths, hips, neck), which place the
+       contract's armpits and crotch (the gaps' apexes);
+    3. class II / III of the torso; the limbs' joints; the limbs' class II /
+       III at their joints' sections.
+
+    Parameters
+    ----------
+    points : (K, 3) float array
+        Cleaned body, internal frame (X left, Y up, Z front), metres.
+    normals : (K, 3) float array
+        Outward unit normals.
+    spacing : float
+        Working point spacing (metres).
+
+    Returns
+    -------
+    LandmarkSet, Joints
+
+    Raises
+    ------
+    FeatureError
+        When no class I key point (armpits, crotch) can be found at all.
+    """
+    B = BodySlabs(np.asarray(points, float), np.asarray(normals, float), float(spacing))
+    c1 = find_class_one(B)
+    parts = segment_parts(B, c1)
+    tips, tips_missing = find_tips(B, c1, parts)
+    torso, torso_missing, torso_levels = torso_points(B, c1.levels, parts)
+    trunk = trunk_joints(B, c1, parts)
+    landmarks = {**c1.landmarks, **tips, **torso}
+    landmarks.update(gap_apexes(B, c1, trunk.shoulder_depth, trunk.hips))
+    raypairs = {k: c1.landmarks[k].position.copy() for k in ("armpit_left", "armpit_right",
+                                                             "crotch") if k in c1.landmarks}
+    joints = limb_joints(B, landmarks, c1.levels, parts, trunk, raypairs)
+    limbs, limbs_missing, limb_levels = limb_points(B, joints, parts)
+    landmarks.update(limbs)
+    missing = {**c1.missing, **tips_missing, **torso_missing, **limbs_missing}
+    levels = {**c1.levels, **torso_levels, **limb_levels}
+    return LandmarkSet(landmarks=landmarks, missing=missing, parts=parts, levels=levels,
+                       raypairs=raypairs), joints
 
 
 def process(source, *, up: str | None = None, front: str | None = None,
@@ -166,27 +214,62 @@ def process(source, *, up: str | None = None, front: str | None = None,
 
     t = time.perf_counter()
     spacing = clean.link * frame.scale
-    feats = find_features(internal, normals, spacing)
+    found, joint_set = find_points(internal, normals, spacing)
     timings["features"] = time.perf_counter() - t
     t = time.perf_counter()
-    skel = build_skeleton(feats)
-    init = initial_skeleton(feats)
+    skel = build_skeleton(found.landmarks, joint_set.joints)
+    init = initial_skeleton(found.landmarks)
     timings["skeleton"] = time.perf_counter() - t
     t = time.perf_counter()
-    wf = build_wireframe(internal, normals, feats, skel.joints, spacing, density=density)
+    wf = build_wireframe(internal, normals, found.landmarks, found.parts, skel.joints, spacing,
+                         density=density)
     timings["wireframe"] = time.perf_counter() - t
     t = time.perf_counter()
     sweep = build_sweep(wf, resolution)
     timings["sweep"] = time.perf_counter() - t
 
     measurements = {"stature": it.stature}
-    missing = {**feats.missing, **{f"joint:{k}": v for k, v in skel.missing.items()}}
+    missing = {**found.missing, **{f"joint:{k}": v for k, v in skel.missing.items()}}
     return BodyResult(input=Path(geom.path).name if geom.path else None, kind=geom.kind,
                       frame=frame, clean=clean, points=internal, normals=normals,
-                      landmarks=feats.landmarks, joints=skel.joints, bones=skel.bones,
-                      measurements=measurements, missing=missing, timings=timings,
-                      features=feats, skeleton=skel, initial_skeleton=init,
-                      wireframe=wf, sweep=sweep, extra={"kind": geom.kind})
+                      parts=found.parts, landmarks=found.landmarks, joints=skel.joints,
+                      bones=skel.bones, measurements=measurements, missing=missing,
+                      timings=timings, landmark_set=found, joint_set=joint_set, skeleton=skel,
+                      initial_skeleton=init, wireframe=wf, sweep=sweep,
+                      extra={"kind": geom.kind})
+
+
+def sweep_at(result: BodyResult, resolution: int = DEFAULT_RESOLUTION,
+             density: float | None = None):
+    """Wire frame and sweep surface of a result at another resolution (or
+    section density), reusing everything up to the skeleton.
+
+    Parameters
+    ----------
+    result : BodyResult
+    resolution : int
+    density : float, optional
+        Default :func:`o3dbody.wireframe.default_density` of the resolution.
+
+    Returns
+    -------
+    wireframe : WireFrame
+    sweep : SweepSurface
+        Internal frame; ``result.frame.to_input(sweep.vertices)`` gives the
+        input's frame and units (the triangles keep their outward winding:
+        the frame map is a rotation and a positive scale).
+
+    Raises
+    ------
+    FeatureError
+        A feature point or joint the wire frame needs is missing.
+    """
+    n = check_resolution(resolution)
+    dens = default_density(n) if density is None else float(density)
+    spacing = float(result.clean.link) * float(result.frame.scale)
+    wf = build_wireframe(result.points, result.normals, result.landmarks, result.parts,
+                         result.joints, spacing, density=dens)
+    return wf, build_sweep(wf, n)
 
 
 def _stature(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud) -> float:

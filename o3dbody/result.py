@@ -1,7 +1,8 @@
 """The typed result of a run and its JSON form (schema ``o3dbody.body/1``).
 
 Internally every position is in the paper's frame in metres; ``to_json``
-reports them in the input's own frame and units, as CONTRACT.md requires.
+reports them in the input's own frame and units, as the body.json schema
+(``docs/body-json.md``) requires.
 """
 
 from __future__ import annotations
@@ -10,36 +11,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .clean import CleanCloud
 from .frame import Frame
+from .intake.clean import CleanCloud
 
-__all__ = ["SCHEMA", "Landmark", "BodyResult"]
+__all__ = ["SCHEMA", "BodyResult"]
 
 SCHEMA = "o3dbody.body/1"
 
 
 @dataclass(frozen=True)
-class Landmark:
-    """A feature point.
-
-    Attributes
-    ----------
-    position : (3,) float64 array
-        Internal frame, metres.
-    cls : {'I', 'II', 'III'}
-        The paper's class.
-    confidence : float
-        In [0, 1].
-    """
-
-    position: np.ndarray
-    cls: str
-    confidence: float
-
-
-@dataclass(frozen=True)
 class BodyResult:
-    """Everything a run found about one body.
+    """Everything a run found about one body, stage by stage.
 
     Attributes
     ----------
@@ -54,6 +36,8 @@ class BodyResult:
         The cleaned points in the internal frame (metres).
     normals : (K, 3) float64 array
         Their outward normals, internal frame.
+    parts : (K,) int8 array or None
+        Part label per point (:data:`o3dbody.landmarks.PARTS`).
     landmarks : dict of str -> Landmark
     joints : dict of str -> (3,) array, internal metres
     bones : list of (parent, child)
@@ -62,7 +46,16 @@ class BodyResult:
         Landmarks or joints that could not be found, with the reason.
     timings : dict of str -> float, seconds per stage
     files : dict of str -> str
-        Output files written by the CLI (filled by it).
+        Output files written (filled by :func:`o3dbody.io.bundle.write_bundle`).
+    landmark_set : o3dbody.landmarks.LandmarkSet or None
+        The landmark stage's whole result (levels, ray pairs ...).
+    joint_set : o3dbody.skeleton.Joints or None
+        The joint stage's (axes, limb sections ...).
+    skeleton, initial_skeleton : o3dbody.skeleton.Skeleton or None
+    wireframe : o3dbody.wireframe.WireFrame or None
+    sweep : o3dbody.sweep.SweepSurface or None
+    extra : dict
+        More top-level body.json keys.
     """
 
     input: str | None
@@ -71,6 +64,7 @@ class BodyResult:
     clean: CleanCloud
     points: np.ndarray
     normals: np.ndarray
+    parts: np.ndarray | None = None
     landmarks: dict = field(default_factory=dict)
     joints: dict = field(default_factory=dict)
     bones: list = field(default_factory=list)
@@ -78,7 +72,8 @@ class BodyResult:
     missing: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     files: dict = field(default_factory=dict)
-    features: object = None
+    landmark_set: object = None
+    joint_set: object = None
     skeleton: object = None
     initial_skeleton: object = None
     wireframe: object = None

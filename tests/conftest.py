@@ -21,7 +21,7 @@ def body_mesh_path() -> Path:
 
     paths = body_paths() or ([Path(os.environ["O3DBODY_TEST_BODY"])]
                              if "O3DBODY_TEST_BODY" in os.environ else [])
-    assert paths, "data/bodies/*.ply missing: run scripts/make_bodies.py"
+    assert paths, "data/bodies/*.ply missing: run python -m tools.make_bodies"
     return paths[0]
 
 

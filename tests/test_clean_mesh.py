@@ -8,9 +8,10 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from o3dbody.clean import clean_cloud, clean_mesh_samples
+from o3dbody.intake.clean import clean_cloud, clean_mesh_samples
 from o3dbody.pipeline import MESH_SAMPLES
-from o3dbody.read import largest_mesh_component, sample_surface
+from o3dbody.geometry.sampling import sample_surface
+from o3dbody.intake.clean import largest_mesh_component
 
 from .conftest import body_paths
 
@@ -18,7 +19,7 @@ from .conftest import body_paths
 @pytest.fixture(scope="module")
 def body():
     paths = body_paths()
-    assert paths, "data/bodies/*.ply missing: run scripts/make_bodies.py"
+    assert paths, "data/bodies/*.ply missing: run python -m tools.make_bodies"
     path = next((p for p in paths if p.stem == "m_avg"), paths[0])
     m = o3d.io.read_triangle_mesh(str(path))
     return np.asarray(m.vertices).copy(), np.asarray(m.triangles).copy()
@@ -69,7 +70,7 @@ def test_normals_follow_the_winding_unless_inside_out(body, inside_out):
 
 
 def test_mixed_winding_falls_back_to_the_visibility_vote(body, monkeypatch):
-    import o3dbody.clean as clean
+    import o3dbody.intake.clean as clean
 
     v, t = body
     # Every other triangle flipped: the face normals cancel in the voxels.
@@ -120,7 +121,7 @@ def test_largest_component_pieces_share_vertices():
 
 
 def test_voxel_neighbour_sums_do_not_wrap_rows():
-    from o3dbody.clean import _with_voxel_neighbours
+    from o3dbody.intake.clean import _with_voxel_neighbours
 
     # Voxels (0,0,0), (0,0,1), (0,1,0) and (0,0,3), plus (1,0,0); (0,0,3)
     # is nobody's face neighbour (the last voxel of a row never links to

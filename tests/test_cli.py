@@ -209,7 +209,7 @@ def test_run_default_out_dir_and_quiet(tmp_path, capsys, body_mesh_path, monkeyp
 
 
 def test_point_cloud_ply_is_detected(tmp_path, capsys, body_mesh_path):
-    from o3dbody.read import sample_surface
+    from o3dbody.geometry.sampling import sample_surface
 
     mesh = o3d.io.read_triangle_mesh(str(body_mesh_path))
     pts, _ = sample_surface(np.asarray(mesh.vertices), np.asarray(mesh.triangles), 60000, seed=1)

@@ -12,10 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from o3dbody import evaluate as ev
+from o3dbody.testing import evaluate as ev
 
 ROOT = Path(__file__).resolve().parent.parent
-SCRIPT = ROOT / "scripts" / "evaluate.py"
 
 PAPER = {"up": [0.0, 1.0, 0.0], "front": [0.0, 0.0, 1.0], "left": [1.0, 0.0, 0.0]}
 
@@ -315,7 +314,7 @@ def cli_body(tmp_path_factory):
     import os
 
     if "O3DBODY_TEST_BODY" not in os.environ:
-        pytest.fail("data/bodies/*.ply + .truth.json missing: run scripts/make_bodies.py")
+        pytest.fail("data/bodies/*.ply + .truth.json missing: run python -m tools.make_bodies")
     import shutil
 
     import open3d as o3d
@@ -332,7 +331,7 @@ def cli_body(tmp_path_factory):
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "tools.evaluate", *map(str, args)],
                           capture_output=True, text=True, cwd=ROOT, timeout=600)
 
 

@@ -3,7 +3,7 @@
 Fast: two bodies through ``o3dbody.process`` (one of them rotated into a
 millimetre, z-up scanner frame), plus synthetic stick bodies for the
 "missing with a reason" paths. Tolerances are a few times the measured
-errors (see the module docstring of :mod:`o3dbody.features`), loose enough
+errors (see :mod:`o3dbody.landmarks` and :mod:`o3dbody.skeleton`), loose enough
 for platform noise, tight enough to catch a wrong part or a broken rule.
 """
 
@@ -13,11 +13,13 @@ import numpy as np
 import pytest
 
 import o3dbody
-from o3dbody import makehuman as mh
+from tools import makehuman as mh
 from o3dbody.errors import FeatureError
-from o3dbody.features import PARTS, RULES, find_features
-from o3dbody.read import geometry_from_arrays
+from o3dbody.io.read import geometry_from_arrays
+from o3dbody.landmarks import PARTS
+from o3dbody.pipeline import find_points
 from o3dbody.skeleton import BONES, JOINTS, build_skeleton
+from o3dbody.tolerances import RULES
 
 SIDES = ("left", "right")
 #: per-joint tolerance (mm) on the bundled meshes
@@ -72,7 +74,7 @@ def test_joints_near_truth(processed):
 
 def test_parts_are_plausible(processed):
     name, r, truth = processed
-    parts = r.features.parts
+    parts = r.parts
     p = r.points
     for s, sign in (("left", 1), ("right", -1)):
         arm = p[parts == PARTS[f"arm_{s}"]]
@@ -108,7 +110,7 @@ def test_rotated_millimetre_input():
 
 def test_simulated_raw_scan():
     """A raw booth scan (noise, holes, flying pixels, any frame and units)."""
-    from o3dbody.synthetic import random_config, simulate_scan
+    from o3dbody.testing.simulate import random_config, simulate_scan
 
     v, t, truth = mh.load_body("f_avg")
     cfg = random_config(7)
@@ -179,20 +181,20 @@ def _stick_body(arm_gap: float, leg_gap: float, spacing: float = 0.005):
 
 def test_arms_glued_to_torso_are_missing_with_reason():
     p, n, s = _stick_body(arm_gap=0.0, leg_gap=0.06)
-    f = find_features(p, n, s)
+    f, j = find_points(p, n, s)
     for side in SIDES:
         assert f"armpit_{side}" not in f.landmarks
         assert "never separates" in f.missing[f"armpit_{side}"]
         assert f"elbow_{side}" in f.missing and f"elbow_{side}" not in f.landmarks
     assert "crotch" in f.landmarks
-    sk = build_skeleton(f)
+    sk = build_skeleton(f.landmarks, j.joints)
     assert "shoulder_left" in sk.missing and "shoulder_left" not in sk.joints
     assert all(b[0] in sk.joints and b[1] in sk.joints for b in sk.bones)
 
 
 def test_separated_stick_body_finds_class_one():
     p, n, s = _stick_body(arm_gap=0.05, leg_gap=0.06)
-    f = find_features(p, n, s)
+    f, _ = find_points(p, n, s)
     for side, sign in (("left", 1), ("right", -1)):
         pit = f.landmarks[f"armpit_{side}"].position
         # the gap's apex: between torso (0.16) and arm (0.21), under the shoulder block
@@ -205,16 +207,18 @@ def test_separated_stick_body_finds_class_one():
 def test_no_key_points_raises():
     p, n, s = _stick_body(arm_gap=0.0, leg_gap=0.0)
     with pytest.raises(FeatureError):
-        find_features(p, n, s)
+        find_points(p, n, s)
 
 
 def test_deterministic():
     p, n, s = _stick_body(arm_gap=0.05, leg_gap=0.06)
-    a, b = find_features(p, n, s), find_features(p, n, s)
+    (a, ja), (b, jb) = find_points(p, n, s), find_points(p, n, s)
     assert a.landmarks.keys() == b.landmarks.keys()
     for k in a.landmarks:
         assert np.array_equal(a.landmarks[k].position, b.landmarks[k].position)
     assert np.array_equal(a.parts, b.parts)
+    assert ja.joints.keys() == jb.joints.keys()
+    assert all(np.array_equal(ja.joints[k], jb.joints[k]) for k in ja.joints)
 
 
 def test_rules_are_proportions():

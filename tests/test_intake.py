@@ -17,12 +17,13 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from o3dbody.clean import REASONS, clean_cloud
+from o3dbody.intake.clean import REASONS, clean_cloud
 from o3dbody.errors import FrameError, GeometryError, NotHumanError
 from o3dbody.frame import axis_vector
 from o3dbody.pipeline import intake
-from o3dbody.read import geometry_from_arrays, sample_surface
-from o3dbody.synthetic import (LABEL_BODY, LABEL_FLOOR, LABEL_FLYING, LABEL_OUTLIER, ScanConfig,
+from o3dbody.io.read import geometry_from_arrays
+from o3dbody.geometry.sampling import sample_surface
+from o3dbody.testing.simulate import (LABEL_BODY, LABEL_FLOOR, LABEL_FLYING, LABEL_OUTLIER, ScanConfig,
                                random_config, scan_transform, simulate_scan)
 
 from .conftest import body_paths
@@ -36,7 +37,7 @@ RES = (120, 160)
 def _bodies() -> list[Path]:
     paths = body_paths() or ([Path(os.environ["O3DBODY_TEST_BODY"])]
                              if "O3DBODY_TEST_BODY" in os.environ else [])
-    assert paths, "data/bodies/*.ply missing: run scripts/make_bodies.py"
+    assert paths, "data/bodies/*.ply missing: run python -m tools.make_bodies"
     want = ["m_avg", "f_avg_abd30_flexp10"]
     chosen = [p for w in want for p in paths if p.stem == w]
     return chosen if len(chosen) == 2 else paths[:2]
@@ -306,7 +307,7 @@ def test_two_people_in_one_scan_are_refused(gap):
 
 
 def test_two_people_in_one_mesh_are_refused_by_the_component_filter():
-    from o3dbody.read import largest_mesh_component
+    from o3dbody.intake.clean import largest_mesh_component
 
     v, t = load_body(BODIES[0])
     with pytest.raises(NotHumanError, match="two or more"):
@@ -376,7 +377,8 @@ TEN_M = textwrap.dedent(r"""
     import json, sys, time
     import numpy as np, open3d as o3d
     from o3dbody.pipeline import intake
-    from o3dbody.read import geometry_from_arrays, sample_surface
+    from o3dbody.io.read import geometry_from_arrays
+    from o3dbody.geometry.sampling import sample_surface
 
     def hwm_mb():
         for line in open("/proc/self/status"):

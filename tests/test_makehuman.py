@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from o3dbody import makehuman as mh
+from tools import makehuman as mh
 
 ROOT = Path(__file__).resolve().parent.parent
 BODIES = mh.list_bodies()
@@ -333,11 +332,7 @@ def test_regenerate_reproduces_committed(name):
         pytest.skip("anny 0.6.2 wheel not available locally (set O3DBODY_ANNY_WHEEL "
                     "or put it at /tmp/anny/anny-0.6.2-py3-none-any.whl)")
     v0, t0, truth0 = mh.load_body(name)
-    sys.path.insert(0, str(ROOT / "scripts"))
-    try:
-        import make_bodies
-    finally:
-        sys.path.pop(0)
+    from tools import make_bodies
     # the committed truth must record exactly the script's parameters
     if truth0["pose"] is None:
         macros, pose = make_bodies.BODIES[name], None

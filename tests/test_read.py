@@ -12,10 +12,11 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from o3dbody import read as R
+from o3dbody.io import read as R
 from o3dbody.errors import GeometryError, ReadError
 from o3dbody.pipeline import intake
-from o3dbody.read import geometry_from_arrays, read_geometry, sample_surface
+from o3dbody.io.read import geometry_from_arrays, read_geometry
+from o3dbody.geometry.sampling import sample_surface
 
 from .conftest import body_paths
 
@@ -25,7 +26,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def _pick_body() -> Path:
     paths = body_paths() or ([Path(os.environ["O3DBODY_TEST_BODY"])]
                              if "O3DBODY_TEST_BODY" in os.environ else [])
-    assert paths, "data/bodies/*.ply missing: run scripts/make_bodies.py"
+    assert paths, "data/bodies/*.ply missing: run python -m tools.make_bodies"
     return next((p for p in paths if p.stem == "m_avg"), paths[0])
 
 

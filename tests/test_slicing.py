@@ -11,10 +11,11 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from o3dbody.slicing import (GAP_FACTOR, THICKNESS_FACTOR, Loop, PointSlicer, Section,
-                             estimate_spacing, mesh_section, mesh_sections_parallel,
-                             order_loop, plane_basis, polygon_properties, smooth_contour,
-                             split_loops)
+from o3dbody.geometry.sections import (Loop, PointSlicer, Section, estimate_spacing,
+                                       mesh_section, mesh_sections_parallel, order_loop,
+                                       polygon_properties, section_basis, smooth_contour,
+                                       split_loops)
+from o3dbody.tolerances import GAP_FACTOR, THICKNESS_FACTOR
 
 ROOT = Path(__file__).resolve().parents[1]
 SPACING = 0.005                      # working spacing of the test clouds (m)
@@ -491,18 +492,18 @@ def test_loops_are_counter_clockwise_and_sorted_by_area(body_cloud, body):
 
 
 def test_plane_basis_is_the_papers_principal_axis():
-    n, u, v = plane_basis([0, 2, 0])
+    n, u, v = section_basis([0, 2, 0])
     np.testing.assert_allclose(n, [0, 1, 0])
     np.testing.assert_allclose(u, [1, 0, 0], atol=1e-15)          # Dp = N x Az = X
     np.testing.assert_allclose(v, [0, 0, -1], atol=1e-15)
     rng = np.random.default_rng(11)
     for normal in rng.normal(size=(20, 3)):
-        n, u, v = plane_basis(normal)
+        n, u, v = section_basis(normal)
         dp = np.cross(n, [0, 0, 1])
         np.testing.assert_allclose(u, dp / np.linalg.norm(dp), atol=1e-12)
         np.testing.assert_allclose(np.cross(u, v), n, atol=1e-12)
         np.testing.assert_allclose(np.cross(n, u), v, atol=1e-12)
-    n, u, v = plane_basis([0, 0, -3])                               # Dp undefined: n x X
+    n, u, v = section_basis([0, 0, -3])                               # Dp undefined: n x X
     np.testing.assert_allclose(u, np.cross([0, 0, -1], [1, 0, 0]), atol=1e-15)
     np.testing.assert_allclose(np.cross(u, v), n, atol=1e-15)
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import o3dbody
-from o3dbody.makehuman import load_body
+from tools.makehuman import load_body
 from o3dbody.sweep import (DEFAULT_RESOLUTION, build_sweep, check_resolution, min_angles,
                            sample_section, sweep_layout, sweep_topology)
 from o3dbody.wireframe import build_wireframe, default_density
@@ -61,10 +61,10 @@ def test_topology_depends_only_on_resolution_and_density():
 
 
 def test_flipped_diagonals_are_fixed_and_split_whole_quads():
-    from o3dbody.sweep import _DIAG_CB, _DIAG_FLIP, _DIAG_TB
-    for hx in _DIAG_FLIP.values():
-        assert len(hx) == 4 * _DIAG_TB and int(hx, 16) >= 0
-    assert _DIAG_CB == 16
+    from o3dbody.sweep.tables import DIAG_CB, DIAG_FLIP, DIAG_TB
+    for hx in DIAG_FLIP.values():
+        assert len(hx) == 4 * DIAG_TB and int(hx, 16) >= 0
+    assert DIAG_CB == 16
     # some quads use the other diagonal; the list is still the same every call
     lay = sweep_layout(32, 2.0)
     T = lay.triangles
@@ -88,8 +88,8 @@ def test_resolution_validation(bad):
 
 def _run(src):
     r = o3dbody.process(src)
-    spacing = r.clean.voxel * r.frame.scale
-    wf = build_wireframe(r.points, r.normals, r.features, r.joints, spacing,
+    spacing = r.clean.link * r.frame.scale
+    wf = build_wireframe(r.points, r.normals, r.landmarks, r.parts, r.joints, spacing,
                          density=default_density(DEFAULT_RESOLUTION))
     return r, wf
 
@@ -106,7 +106,7 @@ def bodies():
 
 @pytest.fixture(scope="module")
 def scan():
-    from o3dbody.synthetic import random_config, simulate_scan
+    from o3dbody.testing.simulate import random_config, simulate_scan
     V, T, _ = load_body("m_avg")
     sc = simulate_scan(V, T, random_config(3))
     r, wf = _run(sc.points)
@@ -187,7 +187,7 @@ def test_vertices_lie_on_the_true_surface(bodies, name):
 
 
 def test_coverage_and_triangle_quality(bodies):
-    from o3dbody.read import sample_surface
+    from o3dbody.geometry.sampling import sample_surface
     r, wf, tV, tT, _ = bodies["f_avg"]
     S = build_sweep(wf)
     V = _to_truth(r, None, S.vertices)
@@ -200,13 +200,14 @@ def test_coverage_and_triangle_quality(bodies):
 
 
 def test_strip_maps_beat_nominal_angle_matching(bodies):
-    """The calibrated strips (scripts/calibrate_sweep.py) leave fewer thin
+    """The calibrated strips (tools/calibrate_sweep.py) leave fewer thin
     triangles than merging the same loops by their nominal angles."""
-    from o3dbody.sweep import _STRIP_MAP, _map_angles, _merge
+    from o3dbody.sweep import merge_loops
+    from o3dbody.sweep.tables import STRIP_MAP, map_angles
     lay = sweep_layout(DEFAULT_RESOLUTION, default_density(DEFAULT_RESOLUTION))
-    assert set(lay.strips) == set(_STRIP_MAP)
-    for tab in _STRIP_MAP.values():                       # monotone, one turn
-        y = _map_angles(np.linspace(0, 2 * np.pi, 400, endpoint=False), tab)
+    assert set(lay.strips) == set(STRIP_MAP)
+    for tab in STRIP_MAP.values():                       # monotone, one turn
+        y = map_angles(np.linspace(0, 2 * np.pi, 400, endpoint=False), tab)
         assert (np.diff(y) >= 0).all() and y[-1] - y[0] < 2 * np.pi
     n_map = n_nom = 0
     for name in ("f_avg", "c_girl_8y"):
@@ -215,7 +216,7 @@ def test_strip_maps_beat_nominal_angle_matching(bodies):
         for st in lay.strips.values():
             a, b = st["triangles"]
             T = lay.triangles[a:b]
-            nominal = np.asarray(_merge(st["A"], st["aa"], st["B"], st["bb"]))
+            nominal = np.asarray(merge_loops(st["A"], st["aa"], st["B"], st["bb"]))
             assert len(nominal) == len(T)                  # same vertices, re-paired
             n_map += int((_min_angles(V, T) < 20).sum())
             n_nom += int((_min_angles(V, nominal) < 20).sum())
@@ -225,7 +226,7 @@ def test_strip_maps_beat_nominal_angle_matching(bodies):
 def test_cap_relaxation(bodies, monkeypatch):
     """Relaxing the cap vertices thins out the bad triangles, keeps the base
     rings and poles, and keeps the caps on the body."""
-    import o3dbody.sweep as sw
+    import o3dbody.sweep.build as sw
     r, wf, tV, tT, _ = bodies["m_avg_abd70"]
     S1 = build_sweep(wf)
     monkeypatch.setattr(sw, "RELAX_ITERATIONS", 0)
@@ -264,7 +265,7 @@ def test_silhouette_from_principal_axis(bodies):
 
     r, wf, *_ = bodies["f_avg"]
     n = 16
-    parts = r.features.parts
+    parts = r.parts
     px = 0.004
     for part, lab in (("torso", 1), ("leg_left", 4), ("leg_right", 5), ("arm_left", 2)):
         a, b = wf.parts[part]
@@ -297,7 +298,7 @@ def test_without_normals(bodies):
     """Normals only sharpen the contours (tilt correction); without them the
     surface is still closed and close to the body."""
     r, _, tV, tT, _ = bodies["f_avg"]
-    wf = build_wireframe(r.points, None, r.features, r.joints, r.clean.voxel * r.frame.scale,
+    wf = build_wireframe(r.points, None, r.landmarks, r.parts, r.joints, r.clean.link * r.frame.scale,
                          density=default_density(DEFAULT_RESOLUTION))
     S = build_sweep(wf)
     V = _to_truth(r, None, S.vertices)
@@ -305,11 +306,14 @@ def test_without_normals(bodies):
     assert _distances(V, S.triangles, tV, tT).mean() < 0.0025
 
 
-def test_sweep_from_result(bodies):
-    from o3dbody.sweep import sweep_from_result
+def test_sweep_at_another_resolution(bodies):
+    from o3dbody.pipeline import sweep_at
 
     r, wf, *_ = bodies["f_avg"]
-    wf2, S = sweep_from_result(r, 16)
+    wf2, S = sweep_at(r, 16)
     assert S.resolution == 16 and len(S.vertices) == sweep_layout(16, 1.0).n_vertices
+    # the same sections as the run's at its own resolution
+    wf3, S3 = sweep_at(r, r.sweep.resolution)
+    assert np.array_equal(S3.vertices, r.sweep.vertices)
     with pytest.raises(ValueError, match="resolution"):
-        sweep_from_result(r, 18)
+        sweep_at(r, 18)

@@ -1,4 +1,4 @@
-"""Tests of the raw-scan simulator (o3dbody.synthetic)."""
+"""Tests of the raw-scan simulator (o3dbody.testing.simulate)."""
 
 from __future__ import annotations
 
@@ -10,12 +10,11 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from o3dbody.synthetic import (
+from o3dbody.testing.simulate import (
     LABEL_BODY,
     LABEL_FLOOR,
     LABEL_FLYING,
     LABEL_OUTLIER,
-    UNIT_SCALE,
     UP_AXES,
     ScanConfig,
     random_config,
@@ -24,6 +23,7 @@ from o3dbody.synthetic import (
     simulate_scan,
     write_scan,
 )
+from o3dbody.frame import UNITS_PER_METRE as UNIT_SCALE
 
 # Small images keep every test well under a second or two.
 FAST = dict(resolution=(64, 96))
@@ -401,13 +401,9 @@ def test_write_scan_keeps_double_precision(tmp_path, body):
 
 
 def _load_cli():
-    import importlib.util
+    from tools import simulate_scan
 
-    spec = importlib.util.spec_from_file_location("simulate_scan_cli",
-                                                  ROOT / "scripts" / "simulate_scan.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return simulate_scan
 
 
 def test_cli_writes_scan_sidecar_and_truth(tmp_path, capsys):

@@ -17,7 +17,8 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from o3dbody import viewer
+from o3dbody import viz as viewer
+from o3dbody.viz.scene import JOINT_RADIUS
 from o3dbody.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -28,17 +29,13 @@ W, H = 256, 320
 @pytest.fixture(scope="module")
 def run_out(tmp_path_factory):
     """(output folder written like `o3dbody run`, the in-memory result)."""
-    from o3dbody import process
-    from o3dbody.cli.run import atomic_write, write_outputs
+    from o3dbody import process, write_bundle
 
     if not SCAN.is_file():
         pytest.skip("data/demo/scan.ply missing")
     out = tmp_path_factory.mktemp("demo")
     result = process(SCAN)
-    result.files.update(write_outputs(result, out))
-    doc = result.to_json()
-    doc["input_path"] = str(SCAN.resolve())
-    atomic_write(out / "body.json", lambda p: p.write_text(json.dumps(doc)))
+    write_bundle(result, out, input_path=str(SCAN.resolve()))
     return out, result
 
 
@@ -130,7 +127,7 @@ def test_scene_sizes_follow_units_and_height(scene):
     (jt,) = scene.layer("joints").geometries
     v = np.asarray(jt.vertices)[: len(o3d.geometry.TriangleMesh.create_sphere(1.0, 10).vertices)]
     radius = np.linalg.norm(v - v.mean(0), axis=1).max()
-    assert radius == pytest.approx(viewer.JOINT_RADIUS * scene.height, rel=1e-6)
+    assert radius == pytest.approx(JOINT_RADIUS * scene.height, rel=1e-6)
 
 
 def test_scene_reads_wireframe_and_sweep_when_present(run_out, tmp_path):

@@ -3,14 +3,13 @@ graceful failures."""
 
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 import pytest
 
 import o3dbody
 from o3dbody.errors import FeatureError
-from o3dbody.makehuman import load_body
+from tools.makehuman import load_body
 from o3dbody.wireframe import (ANGLES, PART_NAMES, apply_edit, build_wireframe, contour_points,
                                region_frames, section_plan, wireframe_lines)
 
@@ -19,13 +18,13 @@ from o3dbody.wireframe import (ANGLES, PART_NAMES, apply_edit, build_wireframe, 
 def body():
     V, T, truth = load_body("m_avg")
     r = o3dbody.process((V, T))
-    return r, r.clean.voxel * r.frame.scale
+    return r, r.clean.link * r.frame.scale
 
 
 @pytest.fixture(scope="module")
 def wf(body):
     r, spacing = body
-    return build_wireframe(r.points, r.normals, r.features, r.joints, spacing)
+    return build_wireframe(r.points, r.normals, r.landmarks, r.parts, r.joints, spacing)
 
 
 def test_plan_is_body_independent_and_scales_with_density():
@@ -171,18 +170,17 @@ def test_lines_and_contours(wf):
 def test_missing_feature_point_is_a_feature_error(body, drop):
     r, spacing = body
     lm = {k: v for k, v in r.landmarks.items() if k != drop}
-    f = dataclasses.replace(r.features, landmarks=lm)
     with pytest.raises(FeatureError, match=drop):
-        build_wireframe(r.points, r.normals, f, r.joints, spacing)
+        build_wireframe(r.points, r.normals, lm, r.parts, r.joints, spacing)
 
 
 def test_missing_joint_is_a_feature_error_and_class_ii_falls_back(body):
     r, spacing = body
     J = {k: v for k, v in r.joints.items() if k != "elbow_right"}
     with pytest.raises(FeatureError, match="elbow_right"):
-        build_wireframe(r.points, r.normals, r.features, J, spacing)
+        build_wireframe(r.points, r.normals, r.landmarks, r.parts, J, spacing)
     J = {k: v for k, v in r.joints.items() if k not in ("waist", "chest", "pelvis")}
-    wf = build_wireframe(r.points, r.normals, r.features, J, spacing)
+    wf = build_wireframe(r.points, r.normals, r.landmarks, r.parts, J, spacing)
     ys = [s.centre[1] for s in wf.of_part("torso")]
     assert np.all(np.diff(ys) > 0)
 
@@ -190,6 +188,6 @@ def test_missing_joint_is_a_feature_error_and_class_ii_falls_back(body):
 def test_bad_arguments(body):
     r, spacing = body
     with pytest.raises(ValueError, match="spacing"):
-        build_wireframe(r.points, r.normals, r.features, r.joints, 0.0)
+        build_wireframe(r.points, r.normals, r.landmarks, r.parts, r.joints, 0.0)
     with pytest.raises(ValueError, match="points"):
-        build_wireframe(r.points[:10], r.normals[:10], r.features, r.joints, spacing)
+        build_wireframe(r.points[:10], r.normals[:10], r.landmarks, r.parts, r.joints, spacing)

@@ -8,11 +8,11 @@ import os
 from pathlib import Path
 
 from ..errors import OutputError
-from .view import add_common, image_size
+from .options import add_view_input, image_size
 
 
 def _layers(text: str):
-    from ..viewer import parse_layers
+    from ..viz.scene import parse_layers
 
     try:
         return parse_layers(text)
@@ -21,13 +21,13 @@ def _layers(text: str):
 
 
 def add_parser(sub) -> None:
-    from ..viewer import DEFAULT_LAYERS, LAYERS
+    from ..viz.scene import DEFAULT_LAYERS, LAYERS
 
     p = sub.add_parser(
         "render", help="draw the viewer's scene to a PNG without a display",
         description="Render a body's layers to a PNG offscreen on the CPU (Open3D + Mesa EGL; "
                     "no display needed). Joints and bones show through the body.")
-    add_common(p)
+    add_view_input(p)
     p.add_argument("--png", required=True, metavar="FILE", help="PNG file to write")
     p.add_argument("--width", type=image_size, default=1024, help="image width (default 1024)")
     p.add_argument("--height", type=image_size, default=1280, help="image height (default 1280)")
@@ -44,8 +44,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..viewer import load_scene, render_image, write_png
-    from .run import atomic_write
+    from ..io.bundle import atomic_write
+    from ..viz import load_scene, render_image, write_png
 
     png = Path(args.png)
     if png.is_dir():

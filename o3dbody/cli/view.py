@@ -2,35 +2,11 @@
 
 from __future__ import annotations
 
-from .run import add_frame_options
-
-
-def image_size(text: str) -> int:
-    """argparse type of --width/--height."""
-    import argparse
-
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"image size must be an integer, got {text!r}") from None
-    if not 16 <= n <= 8192:
-        raise argparse.ArgumentTypeError(f"image size must be in 16..8192 pixels, got {n}")
-    return n
-
-
-def add_common(p) -> None:
-    """Arguments ``view`` and ``render`` share."""
-    p.add_argument("input", metavar="INPUT_OR_OUTDIR",
-                   help="a folder written by 'o3dbody run' (with body.json), or an input mesh/"
-                        "scan (then the pipeline runs in memory; nothing is written)")
-    add_frame_options(p, note="input files only: ")
-    p.add_argument("--no-raw", action="store_true",
-                   help="do not read the raw input (faster for big scans)")
-    p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
+from .options import add_view_input, image_size
 
 
 def add_parser(sub) -> None:
-    from ..viewer import DEFAULT_LAYERS, KEYS, TITLES
+    from ..viz.scene import DEFAULT_LAYERS, KEYS, TITLES
 
     keys = "\n".join(f"  {k}  {TITLES[n]}" + ("" if n in DEFAULT_LAYERS else " (starts hidden)")
                      for k, n in KEYS.items())
@@ -43,7 +19,7 @@ def add_parser(sub) -> None:
                     "Keys:\n" + keys + "\n  0  next view (front, side, back, top)\n"
                     "Without a display it exits with code 8; use 'o3dbody render --png'.",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_common(p)
+    add_view_input(p)
     p.add_argument("--view", default="front", choices=("front", "side", "back", "top"),
                    help="initial camera (default front)")
     p.add_argument("--width", type=image_size, default=960, help="window width (default 960)")
@@ -52,7 +28,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..viewer import check_display, load_scene, show
+    from ..viz import check_display, load_scene, show
 
     check_display()  # before any work: fail fast, one line, exit 8
     scene = load_scene(args.input, up=args.up, front=args.front, units=args.units,

@@ -1,0 +1,65 @@
+"""Options shared by the subcommands (frame overrides, resolution, image
+size, the input of view/render) and their argparse types."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..sweep.layout import DEFAULT_RESOLUTION, check_resolution
+
+__all__ = ["AXIS_CHOICES", "add_frame_options", "add_resolution", "add_view_input",
+           "resolution", "image_size"]
+
+AXIS_CHOICES = ("auto", "x", "-x", "y", "-y", "z", "-z")
+
+
+def add_frame_options(p, note: str = "") -> None:
+    """--up, --front, --units: the overrides of the subject's frame and units;
+    `note` prefixes their help."""
+    p.add_argument("--up", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
+                   help=f"{note}head-wards axis: auto (default) or x -x y -y z -z")
+    p.add_argument("--front", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
+                   help=f"{note}axis the subject faces: auto (default) or x -x y -y z -z")
+    p.add_argument("--units", default="auto", choices=("auto", "m", "cm", "mm"),
+                   help=f"{note}input units (default auto, from the body's size)")
+
+
+def resolution(text: str) -> int:
+    """argparse type of --resolution."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--resolution must be an integer, got {text!r}") from None
+    try:
+        return check_resolution(n)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--{exc}") from None
+
+
+def add_resolution(p) -> None:
+    """--resolution N."""
+    p.add_argument("--resolution", type=resolution, default=DEFAULT_RESOLUTION, metavar="N",
+                   help="vertices per sweep section, a multiple of 4 in 8..256 "
+                        f"(default {DEFAULT_RESOLUTION})")
+
+
+def image_size(text: str) -> int:
+    """argparse type of --width/--height."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"image size must be an integer, got {text!r}") from None
+    if not 16 <= n <= 8192:
+        raise argparse.ArgumentTypeError(f"image size must be in 16..8192 pixels, got {n}")
+    return n
+
+
+def add_view_input(p) -> None:
+    """The input of ``view`` and ``render``: an output folder or an input file."""
+    p.add_argument("input", metavar="INPUT_OR_OUTDIR",
+                   help="a folder written by 'o3dbody run' (with body.json), or an input mesh/"
+                        "scan (then the pipeline runs in memory; nothing is written)")
+    add_frame_options(p, note="input files only: ")
+    p.add_argument("--no-raw", action="store_true",
+                   help="do not read the raw input (faster for big scans)")
+    p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")

@@ -1,0 +1,343 @@
+"""Orient stage: find the subject's up, front and left, and the input's units.
+
+Cues, strongest first:
+
+- the floor normal when the scan shows a floor (up line and sign);
+- mirror symmetry: a standing body is left/right symmetric, so the normal
+  of its best symmetry plane is the left-right line (for a symmetric
+  distribution it is an eigenvector of the covariance: try the three
+  principal axes, then refine);
+- height: in the sagittal plane the body is much longer than it is deep, so
+  up is that plane's long axis;
+- head/feet asymmetry: the lowest slab (two feet) covers far more area than
+  the highest (the crown), so up points to the small end;
+- feet point forward: toes reach further ahead of the ankles than heels
+  reach behind them.
+
+``left = up x front`` (the paper's X = Y x Z). Units come from the stature:
+0.45-2.6 in m, 45-260 in cm, 450-2600 in mm (disjoint, never ambiguous).
+
+Confidence (``Frame.confidence``, each in [0, 1]): up 0.99 from a floor,
+else the head/feet area contrast (log ratio / 0.4); front the toe/heel
+reach difference (/ 3 % of the height); units how central the stature is in
+its range; 1.0 for overrides.
+
+Overrides: ``up``/``front`` are used exactly (the other is detected in the
+plane perpendicular to it); parallel ones are refused (FrameError);
+``units`` is used unless it makes the body shorter than 0.2 m or taller
+than 3 m (FrameError naming the units the size suggests).
+
+Refusals (NotHumanError): a body longer across the floor than upwards when
+up comes from a floor or an override ("lies down"); without a floor a lying
+body is indistinguishable from a standing one in a rotated frame and is
+oriented along its length. A shape much wider or deeper than tall, or no two
+separate legs in the lower third (a partial scan, an object).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..errors import FrameError, NotHumanError
+from ..frame import METRES_PER_UNIT, Frame, axis_vector
+from ..geometry.graphs import cluster_labels
+from ..geometry.vectors import rotate, unit
+from .clean import CleanCloud
+
+__all__ = ["UNIT_RANGES", "OVERRIDE_STATURE", "symmetry_error", "detect_units", "detect_frame",
+           "check_standing_human"]
+
+#: Plausible statures per unit: a small child (0.5 m) to a very tall adult
+#: (2.6 m). Disjoint by a factor > 10, so never ambiguous.
+UNIT_RANGES = {"m": (0.45, 2.6), "cm": (45.0, 260.0), "mm": (450.0, 2600.0)}
+#: Statures (m) an explicit ``--units`` may give; beyond them the override
+#: contradicts the data and is refused.
+OVERRIDE_STATURE = (0.2, 3.0)
+
+
+def _subsample(points: np.ndarray, n: int) -> np.ndarray:
+    step = max(1, len(points) // n)
+    return points[::step]
+
+
+def symmetry_error(points: np.ndarray, tree: cKDTree, normal: np.ndarray,
+                   bound: float = np.inf) -> float:
+    """Mean distance between the points mirrored across the plane through
+    their centroid with this normal and the original points.
+
+    Parameters
+    ----------
+    points : (K, 3) float array
+        Points to mirror (a subsample is enough).
+    tree : cKDTree
+        Tree over the full cloud.
+    normal : (3,) float array
+    bound : float
+        Distances are clipped at this (the tree search stops there: a
+        mirrored point far off the surface costs a long search and says no
+        more than "far").
+    """
+    c = points.mean(axis=0)
+    d = (points - c) @ normal
+    mirrored = points - 2.0 * d[:, None] * normal
+    dist, _ = tree.query(mirrored, distance_upper_bound=bound)
+    np.minimum(dist, bound, out=dist)
+    # Trimmed: noise and a raised hand should not decide it.
+    return float(np.mean(np.sort(dist)[: int(0.9 * len(dist))]))
+
+
+def _best_lateral(points, tree, candidates, fixed_up=None, bound=np.inf):
+    """Pick the symmetry normal among candidates, then refine it locally
+    (`bound`: see :func:`symmetry_error`).
+
+    The free search (two rotation axes, no floor: meshes) mirrors 1500
+    points, the search about a known up (where the front comes from) 3000.
+    """
+    sub = _subsample(points, 1500 if fixed_up is None else 3000)
+    errs = [symmetry_error(sub, tree, c, bound) for c in candidates]
+    best = unit(candidates[int(np.argmin(errs))])
+    err = min(errs)
+    for step in (8.0, 4.0, 2.0, 1.0, 0.5):
+        improved = True
+        while improved:
+            improved = False
+            if fixed_up is not None:
+                axes = [fixed_up]
+            else:
+                a1 = unit(np.cross(best, [1.0, 0, 0] if abs(best[0]) < 0.9 else [0, 1.0, 0]))
+                axes = [a1, np.cross(best, a1)]
+            for ax in axes:
+                for s in (step, -step):
+                    cand = unit(rotate(best, ax, s))
+                    e = symmetry_error(sub, tree, cand, bound)
+                    if e < err - 1e-12:
+                        best, err, improved = cand, e, True
+    return best, err, sorted(errs)
+
+
+def detect_units(height: float, units: str | None = None) -> tuple[str, float]:
+    """Units from a stature measured in input units.
+
+    Returns
+    -------
+    units : {'m', 'cm', 'mm'}
+    confidence : float
+    """
+    if units is not None:
+        if units not in METRES_PER_UNIT:
+            raise FrameError(f"units must be one of m cm mm, got {units!r}")
+        metres = height * METRES_PER_UNIT[units]
+        if not OVERRIDE_STATURE[0] <= metres <= OVERRIDE_STATURE[1]:
+            guess = next((u for u, (lo, hi) in UNIT_RANGES.items() if lo <= height <= hi), None)
+            hint = f"; it looks like {guess} (drop --units or pass --units {guess})" if guess else ""
+            raise FrameError(f"--units {units} makes the body {metres:.3g} m tall, not a person"
+                             f"{hint}")
+        return units, 1.0
+    for u, (lo, hi) in UNIT_RANGES.items():
+        if lo <= height <= hi:
+            # Lower confidence near the ends of the human range.
+            mid = np.sqrt(lo * hi) * 1.5
+            conf = float(np.clip(1.0 - abs(np.log(height / mid)) / np.log(hi / lo), 0.5, 1.0))
+            return u, conf
+    raise FrameError(f"a body {height:g} units tall fits neither m, cm nor mm "
+                     "(0.45-2.6 m); pass --units m|cm|mm")
+
+
+def _end_area(h, planar, frac, cell):
+    """Occupied area of the slab of the lowest `frac` of heights."""
+    sel = h < h.min() + frac * np.ptp(h)
+    cells = np.unique(np.floor(planar[sel] / cell).astype(np.int64), axis=0)
+    return len(cells)
+
+
+def _up_sign(points, up, cell):
+    """+1 if `up` points head-wards: the crown's slab is smaller than the feet's."""
+    h = points @ up
+    e1 = unit(np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0]))
+    planar = np.stack([points @ e1, points @ np.cross(up, e1)], axis=1)
+    a_low = _end_area(h, planar, 0.04, cell)
+    a_high = _end_area(-h, planar, 0.04, cell)
+    score = np.log((a_low + 1) / (a_high + 1))
+    return (1.0 if score >= 0 else -1.0), float(abs(score))
+
+
+def _front_sign(points, up, depth, lateral):
+    """+1 if `depth` is the way the subject faces: toes point forward."""
+    h = points @ up
+    h0, H = h.min(), np.ptp(h)
+    lat = points @ lateral
+    mid = np.median(lat)
+    score = 0.0
+    for side in (lat < mid, lat >= mid):
+        foot = side & (h < h0 + 0.05 * H)
+        shin = side & (h > h0 + 0.09 * H) & (h < h0 + 0.14 * H)
+        if foot.sum() < 10 or shin.sum() < 10:
+            continue
+        axis = np.median(points[shin] @ depth)
+        z = points[foot] @ depth
+        ahead = np.percentile(z, 99) - axis
+        behind = axis - np.percentile(z, 1)
+        score += (ahead - behind) / H
+    return (1.0 if score >= 0 else -1.0), float(abs(score))
+
+
+def check_standing_human(internal: np.ndarray, voxel_m: float,
+                         link_m: float | None = None) -> None:
+    """Refuse what is not one whole standing human, in the internal frame.
+
+    Parameters
+    ----------
+    internal : (K, 3) float array
+        Cleaned points, paper frame, metres.
+    voxel_m : float
+        Working voxel size in metres.
+    link_m : float, optional
+        The cloud's link scale in metres when already measured (max(voxel,
+        median distance to the 4th neighbour / 1.2)); measured if absent.
+
+    Raises
+    ------
+    NotHumanError
+    """
+    x, y, z = internal.T
+    height = np.ptp(y)
+    width, depth = np.ptp(x), np.ptp(z)
+    if height < 2.0 * depth or height < 0.9 * width * 0.75:
+        raise NotHumanError(f"the object is {height:.2f} x {width:.2f} x {depth:.2f} m "
+                            "(height x width x depth), not shaped like a standing person "
+                            "(a partial scan, or an object?); give a whole-body scan of one "
+                            "standing person")
+    # Legs: somewhere between 8% and 35% of the height the section is two
+    # separate loops of similar size.
+
+    # Sparse scans: slabs and links scale with the point spacing.
+    if link_m is None:
+        dist, _ = cKDTree(internal).query(internal[:: max(1, len(internal) // 5000)], k=5)
+        link_m = max(voxel_m, float(np.median(dist[:, 4])) / 1.2)
+    link = link_m
+    y0 = y.min()
+    for f in np.linspace(0.08, 0.35, 10):
+        sel = np.abs(y - (y0 + f * height)) < 1.5 * link
+        if sel.sum() < 20:
+            continue
+        pts = internal[sel][:, [0, 2]]
+        lab = cluster_labels(np.c_[pts, np.zeros(len(pts))], 4.0 * link)
+        sizes = np.bincount(lab)
+        if len(sizes) >= 2 and sizes[1] > 0.4 * sizes[0]:
+            return
+    raise NotHumanError("no two separate legs found in the lower third of the body: the scan is "
+                        "partial (upper body only?), or the legs are pressed together; "
+                        "scan the whole body standing with feet apart")
+
+
+def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = None,
+                 units: str | None = None) -> Frame:
+    """Find the subject's frame and the input's units.
+
+    Parameters
+    ----------
+    clean : CleanCloud
+        Output of :func:`o3dbody.clean.clean_cloud`.
+    up, front : {'x', '-x', 'y', '-y', 'z', '-z'} or None
+        Overrides; None detects.
+    units : {'m', 'cm', 'mm'} or None
+        Override; None detects from the stature.
+
+    Returns
+    -------
+    Frame
+
+    Raises
+    ------
+    FrameError
+        Inconsistent overrides, or units that fit no human size.
+    NotHumanError
+        A body lying on the floor.
+    """
+    pts = clean.points
+    tree = clean.tree if clean.tree is not None else cKDTree(pts)
+    # Symmetry errors that matter are a fraction of the spacing; beyond a
+    # few centimetres a candidate plane is simply wrong.
+    bound = 4.0 * clean.link
+    conf: dict[str, float] = {}
+    c = pts.mean(axis=0)
+    evals, evecs = np.linalg.eigh(np.cov((pts - c).T))
+    evecs = evecs.T[::-1]  # largest variance first
+
+    up_v = axis_vector(up) if up else None
+    front_v = axis_vector(front) if front else None
+    if up_v is not None and front_v is not None and abs(up_v @ front_v) > 1e-9:
+        raise FrameError(f"--up {up} and --front {front} are not perpendicular; "
+                         "give two different axes")
+    floor_n = clean.floor_plane[:3] if clean.floor_plane is not None else None
+    up_from_floor = False
+    lateral = None  # symmetry normal, once found perpendicular to up
+
+    if up_v is None and front_v is not None:
+        # Lateral and up both lie in the plane perpendicular to front.
+        lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, front_v), front_v, bound)
+        up_v = unit(np.cross(front_v, lateral))
+        s, strength = _up_sign(pts, up_v, 4 * clean.voxel)
+        up_v = up_v * s
+        conf["up"] = float(np.clip(strength / 0.4, 0, 1))
+    elif up_v is None and floor_n is not None:
+        up_v = unit(floor_n)
+        up_from_floor = True
+        conf["up"] = 0.99
+    elif up_v is None:
+        lateral, _, _ = _best_lateral(pts, tree, list(evecs), bound=bound)
+        # Up: the long axis of the sagittal plane.
+        proj = (pts - c) - np.outer((pts - c) @ lateral, lateral)
+        w, v = np.linalg.eigh(np.cov(proj.T))
+        up_v = unit(v[:, -1])
+        s, strength = _up_sign(pts, up_v, 4 * clean.voxel)
+        up_v = up_v * s
+        conf["up"] = float(np.clip(strength / 0.4, 0, 1))
+    else:
+        conf["up"] = 1.0
+
+    h = (pts - c) @ up_v
+    horiz = (pts - c) - np.outer(h, up_v)
+    if np.ptp(h) < 0.6 * np.linalg.norm(np.ptp(horiz, axis=0)):
+        if up is not None or up_from_floor:
+            raise NotHumanError("the body lies down (it is longer across the floor than "
+                                "upwards); o3dbody needs a standing subject, or pass --up "
+                                "along the body")
+        raise NotHumanError("the object is not elongated like a standing body (a partial scan, "
+                            "or not a person?); give a whole-body scan of one standing person")
+
+    if front_v is None:
+        if lateral is None:
+            lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, up_v), up_v, bound)
+        # (Found with up: up lies in its plane, and the free search has
+        # already refined it about every axis in that plane, up included.)
+        depth = unit(np.cross(lateral, up_v))
+        s, strength = _front_sign(pts, up_v, depth, lateral)
+        front_v = depth * s
+        conf["front"] = float(np.clip(strength / 0.03, 0, 1))
+    else:
+        conf["front"] = 1.0
+    if abs(front_v @ up_v) > 1e-6:
+        front_v = unit(front_v - (front_v @ up_v) * up_v)
+    left_v = np.cross(up_v, front_v)
+
+    if floor_n is not None and abs(up_v @ unit(floor_n)) > 0.9:
+        # Soles stand on the floor (and are never seen): measure from it.
+        on_floor = -clean.floor_plane[3] * clean.floor_plane[:3]
+        origin = c - ((c - on_floor) @ up_v) * up_v
+    else:
+        origin = c - (c @ up_v - (pts @ up_v).min()) * up_v
+    height = float(((pts - origin) @ up_v).max())
+    u, uconf = detect_units(abs(height), units)
+    conf["units"] = uconf
+    return Frame(up=up_v, front=front_v, left=left_v, units=u, origin=origin, confidence=conf)
+
+
+def _perp_candidates(pts, axis):
+    """Principal directions of the cloud within the plane perpendicular to axis."""
+    c = pts.mean(axis=0)
+    q = (pts - c) - np.outer((pts - c) @ axis, axis)
+    w, v = np.linalg.eigh(np.cov(q.T))
+    cands = [v[:, i] for i in range(3) if abs(v[:, i] @ axis) < 0.5]
+    return [unit(x - (x @ axis) * axis) for x in cands]

@@ -1,0 +1,507 @@
+"""Class I feature points (the paper's section 2.2), point-cloud first.
+
+- calvaria: the highest point;
+- armpits and crotch: horizontal cuts until the section splits (the body's
+  horizontal slabs as a graph, :mod:`o3dbody.landmarks.slabs`), then the
+  noise-robust ray-pair scan parallel to Z over the gap (:func:`ray_pairs`);
+- shoulders: the sagittal cut through each armpit, its highest point;
+- neck: horizontal cuts upwards from the shoulders until the perimeter stops
+  changing;
+- finger and toe tips: extreme points of their parts (after segmentation,
+  :func:`find_tips`).
+
+The paper's ray-pair midpoint gives each gap's level and its x range; the
+reported armpit and crotch are the apex of that gap in the coronal plane
+through the shoulder (hip) joints, as CONTRACT.md defines them
+(:func:`gap_apexes`, run once those joints exist): the highest
+downward-facing surface point over the gap, or the top of a closed crease
+where arm and torso touch; where a scan never saw the apex, the ray-pair
+point moved onto that plane.
+
+Internal frame: X = subject's left, Y = up, Z = front, metres.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..errors import FeatureError
+from ..geometry.sections import hull_perimeter
+from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREASE_SPACINGS,
+                          ARM_APART_CUTS, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS, ARMPIT_LOWEST,
+                          CALVARIA_BAND, CONFIDENCE, CROTCH_HIGHEST, CROTCH_RESPLIT_SHARE,
+                          CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS, FOOT_HEIGHT,
+                          GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB, NECK_TOP_MARGIN,
+                          RAYPAIR_CONFIDENCE_SCALE, RULES, SHOULDER_CUT_DEPTH,
+                          SHOULDER_CUT_HEIGHT)
+from .model import PARTS, SIDES, ClassOne, Gap, Landmark
+from .slabs import BodySlabs, lateral_blob
+
+__all__ = ["ray_pairs", "find_class_one", "find_tips", "gap_apexes"]
+
+
+def ray_pairs(p2: np.ndarray, width: float, lo: float, hi: float,
+              nz: np.ndarray | None = None):
+    """The paper's ray scan: rays parallel to Z at x in [lo, hi], one per
+    column of `width`; each gives its front and back sample (max and min z).
+
+    Parameters
+    ----------
+    p2 : (M, 2) float array
+        (x, z) of the section's points.
+    nz : (M,) float array, optional
+        Z component of their normals. When given, the back sample is taken
+        among the points facing back (``nz < 0``, the paper's back part)
+        and the front sample among those facing front, so a column where a
+        scan saw only one side yields no pair.
+
+    Returns
+    -------
+    xs, zback, zfront : (C,) float arrays, for the columns hit at least twice
+    """
+    if hi < lo:
+        lo, hi = hi, lo
+    edges = np.arange(lo, hi + width, width)
+    nc = len(edges) - 1
+    if nc < 1:
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    col = np.floor((p2[:, 0] - lo) / width).astype(np.int64)
+    ok = (col >= 0) & (col < nc)
+    zb = np.full(nc, np.inf)
+    zf = np.full(nc, -np.inf)
+    if nz is None:
+        back = front = ok
+    else:
+        back, front = ok & (nz < 0), ok & (nz > 0)
+    np.minimum.at(zb, col[back], p2[back, 1])
+    np.maximum.at(zf, col[front], p2[front, 1])
+    cnt = np.bincount(col[ok], minlength=nc)
+    hit = (cnt >= 2) & np.isfinite(zb) & np.isfinite(zf) & (zf > zb)
+    xs = 0.5 * (edges[:-1] + edges[1:])
+    return xs[hit], zb[hit], zf[hit]
+
+
+def _raypair_confidence(B: BodySlabs, thick: float) -> float:
+    return float(np.clip(1.0 - thick / (RAYPAIR_CONFIDENCE_SCALE * B.H),
+                         CONFIDENCE["cut_off"], 1.0))
+
+
+def _calvaria(B: BodySlabs) -> Landmark:
+    top = B.p[B.p[:, 1] > B.top - CALVARIA_BAND * B.s]
+    return Landmark(np.array([top[:, 0].mean(), B.top, top[:, 2].mean()]), "I",
+                    CONFIDENCE["extreme"])
+
+
+def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
+             roots: dict) -> None:
+    """Horizontal cuts from the head downwards; on each side the first cut
+    where an arm loop lies beside the torso loop (and stays apart for the
+    next cuts) is below the armpit, the cut above it is the last joined
+    section (refined by bisection). In that section the thinnest
+    front/back ray pair over the gap between torso and arm is the armpit.
+    """
+    k_hi, k_lo = B.k_of(B.h(ARMPIT_HIGHEST)), B.k_of(B.h(ARMPIT_LOWEST))
+    found: dict[str, tuple] = {}
+    for k in range(k_hi, k_lo, -1):
+        lv = B.level(k)
+        torso = B.torso_pieces(lv)
+        if not torso:
+            continue
+        for name, s in SIDES:
+            if name in found:
+                continue
+            arm = lateral_blob(lv, torso, s)
+            if arm is None:
+                continue
+            # It must stay apart from the torso for the next few cuts down.
+            labels, ok = {arm.label}, True
+            prev = lv
+            for j in range(1, ARM_APART_CUTS + 1):
+                nxt = B.level(k - j)
+                labels = B.shared(prev, labels, nxt)
+                t2 = {b.label for b in B.torso_pieces(nxt)}
+                if not labels or labels & t2:
+                    ok = False
+                    break
+                prev = nxt
+            if ok:
+                found[name] = (k, arm, torso)
+        if len(found) == 2:
+            break
+    for name, s in SIDES:
+        key = f"armpit_{name}"
+        if name not in found:
+            missing[key] = ("the arm never separates from the torso in horizontal cuts "
+                            "(arm touching the torso, or no arm/shoulder found)")
+            continue
+        k, arm, torso = found[name]
+        # Follow the arm and torso branches up to the first cut holding both.
+        # (A scan's torso ring may open at the sides under the arm: an arm
+        # loop reaching the centre line has joined the torso too.)
+        sep, A, T, ksep = B.level(k), {arm.label}, {b.label for b in torso}, k
+        joined_lv = None
+        for j in range(1, ARMPIT_JOIN_CUTS + 1):
+            cur = B.level(k + j)
+            A2, T2 = B.shared(sep, A, cur), B.shared(sep, T, cur)
+            if not A2 or not T2:
+                break
+            if A2 & T2 or any(cur.blobs[i].xmin <= B.cx(cur.y) <= cur.blobs[i].xmax
+                              for i in A2):
+                joined_lv = cur
+                break
+            sep, A, T, ksep = cur, A2, T2, k + j
+        if joined_lv is None:
+            missing[key] = "the arm loop never joins the torso loop above the armpit"
+            continue
+        arm_sep = max((sep.blobs[i] for i in A), key=lambda b: b.n)
+        torso_sep = [sep.blobs[i] for i in T]
+        # Bisect between the separated cut and the joined one above.
+        lo, hi = sep.y, joined_lv.y
+        for _ in range(GAP_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            lv = B.make_level(mid)
+            a_lab = B.shared(sep, A, lv)
+            if a_lab & B.shared(sep, T, lv) or any(
+                    lv.blobs[i].xmin <= B.cx(mid) <= lv.blobs[i].xmax for i in a_lab):
+                hi, joined_lv = mid, lv
+            else:
+                lo = mid
+        # The joined loop: the one holding both the arm and the torso.
+        labs = B.shared(sep, A, joined_lv)
+        arm, torso = arm_sep, torso_sep
+        jb = max((joined_lv.blobs[i] for i in labs), key=lambda b: b.n)
+        p2 = B.p[jb.idx][:, [0, 2]]
+        edge = max(b.xmax for b in torso) if s > 0 else min(b.xmin for b in torso)
+        inner = arm.xmin if s > 0 else arm.xmax
+        m = GAP_MARGIN_SPACINGS * B.s
+        if s * (inner - edge) < 0:      # apart in depth only: around the midpoint
+            edge = inner = 0.5 * (edge + inner)
+        # Over the gap (torso edge to the arm's inner edge); columns where a
+        # scan saw only one side are skipped (normals), then relaxed.
+        nz = B.n[jb.idx][:, 2]
+        for hi_x, use_n in ((inner, True), (inner, False), (inner + s * m, False)):
+            xs, zb, zf = ray_pairs(p2, B.s, edge - s * m, hi_x, nz if use_n else None)
+            if len(xs):
+                break
+        if len(xs) == 0:
+            missing[key] = "no front/back ray pairs between torso and arm"
+            continue
+        kk = int(np.argmin(zf - zb))
+        y = joined_lv.y
+        lm[key] = Landmark(np.array([xs[kk], y, 0.5 * (zf[kk] + zb[kk])]), "I",
+                           _raypair_confidence(B, float(zf[kk] - zb[kk])))
+        levels[key] = y
+        roots[name] = (ksep, arm.label)
+        gaps[key] = Gap(edge - s * m, inner + s * m, sep.y)
+
+
+def _crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> None:
+    """The two leg loops of the lower shins, followed upwards section by
+    section (a hand beside a thigh is another branch and never joins the
+    leg branch unless it touches it); the first section where both legs are
+    one loop is just above the crotch (refined by bisection); there the
+    thinnest ray pair over the gap between the legs is the crotch. Inner
+    thighs touching below the crotch are recognised when the joined loop
+    splits again higher up."""
+    start = None
+    for frac in CROTCH_START_LEVELS:
+        k0 = B.k_of(B.h(frac))
+        lv = B.level(k0)
+        big = [b for b in lv.blobs if b.n >= MIN_BLOB]
+        left = [b for b in big if b.centre[0] > B.cx(lv.y)]
+        right = [b for b in big if b.centre[0] < B.cx(lv.y)]
+        if left and right:
+            start = (k0, {max(left, key=lambda b: b.n).label},
+                      {max(right, key=lambda b: b.n).label})
+            break
+    if start is None:
+        missing["crotch"] = "no two separate legs at shin height (legs together or missing)"
+        return
+    k, L, R = start
+    prev = B.level(k)
+    k_end = B.k_of(B.h(CROTCH_HIGHEST))
+    joined = None
+    while k < k_end:
+        k += 1
+        cur = B.level(k)
+        L2, R2 = B.follow(prev, L, cur), B.follow(prev, R, cur)
+        if not L2 or not R2:
+            missing["crotch"] = "a leg is lost in the horizontal sections below the crotch"
+            return
+        if L2 & R2:
+            joined = (k, prev, L, R)
+            # Inner thighs may touch below the crotch: if the joined loop
+            # splits again into a left and a right loop a little higher up,
+            # the legs were not yet one; follow them on from there.
+            J, pj, resplit = L2 | R2, cur, None
+            for kk in range(k + 1, min(k_end, k + 1 + int(CROTCH_RESPLIT_WINDOW * B.H / B.step))):
+                cj = B.level(kk)
+                J2 = B.shared(pj, J, cj)
+                bl = [cj.blobs[i] for i in J2 if cj.blobs[i].n >= MIN_BLOB]
+                xc = B.cx(cj.y)
+                lft = [b for b in bl if b.xmin > xc - B.gap and b.centre[0] > xc]
+                rgt = [b for b in bl if b.xmax < xc + B.gap and b.centre[0] < xc]
+                spans = any(b.xmin < xc < b.xmax for b in bl)
+                big = sum(b.n for b in bl)
+                if (lft and rgt and not spans
+                        and max(b.n for b in lft) > CROTCH_RESPLIT_SHARE * big
+                        and max(b.n for b in rgt) > CROTCH_RESPLIT_SHARE * big):
+                    resplit = (kk, cj, {max(lft, key=lambda b: b.n).label},
+                               {max(rgt, key=lambda b: b.n).label})
+                    break
+                if not J2:
+                    break
+                J, pj = J2, cj
+            if resplit is None:
+                break
+            k, prev, L, R = resplit
+            continue
+        prev, L, R = cur, L2, R2
+    if joined is None:
+        missing["crotch"] = "the legs never join into one section"
+        return
+    k, sep, L, R = joined
+    lo, hi = sep.y, sep.y + B.step
+    jl = B.level(k)
+    for _ in range(GAP_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        lv = B.make_level(mid)
+        if B.shared(sep, L, lv) & B.shared(sep, R, lv):
+            hi, jl = mid, lv
+        else:
+            lo = mid
+    labs = B.shared(sep, L, jl) & B.shared(sep, R, jl)
+    jb = max((jl.blobs[i] for i in labs), key=lambda b: b.n)
+    inner_l = min(sep.blobs[i].xmin for i in L)
+    inner_r = max(sep.blobs[i].xmax for i in R)
+    m = GAP_MARGIN_SPACINGS * B.s
+    p2 = B.p[jb.idx][:, [0, 2]]
+    xs, zb, zf = ray_pairs(p2, B.s, inner_r - m, inner_l + m, B.n[jb.idx][:, 2])
+    if len(xs) == 0:
+        missing["crotch"] = "no front/back ray pairs at the crotch"
+        return
+    kk = int(np.argmin(zf - zb))
+    lm["crotch"] = Landmark(np.array([xs[kk], jl.y, 0.5 * (zf[kk] + zb[kk])]), "I",
+                            _raypair_confidence(B, float(zf[kk] - zb[kk])))
+    levels["crotch"] = jl.y
+    gaps["crotch"] = Gap(inner_r - m, inner_l + m, sep.y)
+
+
+def _shoulders(B: BodySlabs, lm: dict, missing: dict) -> None:
+    """Sagittal cut (normal X) through each armpit: its highest point."""
+    for name, s in SIDES:
+        pit = lm.get(f"armpit_{name}")
+        if pit is None:
+            missing[f"shoulder_{name}"] = "needs the armpit"
+            continue
+        sel = ((np.abs(B.p[:, 0] - pit.position[0]) < B.s) & (B.p[:, 1] > pit.position[1])
+               & (np.abs(B.p[:, 2] - pit.position[2]) < SHOULDER_CUT_DEPTH * B.H)
+               & (B.p[:, 1] < pit.position[1] + SHOULDER_CUT_HEIGHT * B.H))
+        p = B.p[sel]
+        if len(p) < 5:
+            missing[f"shoulder_{name}"] = "sagittal section through the armpit is empty"
+            continue
+        top = p[np.argmax(p[:, 1])]
+        near = p[p[:, 1] > top[1] - B.s]
+        pos = np.array([pit.position[0], near[:, 1].max(), near[:, 2].mean()])
+        lm[f"shoulder_{name}"] = Landmark(pos, "I", CONFIDENCE["part_extreme"])
+
+
+def _neck(B: BodySlabs, lm: dict, missing: dict, levels: dict):
+    """Horizontal cuts upwards from the shoulder points; once the perimeter
+    has dropped (shoulders to neck), stop at the first cut where it changes
+    less than a threshold per unit height (see :data:`RULES`). The neck
+    point is the section's central front point.
+
+    Returns the neck section's loop (cloud indices), or None.
+    """
+    sh = [lm[f"shoulder_{n}"].position[1] for n, _ in SIDES if f"shoulder_{n}" in lm]
+    if not sh:
+        missing["neck"] = "needs the shoulders"
+        return None
+    k = B.k_of(float(np.mean(sh)))
+    k_end = B.k_of(B.top - NECK_TOP_MARGIN * B.H)
+    ys, per, blobs = [], [], []
+    found = None
+    p0 = None
+    while k < k_end:
+        lv = B.level(k)
+        b = B.torso_blob(lv)
+        k += 1
+        if b is None:
+            continue
+        P = hull_perimeter(B.p[b.idx][:, [0, 2]])
+        if not np.isfinite(P):
+            continue
+        ys.append(lv.y)
+        per.append(P)
+        blobs.append(b)
+        if p0 is None:
+            p0 = P
+        n = len(per)
+        # slope at n-3 over +-2 cuts (one bumpy cut does not settle it)
+        if n >= 5 and per[n - 3] < RULES["neck_drop"] * p0:
+            slope = (per[n - 1] - per[n - 5]) / (ys[n - 1] - ys[n - 5])
+            if -slope < RULES["neck_settle"]:
+                found = n - 3
+                break
+    if found is None:
+        missing["neck"] = "the perimeter never settles above the shoulders"
+        return None
+    b = blobs[found]
+    y = ys[found]
+    q = B.p[b.idx]
+    c = q.mean(axis=0)
+    near = q[np.abs(q[:, 0] - c[0]) < 2.0 * B.s]
+    front = near[np.argmax(near[:, 2])] if len(near) else q[np.argmax(q[:, 2])]
+    lm["neck"] = Landmark(np.array([front[0], y, front[2]]), "I", CONFIDENCE["settled"])
+    levels["neck"] = y
+    return b.idx
+
+
+def find_class_one(B: BodySlabs) -> ClassOne:
+    """The class I points found on the whole body: calvaria, armpits,
+    crotch, shoulders, neck (the tips need the parts: :func:`find_tips`).
+
+    Parameters
+    ----------
+    B : BodySlabs
+
+    Returns
+    -------
+    ClassOne
+
+    Raises
+    ------
+    FeatureError
+        When no key point of the segmentation (armpits, crotch) is found at
+        all.
+    """
+    lm: dict[str, Landmark] = {"calvaria": _calvaria(B)}
+    missing: dict[str, str] = {}
+    levels: dict[str, float] = {}
+    gaps: dict[str, Gap] = {}
+    roots: dict = {}
+    _armpits(B, lm, missing, levels, gaps, roots)
+    _crotch(B, lm, missing, levels, gaps)
+    if "crotch" not in lm and not any(k.startswith("armpit") for k in lm):
+        raise FeatureError("neither armpits nor crotch found: the arms touch the torso and "
+                           "the legs are together, or the body is incomplete; scan in an "
+                           "A-pose with feet apart")
+    _shoulders(B, lm, missing)
+    neck = _neck(B, lm, missing, levels)
+    return ClassOne(landmarks=lm, missing=missing, levels=levels, gaps=gaps, arm_roots=roots,
+                    neck_loop=neck)
+
+
+def find_tips(B: BodySlabs, c1: ClassOne, parts: np.ndarray) -> tuple[dict, dict]:
+    """Finger tips: the arm point furthest from the armpit; toe tips: the
+    most forward point of each foot.
+
+    Returns
+    -------
+    landmarks, missing : dict, dict
+    """
+    lm, missing = {}, {}
+    for name, s in SIDES:
+        arm = np.flatnonzero(parts == PARTS[f"arm_{name}"])
+        pit = c1.landmarks.get(f"armpit_{name}")
+        if len(arm) < 50 or pit is None:
+            missing[f"finger_tip_{name}"] = "no arm part"
+        else:
+            d = np.linalg.norm(B.p[arm] - pit.position, axis=1)
+            lm[f"finger_tip_{name}"] = Landmark(B.p[arm[np.argmax(d)]].copy(), "I",
+                                                CONFIDENCE["part_extreme"])
+        leg = np.flatnonzero((parts == PARTS[f"leg_{name}"])
+                             & (B.p[:, 1] < B.y0 + FOOT_HEIGHT * B.H))
+        if len(leg) < 10:
+            missing[f"toe_tip_{name}"] = "no foot points"
+        else:
+            lm[f"toe_tip_{name}"] = Landmark(B.p[leg[np.argmax(B.p[leg, 2])]].copy(), "I",
+                                             CONFIDENCE["part_extreme"])
+    return lm, missing
+
+
+def _apex(B: BodySlabs, z0: float, xlo: float, xhi: float, ylo: float, yhi: float,
+          side: float):
+    """Apex of a gap in the coronal section ``|z - z0| < s``, over the gap's
+    x range: the highest point of its ceiling (a downward-facing surface
+    point) or, where the gap closes into a crease (surfaces closer than the
+    link distance), the highest pair of facing walls (normals along +-X
+    pointing at each other, a few spacings apart). `side` is +1 when the
+    outer wall (arm, left leg) lies at larger x. None when the section holds
+    neither."""
+    p, n = B.p, B.n
+    sel = np.flatnonzero((np.abs(p[:, 2] - z0) < B.s) & (p[:, 0] >= min(xlo, xhi))
+                         & (p[:, 0] <= max(xlo, xhi)) & (p[:, 1] >= ylo) & (p[:, 1] <= yhi))
+    if len(sel) < 3:
+        return None
+    q, nq = p[sel], n[sel]
+    cands = []
+    down = q[nq[:, 1] < -APEX_CEILING_NORMAL]
+    if len(down) >= 2:
+        top = np.sort(down[:, 1])[-2]          # one stray point is not the apex
+        near = down[down[:, 1] >= top - B.s]
+        cands.append((float(top), float(near[:, 0].mean())))
+    inner = q[side * nq[:, 0] > 0.5]           # wall facing outwards (torso, right leg)
+    outer = q[side * nq[:, 0] < -0.5]          # wall facing back at it (arm, left leg)
+    if len(inner) and len(outer):
+        d, j = cKDTree(outer[:, :2]).query(inner[:, :2],
+                                           distance_upper_bound=APEX_CREASE_SPACINGS * B.s)
+        ok = np.isfinite(d)
+        if ok.any():
+            a, b = inner[ok], outer[j[ok]]
+            facing = side * (b[:, 0] - a[:, 0]) > 0
+            if facing.sum() >= 2:
+                a, b = a[facing], b[facing]
+                ys = 0.5 * (a[:, 1] + b[:, 1])
+                order = np.argsort(ys)
+                top = ys[order[-2]]
+                i = order[-2]
+                cands.append((float(top), float(0.5 * (a[i, 0] + b[i, 0]))))
+    if not cands:
+        return None
+    y, x = max(cands)
+    return np.array([x, y, z0])
+
+
+def _apex_landmark(B: BodySlabs, raw: Landmark, gap: Gap, z0: float, side: float) -> Landmark:
+    a = _apex(B, z0, gap.x0, gap.x1, gap.y - APEX_BELOW * B.H, gap.y + APEX_ABOVE * B.H, side)
+    conf = raw.confidence
+    if a is None:       # apex unseen (a scan's shadow): the ray pair on that plane
+        a = np.array([raw.position[0], raw.position[1], z0])
+        conf = min(conf, CONFIDENCE["weak"])
+    return Landmark(a, "I", conf)
+
+
+def gap_apexes(B: BodySlabs, c1: ClassOne, shoulder_depth: dict, hips: dict) -> dict:
+    """The contract's armpits and crotch: the apex of each gap in the
+    coronal plane through the shoulder (hip) joints, searched just around
+    the paper's section and ray pair (see the module docstring).
+
+    Parameters
+    ----------
+    B : BodySlabs
+    c1 : ClassOne
+    shoulder_depth : dict of side -> float
+        Depth (z) of each shoulder joint (its sagittal section).
+    hips : dict of side -> (3,) array
+        The hip joints.
+
+    Returns
+    -------
+    dict of str -> Landmark
+        ``armpit_*`` and ``crotch`` where their gap and plane are known.
+    """
+    out = {}
+    for name, s in SIDES:
+        key = f"armpit_{name}"
+        z0 = shoulder_depth.get(name)
+        if key not in c1.landmarks or z0 is None or key not in c1.gaps:
+            continue
+        out[key] = _apex_landmark(B, c1.landmarks[key], c1.gaps[key], z0, s)
+    if "crotch" in c1.landmarks and "crotch" in c1.gaps and all(n in hips for n, _ in SIDES):
+        z0 = 0.5 * (hips["left"][2] + hips["right"][2])
+        out["crotch"] = _apex_landmark(B, c1.landmarks["crotch"], c1.gaps["crotch"], z0, 1.0)
+    return out

@@ -1,0 +1,9 @@
+"""Skeleton stage: joints at the centres of the sections at the feature
+points (paper section 2.3), bones linking them in one tree rooted at the
+pelvis."""
+
+from .joints import ArmJoints, Joints, LegJoints, TrunkJoints, limb_joints, trunk_joints
+from .tree import BONES, JOINTS, Skeleton, build_skeleton, initial_skeleton
+
+__all__ = ["BONES", "JOINTS", "Skeleton", "build_skeleton", "initial_skeleton", "Joints",
+           "TrunkJoints", "ArmJoints", "LegJoints", "trunk_joints", "limb_joints"]

@@ -1,0 +1,541 @@
+"""Joints: centres of the sections at the feature points (paper section
+2.3), and the centres of rotation an animator expects (CONTRACT.md).
+
+Each joint is read off sections through its feature points; the
+proportions used are in :data:`o3dbody.tolerances.RULES`:
+
+- ``neck``: in the section where the perimeter settles (base of the neck),
+  at a fraction of its depth;
+- ``shoulder_*`` (gleno-humeral centre of rotation): on the upper arm's
+  axis, between the armpit and shoulder points in height, at a fraction of
+  the sagittal section's depth;
+- ``hip_*`` (femoral head): above the crotch, over the centre of the thigh
+  section, at a fraction of its depth; then moved half-way to the leg's
+  mechanical axis;
+- ``chest``, ``waist``: on the torso's centre line at the armpit level and
+  at a fraction of the crotch-to-armpit height; ``pelvis`` between the hips;
+- ``elbow_*``: where the two straight segments fitted to the arm's
+  centreline (section centres) meet, the bend of the arm;
+- ``wrist_*``: centre of the section perpendicular to the forearm at the
+  distal end of its thinnest stretch, where the hand widens;
+- ``knee_*``: in the leg's horizontal section at a fraction of the
+  hip-to-ankle height (its centre across, a fraction of its depth);
+- ``ankle_*``: on the shin's axis where the section starts to run forward
+  into the foot;
+- ``toe_*`` (ball of the foot): a fraction of the way from the ankle joint
+  to the toe tip.
+
+The paper's dependency is explicit: :func:`trunk_joints` needs only class I
+points and the parts (its shoulder depths and hips place the contract's
+armpit and crotch, :func:`o3dbody.landmarks.gap_apexes`);
+:func:`limb_joints` needs those; the class II / III points are read at the
+joints' sections afterwards (:mod:`o3dbody.landmarks.class_two`).
+
+Internal frame: X = subject's left, Y = up, Z = front, metres.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..geometry.sections import SortedCoordinate, slab_centroids, slab_girths, split_loops
+from ..geometry.vectors import closest_between_lines, line_fit
+from ..landmarks.model import PARTS, SIDES, ClassOne
+from ..landmarks.slabs import BodySlabs
+from ..tolerances import (ARM_FROM, ARM_SLAB_SPACINGS, ARM_TO, FOREARM_FIT, FOREARM_RADIUS,
+                          HAND_WIDENS, MECHANICAL_AXIS_MIN, RULES, SHIN_AXIS_ABOVE,
+                          SHIN_AXIS_BELOW, SHIN_HIGH, SHIN_LOW, SHOULDER_MIN_DEPTH, SPINE_BAND,
+                          THIGH_DROP, UPPER_ARM_FIT, UPPER_ARM_MIN_RISE, WRIST_FROM,
+                          WRIST_HAND_LIMIT, WRIST_TO)
+
+__all__ = ["TrunkJoints", "ArmJoints", "LegJoints", "Joints", "trunk_joints", "limb_joints"]
+
+
+@dataclass(frozen=True)
+class TrunkJoints:
+    """What the trunk's sections give before the limbs are followed.
+
+    Attributes
+    ----------
+    neck : (3,) float64 array or None
+    shoulder_depth, shoulder_height : dict of side -> float
+        Depth (z) and height (y) of each gleno-humeral centre, from the
+        sagittal section through the armpit.
+    hips : dict of side -> (3,) float64 array
+        Femoral heads from the thigh section below the crotch.
+    missing : dict of str -> str
+        Joint name -> why it could not be placed.
+    """
+
+    neck: np.ndarray | None
+    shoulder_depth: dict
+    shoulder_height: dict
+    hips: dict
+    missing: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ArmJoints:
+    """One arm's joints and the axes they were found on.
+
+    Attributes
+    ----------
+    root : (3,) array
+        The armpit the arm's sections start from.
+    elbow : (3,) array
+    upper_arm, forearm : (3,) unit arrays
+        Axes of the two segments (towards the hand).
+    shoulder, wrist : (3,) array or None
+    points : (M, 3) array
+        The arm part's points.
+    """
+
+    root: np.ndarray
+    elbow: np.ndarray
+    upper_arm: np.ndarray
+    forearm: np.ndarray
+    shoulder: np.ndarray | None
+    wrist: np.ndarray | None
+    points: np.ndarray
+
+
+@dataclass(frozen=True)
+class LegJoints:
+    """One leg's horizontal sections and the joints on them.
+
+    Attributes
+    ----------
+    ys : (S,) heights of the sections (from the sole to just below the crotch)
+    centres : (S, 3) their centres (NaN where empty)
+    zmin, zmax : (S,) their back and front
+    depth : (S,) front-back depth, 3-cut running median
+    ok : (S,) bool, non-empty sections
+    thigh : int or None
+        Index of the thigh section (just below the crotch).
+    ankle, knee, toe, hip : (3,) arrays or None
+        ``hip`` moved half-way to the mechanical axis once the knee is known.
+    ankle_level, knee_level : float or None
+    knee_index : int or None
+    shin, thigh_axis : (3,) unit arrays or None
+    crotch_level : float
+    """
+
+    ys: np.ndarray
+    centres: np.ndarray
+    zmin: np.ndarray
+    zmax: np.ndarray
+    depth: np.ndarray
+    ok: np.ndarray
+    crotch_level: float
+    thigh: int | None = None
+    ankle: np.ndarray | None = None
+    ankle_level: float | None = None
+    shin: np.ndarray | None = None
+    toe: np.ndarray | None = None
+    knee: np.ndarray | None = None
+    knee_level: float | None = None
+    knee_index: int | None = None
+    hip: np.ndarray | None = None
+    thigh_axis: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Joints:
+    """Every joint the sections give (the skeleton's tree adds the tips).
+
+    Attributes
+    ----------
+    joints : dict of str -> (3,) float64 array
+        CONTRACT joint names: ``neck``, ``chest``, ``waist``, ``pelvis``,
+        ``shoulder_*``, ``elbow_*``, ``wrist_*``, ``hip_*``, ``knee_*``,
+        ``ankle_*``, ``toe_*``.
+    axes : dict of str -> (3,) unit array
+        ``upper_arm_*``, ``forearm_*``, ``thigh_*``, ``shin_*``.
+    arms, legs : dict of side -> ArmJoints / LegJoints
+    missing : dict of str -> str
+        Joint (or landmark) name -> why it could not be placed.
+    """
+
+    joints: dict
+    axes: dict
+    arms: dict
+    legs: dict
+    missing: dict = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- trunk
+
+
+def _shoulder_section(B: BodySlabs, pit: np.ndarray, top: np.ndarray):
+    """Depth and height of the gleno-humeral centre from the sagittal
+    section through the armpit (None when a scan's hole leaves it empty)."""
+    y = pit[1] + RULES["shoulder_height"] * (top[1] - pit[1])
+    for w in (1.0, 2.0, 4.0):      # a scan's hole: widen the cut
+        q = B.p[(np.abs(B.p[:, 0] - pit[0]) < w * B.s)
+                & (np.abs(B.p[:, 1] - y) < 2.0 * B.s)
+                & (np.abs(B.p[:, 2] - pit[2]) < 0.1 * B.H)]
+        if len(q) >= 2 and np.ptp(q[:, 2]) > SHOULDER_MIN_DEPTH * B.H:
+            zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+            return zb + RULES["shoulder_depth"] * (zf - zb), y
+    return None
+
+
+def trunk_joints(B: BodySlabs, c1: ClassOne, parts: np.ndarray) -> TrunkJoints:
+    """Neck joint, shoulder depths and hips from the class I sections.
+
+    Parameters
+    ----------
+    B : BodySlabs
+    c1 : ClassOne
+        The paper's class I points (ray-pair armpits and crotch).
+    parts : (K,) int8 array
+
+    Returns
+    -------
+    TrunkJoints
+    """
+    lm = c1.landmarks
+    missing: dict[str, str] = {}
+    depth, height = {}, {}
+    for name, _ in SIDES:
+        pit, top = lm.get(f"armpit_{name}"), lm.get(f"shoulder_{name}")
+        if pit is None or top is None:
+            continue
+        sec = _shoulder_section(B, pit.position, top.position)
+        if sec is not None:
+            depth[name], height[name] = sec
+    neck = None
+    if c1.neck_loop is not None:
+        q = B.p[c1.neck_loop]
+        c = q.mean(axis=0)
+        zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+        neck = np.array([c[0], c1.levels["neck"], zb + RULES["neck_depth"] * (zf - zb)])
+    hips = {}
+    if "crotch" in lm:
+        yc = lm["crotch"].position[1]
+        for name, s in SIDES:
+            region = parts == PARTS[f"leg_{name}"]
+            q = B.p[region & (np.abs(B.p[:, 1] - (yc - RULES["hip_thigh_drop"] * B.H)) < B.s)]
+            if len(q) < 8:
+                missing[f"hip_{name}"] = "no thigh section below the crotch"
+                continue
+            comps = split_loops(q[:, [0, 2]], B.gap, min_points=4)
+            q = q[comps[0]] if comps else q
+            c = q.mean(axis=0)
+            zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+            hips[name] = np.array([c[0], yc + RULES["hip_up"] * B.H,
+                                   zb + RULES["hip_depth"] * (zf - zb)])
+    return TrunkJoints(neck=neck, shoulder_depth=depth, shoulder_height=height, hips=hips,
+                       missing=missing)
+
+
+def _spine(B: BodySlabs, levels: dict, parts: np.ndarray, hips: dict) -> dict:
+    """Chest, waist and pelvis joints (see :data:`RULES`)."""
+    out = {}
+    pits = [levels[f"armpit_{n}"] for n, _ in SIDES if f"armpit_{n}" in levels]
+    if not pits or "crotch" not in levels:
+        return out
+    y_pit, y_cr = float(np.mean(pits)), levels["crotch"]
+    body = (parts != PARTS["arm_left"]) & (parts != PARTS["arm_right"])
+    for key, y, f in (("chest", y_pit, RULES["chest_depth"]),
+                      ("waist", y_cr + RULES["waist_level"] * (y_pit - y_cr),
+                       RULES["waist_depth"])):
+        q = B.p[body & (np.abs(B.p[:, 1] - y) < B.s)
+                & (np.abs(B.p[:, 0] - B.cx(y)) < SPINE_BAND * B.H)]
+        if len(q) < 4:
+            continue
+        zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+        out[key] = np.array([float(np.median(q[:, 0])), y, zb + f * (zf - zb)])
+    if "left" in hips and "right" in hips:
+        m = 0.5 * (hips["left"] + hips["right"])
+        out["pelvis"] = m + np.array([0.0, RULES["pelvis_up"] * B.H, 0.0])
+    return out
+
+
+# --------------------------------------------------------------------------- arms
+
+
+def _arm(B: BodySlabs, pit: np.ndarray, tip: np.ndarray, pts: np.ndarray,
+         shoulder: tuple | None, raypair: np.ndarray, missing: dict, name: str):
+    """An arm's joints from its centreline.
+
+    The centreline (centroids of slabs perpendicular to the armpit-to-finger
+    line) is fitted with two straight segments, upper arm and forearm; the
+    elbow is where they meet (the bend of the centreline). The wrist is the
+    thinnest section (convex-hull girth) perpendicular to the forearm
+    before the hand widens.
+
+    Returns
+    -------
+    ArmJoints or None (reasons in ``missing``)
+    """
+    root = pit
+    ax = tip - root
+    L = float(np.linalg.norm(ax))
+    d0 = ax / L
+    tc, cl = slab_centroids(pts, root, d0, ARM_FROM * L, ARM_TO * L, ARM_SLAB_SPACINGS * B.s)
+    if len(cl) < 10:
+        for k in ("elbow", "wrist"):
+            missing[f"{k}_{name}"] = "too few arm sections"
+        return None
+    best = None
+    for j in range(3, len(cl) - 3):
+        m1, e1, s1 = line_fit(cl[:j + 1])
+        m2, e2, s2 = line_fit(cl[j:])
+        if best is None or s1 + s2 < best[0]:
+            best = (s1 + s2, j, m1, e1, m2, e2)
+    _, j, m1, e1, m2, e2 = best
+    if e1 @ d0 < 0:
+        e1 = -e1
+    if e2 @ d0 < 0:
+        e2 = -e2
+    elbow = closest_between_lines(m1, e1, m2, e2)
+    # Refine: centroids along each segment with slabs perpendicular to it.
+    w = ARM_SLAB_SPACINGS * B.s
+    for _ in range(2):
+        tu = (elbow - root) @ e1
+        t_u, c_u = slab_centroids(pts, root, e1, UPPER_ARM_FIT[0] * tu, UPPER_ARM_FIT[1] * tu, w)
+        tf = (tip - elbow) @ e2
+        t_f, c_f = slab_centroids(pts, elbow, e2, FOREARM_FIT[0] * tf, FOREARM_FIT[1] * tf, w)
+        if len(c_u) < 4 or len(c_f) < 4:
+            break
+        m1, e1n, _ = line_fit(c_u)
+        m2, e2n, _ = line_fit(c_f)
+        e1 = e1n if e1n @ e1 > 0 else -e1n
+        e2 = e2n if e2n @ e2 > 0 else -e2n
+        elbow = closest_between_lines(m1, e1, m2, e2)
+    # The centreline's bend lies a little distal of the joint's axis
+    # (the forearm's muscle mass starts above the joint): back along the
+    # bisector by ELBOW_BACK of the stature.
+    bis = e1 + e2
+    elbow = elbow - RULES["elbow_back"] * B.H * bis / np.linalg.norm(bis)
+    # Shoulder: height and depth from the sagittal section through the
+    # armpit, x on the upper arm's axis.
+    sh = None
+    if shoulder is not None:
+        z, y = shoulder
+        x = m1[0] + (y - m1[1]) / e1[1] * e1[0] if abs(e1[1]) > UPPER_ARM_MIN_RISE \
+            else raypair[0]
+        sh = np.array([x, y, z])
+    # Wrist: the forearm tapers into a plateau of near-minimal girth that ends
+    # where the hand widens: the wrist is the plateau's distal end. (A noisy
+    # cut inside the plateau does not end it: the hand begins where the girth
+    # passes HAND_WIDENS of the minimum.)
+    tf = float((tip - elbow) @ e2)
+    lua = float(np.linalg.norm(elbow - (sh if sh is not None else root)))
+    ts = np.arange(WRIST_FROM * lua, min(WRIST_TO * lua, WRIST_HAND_LIMIT * tf), B.s)
+    g, cen = slab_girths(pts, elbow, e2, ts, 2.0 * B.s, FOREARM_RADIUS * B.H)
+    ok = np.isfinite(g)
+    wrist = None
+    if ok.sum() < 5:
+        missing[f"wrist_{name}"] = "no forearm sections"
+    else:
+        iw = int(np.flatnonzero(ok)[np.argmin(g[ok])])
+        gmin = g[iw]
+        for i in range(iw + 1, len(g)):
+            if not ok[i]:
+                continue
+            if g[i] > HAND_WIDENS * gmin:
+                break
+            if g[i] <= RULES["wrist_plateau"] * gmin:
+                iw = i
+        wrist = elbow + ts[iw] * e2
+        wrist = cen[iw] if np.all(np.isfinite(cen[iw])) else wrist
+    return ArmJoints(root=root, elbow=elbow, upper_arm=e1, forearm=e2, shoulder=sh, wrist=wrist,
+                     points=pts)
+
+
+# --------------------------------------------------------------------------- legs
+
+
+def _leg_profile(B: BodySlabs, region: np.ndarray, y_from: float, y_to: float):
+    """Horizontal sections of one leg: y, centre, back and front per cut."""
+    ys = np.arange(y_from, y_to, B.s)
+    pts = B.p[region]
+    heights = SortedCoordinate(pts[:, 1])
+    out_c = np.full((len(ys), 3), np.nan)
+    zmin = np.full(len(ys), np.nan)
+    zmax = np.full(len(ys), np.nan)
+    for i, y in enumerate(ys):
+        sel = heights.slab(y - B.s, y + B.s, closed=False)
+        if len(sel) < 8:
+            continue
+        q = pts[sel]
+        out_c[i] = q.mean(axis=0)
+        zmin[i], zmax[i] = q[:, 2].min(), q[:, 2].max()
+    return ys, out_c, zmin, zmax
+
+
+def _leg(B: BodySlabs, name: str, yc: float, region: np.ndarray, hip: np.ndarray | None,
+         toe_tip: np.ndarray | None, missing: dict) -> LegJoints | None:
+    """A leg's joints on its horizontal sections.
+
+    Ankle: walking down the shin, where the section's front-back depth
+    grows past ``RULES['ankle_depth']`` times the shin's smallest depth (the
+    foot begins); the joint is on the shin's axis (line through the shin
+    section centres) at that height. Knee: the section at
+    ``RULES['knee_fraction']`` of the way from the hip joint down to the
+    ankle joint; its centre. The hip moves half-way to the leg's mechanical
+    axis (an abducted leg moves the thigh section out, not the hip).
+    """
+    ys, cen, zmin, zmax = _leg_profile(B, region, B.h(0.01), yc - 2 * B.s)
+    ok = np.isfinite(zmin)
+    depth = zmax - zmin
+    # 3-cut running median: one cut grazing a hole does not make a shin
+    dpad = np.concatenate([[depth[0]], depth, [depth[-1]]])
+    with warnings.catch_warnings():      # all-empty windows stay nan
+        warnings.simplefilter("ignore", RuntimeWarning)
+        depth = np.nanmedian(np.stack([dpad[:-2], dpad[1:-1], dpad[2:]]), axis=0)
+    leg = dict(ys=ys, centres=cen, zmin=zmin, zmax=zmax, depth=depth, ok=ok, crotch_level=yc)
+    # Thigh section just below the crotch.
+    it = np.flatnonzero(ok & (ys < yc - THIGH_DROP * B.H))
+    if len(it) == 0:
+        for k in ("ankle", "knee"):
+            missing[f"{k}_{name}"] = "no thigh sections"
+        return LegJoints(**leg)
+    leg["thigh"] = int(it[-1])
+    # Shin: the thinnest (front-back) sections of the lower leg.
+    shin = ok & (ys > B.h(SHIN_LOW)) & (ys < B.h(SHIN_HIGH))
+    if shin.sum() < 5:
+        missing[f"ankle_{name}"] = "no shin sections"
+        return LegJoints(**leg)
+    ishin = np.flatnonzero(shin)
+    imin = ishin[np.argmin(depth[ishin])]
+    dmin = depth[imin]
+    below = np.flatnonzero(ok & (ys < ys[imin]))[::-1]
+    ia = None
+    for i in below:
+        if depth[i] >= RULES["ankle_depth"] * dmin:
+            ia = i
+            break
+    if ia is None:
+        missing[f"ankle_{name}"] = "the shin section never runs forward into a foot"
+        return LegJoints(**leg)
+    # interpolate the crossing height between ia and the cut above
+    i1 = ia + 1
+    target = RULES["ankle_depth"] * dmin
+    if i1 < len(ys) and ok[i1] and depth[ia] != depth[i1]:
+        f = (target - depth[i1]) / (depth[ia] - depth[i1])
+        ya = ys[i1] + f * (ys[ia] - ys[i1])
+    else:
+        ya = ys[ia]
+    sax = ok & (ys >= ys[imin] - SHIN_AXIS_BELOW * B.H) & (ys <= ys[imin] + SHIN_AXIS_ABOVE * B.H)
+    if sax.sum() >= 3:
+        m, dline, _ = line_fit(cen[sax])
+    else:
+        m, dline = cen[imin], np.array([0.0, 1.0, 0.0])
+    if dline[1] < 0:
+        dline = -dline
+    ankle = m + (ya - m[1]) / dline[1] * dline
+    leg.update(ankle=ankle, shin=dline, ankle_level=float(ya))
+    if toe_tip is not None:
+        toe = ankle + RULES["toe_fraction"] * (toe_tip - ankle)
+        toe[1] = B.y0 + RULES["toe_height"] * B.H
+        leg["toe"] = toe
+    # Knee at a fraction between the hip and the ankle.
+    if hip is None:
+        missing[f"knee_{name}"] = "needs the hip"
+        return LegJoints(**leg)
+    yk = hip[1] + RULES["knee_fraction"] * (ya - hip[1])
+    ik = int(np.argmin(np.abs(ys - yk)))
+    if not ok[ik]:
+        missing[f"knee_{name}"] = "empty section at the knee"
+        return LegJoints(**leg)
+    # average the cuts around yk (smooths the centre)
+    win = ok & (np.abs(ys - yk) <= 1.5 * B.s)
+    kc = cen[win].mean(axis=0)
+    qk = B.p[region & (np.abs(B.p[:, 1] - yk) < B.s)]
+    kz = (qk[:, 2].min() + RULES["knee_depth"] * np.ptp(qk[:, 2])) if len(qk) >= 4 else kc[2]
+    kn = np.array([kc[0], yk, kz])
+    # Hip laterally: halfway between the thigh section's centre and the
+    # leg's mechanical axis (ankle-to-knee line) carried up to the hip's
+    # height (an abducted leg moves the thigh section out, not the hip).
+    if kn[1] - ankle[1] > MECHANICAL_AXIS_MIN * B.H:
+        x_mech = kn[0] + (kn[0] - ankle[0]) * (hip[1] - kn[1]) / (kn[1] - ankle[1])
+        hip = hip.copy()
+        hip[0] = 0.5 * (hip[0] + x_mech)
+    thigh_ax = hip - kn
+    leg.update(knee=kn, knee_level=float(yk), knee_index=ik, hip=hip,
+               thigh_axis=thigh_ax / np.linalg.norm(thigh_ax))
+    return LegJoints(**leg)
+
+
+def limb_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarray,
+                trunk: TrunkJoints, raypairs: dict) -> Joints:
+    """The spine's, arms' and legs' joints.
+
+    Parameters
+    ----------
+    B : BodySlabs
+    landmarks : dict of str -> Landmark
+        Class I points, the armpits and crotch as the gaps' apexes
+        (:func:`o3dbody.landmarks.gap_apexes`), and the tips.
+    levels : dict of str -> float
+        The class I sections' heights (``armpit_*``, ``crotch``).
+    parts : (K,) int8 array
+    trunk : TrunkJoints
+    raypairs : dict of str -> (3,) array
+        The paper's ray-pair armpits (where the shoulder's x falls back to).
+
+    Returns
+    -------
+    Joints
+    """
+    missing = dict(trunk.missing)
+    joints: dict[str, np.ndarray] = {}
+    if trunk.neck is not None:
+        joints["neck"] = trunk.neck
+    joints.update(_spine(B, levels, parts, trunk.hips))
+    axes: dict[str, np.ndarray] = {}
+    arms: dict[str, ArmJoints] = {}
+    for name, _ in SIDES:
+        pit, tip = landmarks.get(f"armpit_{name}"), landmarks.get(f"finger_tip_{name}")
+        if pit is None or tip is None:
+            for k in ("elbow", "wrist"):
+                missing[f"{k}_{name}"] = "needs the armpit and finger tip"
+            continue
+        sh = trunk.shoulder_depth.get(name)
+        shoulder = None if sh is None else (sh, trunk.shoulder_height[name])
+        arm = _arm(B, pit.position, tip.position, B.p[parts == PARTS[f"arm_{name}"]], shoulder,
+                   raypairs.get(f"armpit_{name}", pit.position), missing, name)
+        if arm is None:
+            continue
+        arms[name] = arm
+        joints[f"elbow_{name}"] = arm.elbow
+        axes[f"upper_arm_{name}"] = arm.upper_arm
+        axes[f"forearm_{name}"] = arm.forearm
+        if arm.shoulder is not None:
+            joints[f"shoulder_{name}"] = arm.shoulder
+        if arm.wrist is not None:
+            joints[f"wrist_{name}"] = arm.wrist
+    legs: dict[str, LegJoints] = {}
+    crotch = landmarks.get("crotch")
+    for name, _ in SIDES:
+        hip = trunk.hips.get(name)
+        if crotch is None:
+            for k in ("ankle", "knee"):
+                missing[f"{k}_{name}"] = "needs the crotch"
+            continue
+        region = parts == PARTS[f"leg_{name}"]
+        if region.sum() < 100:
+            for k in ("ankle", "knee"):
+                missing[f"{k}_{name}"] = "no leg part"
+            continue
+        tip = landmarks.get(f"toe_tip_{name}")
+        leg = _leg(B, name, crotch.position[1], region, hip,
+                   None if tip is None else tip.position, missing)
+        legs[name] = leg
+        for key, val in (("hip", leg.hip if leg.hip is not None else hip),
+                         ("knee", leg.knee), ("ankle", leg.ankle), ("toe", leg.toe)):
+            if val is not None:
+                joints[f"{key}_{name}"] = val
+        if leg.shin is not None:
+            axes[f"shin_{name}"] = leg.shin
+        if leg.thigh_axis is not None:
+            axes[f"thigh_{name}"] = leg.thigh_axis
+    for name, hip in trunk.hips.items():      # a hip without its leg's sections
+        joints.setdefault(f"hip_{name}", hip)
+    return Joints(joints=joints, axes=axes, arms=arms, legs=legs, missing=missing)

@@ -1,0 +1,264 @@
+"""The numbers behind the rules, each with its reason, in one place.
+
+Two scales run through every stage (both known before any rule runs):
+
+- ``s``, the working point spacing (about 5 mm on an adult at working
+  density): slab thicknesses, link distances and margins are multiples of it
+  (``*_FACTOR``, ``*_SPACINGS``), so a rule sees the same number of points
+  whatever the body's size or the scanner's density;
+- ``H``, the stature in metres: where on the body a rule searches, as a
+  fraction of it (``*_LEVEL``, ``*_WINDOW``: measured from the lowest point,
+  so 0.5 is half-way up), so children and adults alike are searched in the
+  same anatomical places.
+
+Fractions marked "MakeHuman" in :data:`RULES` were measured on the bundled
+MakeHuman bodies by ``tools/calibrate.py`` (the mean over the bodies); they
+are proportions of the body's own sections, not per-body fits.
+
+Confidence
+----------
+A landmark's ``confidence`` in [0, 1] is an ordinal grade of how directly its
+rule reads the point off the data, not a calibrated probability. The grades
+(:data:`CONFIDENCE`) from most to least direct:
+
+=========  ==================================================================
+1.0        an extreme of the whole data (the calvaria)
+0.9        an extreme of a segmented part or of one section (shoulders,
+           finger and toe tips)
+0.85       the first section where a profile settles (the neck)
+0.8        a surface point at a joint section found from a clear minimum or
+           boundary of its limb's profile (wrist, thigh)
+0.7        the extreme of a section profile over a stretch of the body, or a
+           surface point at a joint placed by proportion (chest, waist,
+           pelvis, elbow, knee, ankle, mid-upper-arm)
+0.6        a class III point half-way between two others (forearm,
+           mid-thigh, calf)
+0.5        a weak profile feature (under-breast), or a gap point whose apex
+           the data did not show (moved from the ray pair onto the plane)
+0.3        the data ends before the point (a hand whose fingers the scan
+           lost: the tip is where the data stops); the floor of the armpit
+           and crotch grades
+=========  ==================================================================
+
+The armpit and crotch get ``1 - t / (RAYPAIR_CONFIDENCE_SCALE * H)`` from the
+thickness ``t`` of their ray pair (a thin gap is a clear one), at least 0.3.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "THICKNESS_FACTOR", "GAP_FACTOR", "CELL_FACTOR", "SMOOTH_FACTOR", "MIN_LOOP_POINTS",
+    "MIN_BLOB", "CONFIDENCE", "RAYPAIR_CONFIDENCE_SCALE", "RULES",
+]
+
+# --------------------------------------------------------------------------- sections
+
+#: Default slab thickness in spacings. Thicker slabs give more points per unit
+#: of contour (fewer gaps, better averaging); thinner ones less blur where the
+#: surface is oblique to the plane. 2 spacings give ~2-3 points per spacing of
+#: contour on a working-density cloud.
+THICKNESS_FACTOR = 2.0
+#: Link distance of a section's loops, in spacings: two loops closer than
+#: this merge into one (the armpit / crotch detection resolution).
+GAP_FACTOR = 2.5
+#: Grid cell of the spanning-tree nodes that order open arcs and patches, in
+#: spacings.
+CELL_FACTOR = 1.5
+#: Width of the contour smoothing (Gaussian sigma, arc length) in units of the
+#: band's RMS noise across the contour (never below one spacing).
+SMOOTH_FACTOR = 4.0
+#: Components with fewer points are noise, not loops.
+MIN_LOOP_POINTS = 6
+#: Smallest loop that counts as a limb in a horizontal slab, in points (a
+#: finger tip or a few stray points are smaller).
+MIN_BLOB = 12
+
+# --------------------------------------------------------------------------- the body's centre line
+
+#: Levels (stature fractions) of the waist slabs whose widest loop gives the
+#: body's centre line (below the elbows' usual height, above the hands).
+CENTRE_LINE_LEVELS = (0.58, 0.6, 0.62, 0.64)
+#: The centre line leans from this level up to the calvaria (a body leaning
+#: sideways, an up axis a few degrees off) ...
+LEAN_LEVEL = 0.61
+#: ... by at most this much x per unit of height (11 degrees).
+LEAN_LIMIT = 0.2
+
+# --------------------------------------------------------------------------- class I
+
+#: Top band whose points give the calvaria, in spacings (one stray point on
+#: the crown is not the top).
+CALVARIA_BAND = 1.5
+#: Armpits: horizontal cuts from this level down to ARMPIT_LOWEST (an arm
+#: loop never separates above the shoulders or below the waist).
+ARMPIT_HIGHEST, ARMPIT_LOWEST = 0.93, 0.50
+#: An arm loop must stay apart from the torso for this many cuts below (a
+#: hand brushing the hip is not an arm).
+ARM_APART_CUTS = 3
+#: The arm branch is followed up to this many cuts to where it joins the torso.
+ARMPIT_JOIN_CUTS = 11
+#: Bisections between the last separated and the first joined cut.
+GAP_BISECTIONS = 3
+#: The ray pairs scan the gap widened by this many spacings either side.
+GAP_MARGIN_SPACINGS = 3.0
+#: Ray-pair confidence: the pair's thickness relative to this fraction of the
+#: stature (see the module docstring).
+RAYPAIR_CONFIDENCE_SCALE = 0.1
+#: Crotch: the two leg loops are picked up at the first of these levels that
+#: shows two (shins first: apart on nearly every stance).
+CROTCH_START_LEVELS = (0.25, 0.2, 0.15, 0.12, 0.3)
+#: ... and followed up to this level.
+CROTCH_HIGHEST = 0.7
+#: Inner thighs touching below the crotch: a joined loop that splits again
+#: into a left and a right loop within this height (stature fraction) ...
+CROTCH_RESPLIT_WINDOW = 0.05
+#: ... each holding at least this share of the joined loop's points.
+CROTCH_RESPLIT_SHARE = 0.25
+#: The gap's apex (the contract's armpit and crotch) is searched from this
+#: far below the last separated section to this far above it (stature).
+APEX_BELOW, APEX_ABOVE = 0.01, 0.06
+#: A downward-facing ceiling point has a normal's y below minus this.
+APEX_CEILING_NORMAL = 0.5
+#: Facing walls closer than this many spacings are a closed crease.
+APEX_CREASE_SPACINGS = 3.0
+#: Shoulder points: the sagittal cut through the armpit, within this depth
+#: (stature) of the armpit's and this height above it.
+SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT = 0.1, 0.15
+#: Neck: cuts stop this far (stature) below the calvaria.
+NECK_TOP_MARGIN = 0.04
+#: Toe tips: among the leg points this low (stature).
+FOOT_HEIGHT = 0.06
+
+# --------------------------------------------------------------------------- segmentation
+
+#: Going down, the parts are followed until this far (stature) below the
+#: lowest arm loop (below the hands nothing is left to follow).
+SEGMENT_BELOW_HANDS = 0.05
+#: Pieces appearing from nowhere take the part of the nearest point within
+#: this distance (stature), else the torso's.
+SEGMENT_ADOPT = 0.05
+
+# --------------------------------------------------------------------------- class II / III
+
+#: Torso class II/III: the body's mid-line band (stature) of the cuts whose
+#: back and front points are the profiles.
+TORSO_MIDLINE_BAND = 0.03
+#: The chest is the most forward section in the top CHEST_SPAN of the
+#: crotch-armpit height; the waist the most backward one above WAIST_FLOOR
+#: of it.
+CHEST_SPAN, WAIST_FLOOR = 0.35, 0.25
+#: Arm centreline: slabs from ARM_FROM to ARM_TO of the armpit-finger tip
+#: line (past the shoulder's bulge, before the hand), ARM_SLAB_SPACINGS thick.
+ARM_FROM, ARM_TO, ARM_SLAB_SPACINGS = 0.06, 0.74, 3.0
+#: Refits of each arm segment use its middle: the upper arm from
+#: UPPER_ARM_FIT[0] to [1] of its length, the forearm FOREARM_FIT.
+UPPER_ARM_FIT, FOREARM_FIT = (0.15, 0.85), (0.15, 0.5)
+#: Wrist: searched from WRIST_FROM to WRIST_TO upper-arm lengths beyond the
+#: elbow (the forearm is 0.9-1.1 of it), never past WRIST_HAND_LIMIT of the
+#: elbow-finger tip length (a scan may have lost the fingers).
+WRIST_FROM, WRIST_TO, WRIST_HAND_LIMIT = 0.6, 1.3, 0.9
+#: The forearm's girth sections keep points within this radius (stature).
+FOREARM_RADIUS = 0.06
+#: The hand begins where the girth passes this many times the minimum.
+HAND_WIDENS = 1.15
+#: A class II/III limb point is the surface point farthest in its direction
+#: within this radius (stature) of its joint.
+SURFACE_RADIUS = 0.06
+#: A hand shorter than this fraction of the forearm lost its fingers.
+SHORT_HAND = 0.6
+#: Shin: the thinnest sections between these levels (stature).
+SHIN_LOW, SHIN_HIGH = 0.05, 0.16
+#: The thigh section lies this far (stature) below the crotch.
+THIGH_DROP = 0.02
+
+# --------------------------------------------------------------------------- confidences
+
+#: The confidence grades (see the module docstring).
+CONFIDENCE = {
+    "extreme": 1.0,        # calvaria
+    "part_extreme": 0.9,   # shoulders, finger and toe tips
+    "settled": 0.85,       # neck
+    "joint_boundary": 0.8,  # wrist, thigh
+    "profile": 0.7,        # chest, waist, pelvis, elbow, knee, ankle, mid-upper-arm
+    "between": 0.6,        # forearm, mid-thigh, calf
+    "weak": 0.5,           # under-breast; a gap apex the data did not show
+    "cut_off": 0.3,        # the data ends before the point; floor of the ray-pair grade
+}
+
+# --------------------------------------------------------------------------- joints
+
+#: The proportions and section rules behind the joints. Fractions marked
+#: "MakeHuman" were measured on the bundled MakeHuman bodies (mean over the
+#: bodies, see tools/calibrate.py).
+RULES = {
+    # Neck: horizontal cuts upwards from the shoulder points; once the
+    # perimeter has fallen below NECK_DROP of the shoulder-level perimeter,
+    # the first cut whose perimeter falls by less than NECK_SETTLE per unit
+    # of height is the neck section (the paper's "difference of perimeter
+    # smaller than a threshold").
+    "neck_drop": 0.6,
+    "neck_settle": 5.5,
+    # Neck joint depth inside that section, back (0) to front (1): the
+    # cervical spine lies behind the section's centre (MakeHuman).
+    "neck_depth": 0.33,
+    # Ankle: walking down the shin, the first horizontal section whose
+    # front-back depth reaches ANKLE_DEPTH times the shin's smallest depth
+    # (the section starts to run forward into the foot) is the ankle level.
+    "ankle_depth": 1.5,
+    # Elbow: the bend of the arm's centreline, moved back along the bend's
+    # bisector by ELBOW_BACK of the stature (MakeHuman 0.004).
+    "elbow_back": 0.004,
+    # Wrist: the distal end of the forearm's plateau of near-minimal girth
+    # (girth within WRIST_PLATEAU of the minimum) before the hand widens.
+    "wrist_plateau": 1.06,
+    # Knee: height between the hip and ankle joints (MakeHuman 0.49).
+    "knee_fraction": 0.49,
+    # ... and in depth at KNEE_DEPTH of that section from its back
+    # (MakeHuman 0.52: the joint is in front of the section's centroid).
+    "knee_depth": 0.52,
+    # Hip (femoral head): above the crotch by HIP_UP of the stature; laterally
+    # halfway between the centre of the thigh section just below the crotch
+    # (HIP_THIGH_DROP of the stature below it) and the leg's mechanical axis
+    # (ankle-knee line) at that height; in depth at HIP_DEPTH of that thigh
+    # section from its back (MakeHuman: 0.053, 0.285).
+    "hip_up": 0.053,
+    "hip_thigh_drop": 0.03,
+    "hip_depth": 0.285,
+    # Shoulder (gleno-humeral): at SHOULDER_HEIGHT of the way from the
+    # armpit up to the shoulder point; laterally on the upper arm's axis (the
+    # line through its section centres) at that height; in depth at
+    # SHOULDER_DEPTH of the sagittal section through the armpit, from its
+    # back (MakeHuman: 0.57, 0.54).
+    "shoulder_height": 0.57,
+    "shoulder_depth": 0.54,
+    # Spine joints on horizontal torso sections at the body's centre line:
+    # chest (upper thoracic) at the armpit level; waist (lumbar) at
+    # WAIST_LEVEL of the way from the crotch up to the armpits; depths from
+    # the back (MakeHuman: 0.526; 0.22, 0.19).
+    "chest_depth": 0.22,
+    "waist_level": 0.526,
+    "waist_depth": 0.19,
+    # Pelvis: between the hip joints, raised by PELVIS_UP of the stature
+    # (MakeHuman 0.006).
+    "pelvis_up": 0.006,
+    # Toe joint (ball of the foot): TOE_FRACTION of the way from the ankle
+    # joint to the toe tip (horizontally), TOE_HEIGHT of the stature above
+    # the sole (MakeHuman 0.33, 0.023).
+    "toe_fraction": 0.33,
+    "toe_height": 0.023,
+}
+
+#: Spine joints: the torso points within this x band (stature) of the centre
+#: line give a section's depth.
+SPINE_BAND = 0.012
+#: Shin axis: the section centres from SHIN_AXIS_BELOW below the shin's
+#: thinnest section to SHIN_AXIS_ABOVE above it (stature).
+SHIN_AXIS_BELOW, SHIN_AXIS_ABOVE = 0.02, 0.05
+#: The hip's lateral position follows the leg's mechanical axis only when
+#: the knee is this far (stature) above the ankle.
+MECHANICAL_AXIS_MIN = 0.05
+#: The upper arm's axis gives the shoulder's x only when it rises by this
+#: much per unit length (an arm raised level says nothing about it).
+UPPER_ARM_MIN_RISE = 0.3
+#: The shoulder's sagittal depth section must span this depth (stature).
+SHOULDER_MIN_DEPTH = 0.04
