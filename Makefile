@@ -6,8 +6,8 @@ DEMO ?= data/demo/scan.ply
 
 .PHONY: demo test bench setup clean
 
-$(STAMP): pyproject.toml scripts/bootstrap.sh
-	VENV=$(VENV) bash scripts/bootstrap.sh
+$(STAMP): pyproject.toml tools/bootstrap.sh
+	VENV=$(VENV) bash tools/bootstrap.sh
 
 setup: $(STAMP)
 
@@ -22,14 +22,14 @@ test: $(STAMP)
 
 # Speed, memory and quality figures (minutes; not part of the tests).
 bench: $(STAMP)
-	$(VENV)/bin/python benchmarks/bench_intake.py
-	$(VENV)/bin/python benchmarks/bench_slicing.py
-	$(VENV)/bin/python benchmarks/bench_synthetic.py
-	$(VENV)/bin/python benchmarks/bench_sweep.py
-	$(VENV)/bin/python benchmarks/bench_wireframe.py
-	$(VENV)/bin/python benchmarks/bench_run.py
-	$(VENV)/bin/python benchmarks/bench_poisson.py
-	$(VENV)/bin/python scripts/evaluate.py --bodies all --scans 2
+	$(VENV)/bin/python -m benchmarks.bench_intake
+	$(VENV)/bin/python -m benchmarks.bench_slicing
+	$(VENV)/bin/python -m benchmarks.bench_synthetic
+	$(VENV)/bin/python -m benchmarks.bench_sweep
+	$(VENV)/bin/python -m benchmarks.bench_wireframe
+	$(VENV)/bin/python -m benchmarks.bench_run
+	$(VENV)/bin/python -m benchmarks.bench_poisson
+	$(VENV)/bin/python -m tools.evaluate --bodies all --scans 2
 
 clean:
 	rm -rf out .pytest_cache

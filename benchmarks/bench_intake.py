@@ -102,7 +102,7 @@ def _body_paths():
     return paths
 
 
-def _load_mesh(path):
+def load_mesh(path):
     import open3d as o3d
 
     m = o3d.io.read_triangle_mesh(str(path))
@@ -137,7 +137,7 @@ def timing(repeat: int) -> None:
     import open3d as o3d
 
     body = _timing_body()
-    v, t = _load_mesh(body)
+    v, t = load_mesh(body)
     print(f"machine: {os.cpu_count()} cores; body {body.name}")
     with tempfile.TemporaryDirectory() as tmp:
         for name, target in (("250k", 250_000), ("1M", 1_000_000)):
@@ -318,7 +318,7 @@ def sweep(n_bodies: int | None, n_frames: int, resolution, with_normals: bool,
     records = []
     t0 = time.perf_counter()
     for path in paths:
-        v, t = _load_mesh(path)
+        v, t = load_mesh(path)
         truth_path = path.with_suffix(".truth.json")
         truth = (json.loads(truth_path.read_text()) if truth_path.exists()
                  else {"stature": float(np.ptp(v[:, 1]))})

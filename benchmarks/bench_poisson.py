@@ -1,7 +1,7 @@
 """The sweep surface against Open3D's screened Poisson reconstruction on the
 same simulated raw scans.
 
-For each scan (bundled bodies through ``o3dbody.synthetic.random_config``,
+For each scan (bundled bodies through ``o3dbody.testing.simulate.random_config``,
 the scans of ``bench_sweep.py``), both surfaces are made from the same
 cleaned, oriented points (``o3dbody.process``): Poisson (octree depth 9 by
 default) on the cleaned points and their outward normals, then the usual
@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 

@@ -18,7 +18,7 @@ Import cost is measured separately, in fresh processes (best of N):
 their scipy imports) on top of it. wall - imports - pipeline is the rest:
 interpreter start-up, argument parsing and writing the five output files.
 
-The scan is simulated from the mesh (``o3dbody.synthetic``, booth 1 of
+The scan is simulated from the mesh (``o3dbody.testing.simulate``, booth 1 of
 ``random_config``: floor, noise, flying pixels, outliers, a random frame and
 units) with the sensor resolution scaled to about ``--scan-points`` points,
 and written as a binary PLY, as ``tools/simulate_scan.py`` would.
@@ -83,9 +83,9 @@ def make_scan(mesh: Path, target: int, out: Path) -> int:
     """Simulate a raw scan of `mesh` with about `target` points into `out`."""
     import open3d as o3d
 
-    from benchmarks.bench_intake import _load_mesh, scan_of_size
+    from benchmarks.bench_intake import load_mesh, scan_of_size
 
-    scan, _ = scan_of_size(*_load_mesh(mesh), target)
+    scan, _ = scan_of_size(*load_mesh(mesh), target)
     o3d.io.write_point_cloud(str(out), o3d.geometry.PointCloud(
         o3d.utility.Vector3dVector(scan.points)))
     return len(scan.points)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Speed and accuracy of o3dbody.slicing on a body-sized cloud.
+"""Speed and accuracy of o3dbody.geometry.sections on a body-sized cloud.
 
     python benchmarks/bench_slicing.py                  # ~100 k points, 200 sections
     python benchmarks/bench_slicing.py --points 70000 --sections 400 --noise 0.002
@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 

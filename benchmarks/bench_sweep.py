@@ -148,10 +148,10 @@ def main(argv=None) -> int:
         dens = a.density if a.density is not None else default_density(res)
         recs = []
         for nm, r, inv, V, T, pts, vis, _ in prepared:
-            spacing = r.clean.voxel * r.frame.scale
+            spacing = r.clean.link * r.frame.scale
             t0 = time.perf_counter()
             try:
-                wf = build_wireframe(r.points, r.normals, r.features, r.joints, spacing,
+                wf = build_wireframe(r.points, r.normals, r.landmarks, r.parts, r.joints, spacing,
                                      density=dens)
                 t1 = time.perf_counter()
                 S = build_sweep(wf, res)

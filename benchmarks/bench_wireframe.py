@@ -9,7 +9,7 @@ for m_avg), then reports best of N (and the median), in ms:
 - ``build_wireframe`` at density ``resolution / 16``;
 - ``build_sweep`` with its layout already cached;
 - in fresh processes (best of N): ``sweep_layout(resolution, density)`` and
-  the cap relaxation's ``_relax_operators``, the body-independent parts the
+  the cap relaxation's ``relax_operators``, the body-independent parts the
   first ``build_sweep`` of every ``o3dbody run`` pays for (both lru_cached).
 
 Timings on a shared machine are noisy: use best-of-N, N >= 5.
@@ -26,9 +26,10 @@ import numpy as np
 
 _FRESH = """
 import time, scipy.sparse, open3d
-from o3dbody.sweep import _relax_operators, sweep_layout
+from o3dbody.sweep.build import relax_operators
+from o3dbody.sweep import sweep_layout
 t = time.perf_counter(); sweep_layout({res}, {dens}); t1 = time.perf_counter()
-_relax_operators({res}, {dens}); t2 = time.perf_counter()
+relax_operators({res}, {dens}); t2 = time.perf_counter()
 print(t1 - t, t2 - t1)
 """
 
@@ -52,10 +53,10 @@ def main(argv=None) -> int:
     V, T, _ = load_body(a.body)
     r = o3dbody.process((V, T))
     dens = default_density(a.resolution)
-    spacing = float(r.clean.voxel) * float(r.frame.scale)
+    spacing = float(r.clean.link) * float(r.frame.scale)
 
     def wire():
-        return build_wireframe(r.points, r.normals, r.features, r.joints, spacing, density=dens)
+        return build_wireframe(r.points, r.normals, r.landmarks, r.parts, r.joints, spacing, density=dens)
 
     wf = wire()
     build_sweep(wf, a.resolution)                    # layout and operators cached
@@ -78,7 +79,7 @@ def main(argv=None) -> int:
     print(f"  build_wireframe           {_stats(tw)}")
     print(f"  build_sweep (cached)      {_stats(ts)}")
     print(f"  sweep_layout (fresh)      {_stats(tl)}")
-    print(f"  _relax_operators (fresh)  {_stats(to)}")
+    print(f"  relax_operators (fresh)   {_stats(to)}")
     return 0
 
 

@@ -46,10 +46,6 @@ thickness ``t`` of their ray pair (a thin gap is a clear one), at least 0.3.
 
 from __future__ import annotations
 
-__all__ = [
-    "THICKNESS_FACTOR", "GAP_FACTOR", "CELL_FACTOR", "SMOOTH_FACTOR", "MIN_LOOP_POINTS",
-    "MIN_BLOB", "CONFIDENCE", "RAYPAIR_CONFIDENCE_SCALE", "RULES",
-]
 
 # --------------------------------------------------------------------------- sections
 
@@ -262,3 +258,17 @@ MECHANICAL_AXIS_MIN = 0.05
 UPPER_ARM_MIN_RISE = 0.3
 #: The shoulder's sagittal depth section must span this depth (stature).
 SHOULDER_MIN_DEPTH = 0.04
+
+# --------------------------------------------------------------------------- wire frame
+
+#: How far (metres) a section's contour may reach from its plane's origin,
+#: per part: points beyond belong to another part (an arm beside the torso,
+#: the other foot). Absolute, not stature-relative: every adult's sections
+#: fit well inside, and a child's only more so.
+SECTION_REACH = {"torso": 0.45, "head": 0.25, "arm": 0.16, "leg": 0.25, "foot": 0.14}
+#: The gap under an arm (the arm root's hinge) is looked for in a horizontal
+#: slab within HINGE_REACH of the armpit and HINGE_DEPTH of its depth (m).
+HINGE_REACH, HINGE_DEPTH = 0.12, 0.03
+#: The instep clip plane: the shin's points within INSTEP_REACH (m) of the
+#: ankle's vertical line.
+INSTEP_REACH = 0.15

@@ -121,7 +121,7 @@ def test_largest_component_pieces_share_vertices():
 
 
 def test_voxel_neighbour_sums_do_not_wrap_rows():
-    from o3dbody.intake.clean import _with_voxel_neighbours
+    from o3dbody.intake.clean import add_voxel_neighbours
 
     # Voxels (0,0,0), (0,0,1), (0,1,0) and (0,0,3), plus (1,0,0); (0,0,3)
     # is nobody's face neighbour (the last voxel of a row never links to
@@ -131,7 +131,7 @@ def test_voxel_neighbour_sums_do_not_wrap_rows():
     # Normal sums; (0,1,0) faces away from (0,0,0): the other side of a
     # thin part, left out.
     vals = np.array([[1.0, 0.2, 0], [0.5, 1.0, 0], [-1.0, 0, 0.3], [10.0, 0, 0], [1.0, 10.0, 0]])
-    out = _with_voxel_neighbours(vals, work, np.zeros(3), 0.1)
+    out = add_voxel_neighbours(vals, work, np.zeros(3), 0.1)
     assert np.allclose(out[0], vals[0] + vals[1] + vals[4])
     assert np.allclose(out[1], vals[1] + vals[0])
     assert np.allclose(out[2], vals[2])

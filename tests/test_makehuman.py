@@ -1,4 +1,4 @@
-"""Tests of the MakeHuman test bodies (data/bodies) and o3dbody.makehuman.
+"""Tests of the MakeHuman test bodies (data/bodies) and tools.makehuman.
 
 Fast and offline.  The regeneration test needs the anny 0.6.2 wheel locally
 ($O3DBODY_ANNY_WHEEL or /tmp/anny/anny-0.6.2-py3-none-any.whl) and is

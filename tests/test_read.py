@@ -325,10 +325,10 @@ def test_too_many_points_refused_before_reading(tmp_path, body, monkeypatch, nam
 def test_weld_keeps_order_and_unique_meshes():
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float)
     t = np.array([[0, 1, 2], [3, 5, 4]])
-    wv, wt = R._weld(v, t)
+    wv, wt = R.weld_vertices(v, t)
     assert np.array_equal(wv, v[[0, 1, 2, 5]])
     assert np.array_equal(wt, [[0, 1, 2], [1, 3, 2]])
-    same_v, same_t = R._weld(v[[0, 1, 2, 5]], np.array([[0, 1, 2], [1, 3, 2]]))
+    same_v, same_t = R.weld_vertices(v[[0, 1, 2, 5]], np.array([[0, 1, 2], [1, 3, 2]]))
     assert np.array_equal(same_v, v[[0, 1, 2, 5]])
 
 

@@ -1,4 +1,4 @@
-"""Tests of o3dbody.slicing: exact mesh sections against analytic answers,
+"""Tests of o3dbody.geometry.sections: exact mesh sections against analytic answers,
 point sections against exact ones (clean and noisy clouds, primitives and a
 MakeHuman body), parallel == individual, regions, ordering of non-convex
 loops, on-plane vertices/edges/faces, unit independence, input errors."""

@@ -334,7 +334,7 @@ def test_transform_truth_round_trips_and_copies_the_rest(body):
                                atol=1e-9)
     np.testing.assert_allclose(back["frame"]["left"], [1, 0, 0], atol=1e-12)
     np.testing.assert_allclose(back["bones"]["neck01"]["head"], [0.0, 1.45, 0.0], atol=1e-9)
-    # A CONTRACT-style bone list is copied.
+    # A body.json-style bone list is copied.
     pairs = scan.transform_truth({"bones": [["pelvis", "hip_left"]]})["bones"]
     assert pairs == [["pelvis", "hip_left"]]
     # The input is untouched.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Measure the proportions behind o3dbody.features.RULES on the bundled
+"""Measure the proportions behind o3dbody.tolerances.RULES on the bundled
 MakeHuman bodies (data/bodies/*.ply with their .truth.json).
 
 Each body goes through o3dbody.process (mesh -> cleaned cloud -> features);
@@ -15,16 +15,14 @@ one body.
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
 
 import o3dbody
 from tools import makehuman as mh
-from o3dbody.features import PARTS, RULES
 from o3dbody.io.read import geometry_from_arrays
-
-SIDES = (("left", 1.0), ("right", -1.0))
+from o3dbody.landmarks import PARTS, SIDES
+from o3dbody.tolerances import RULES
 
 
 def _cut(p, mask, axis, value, half):
@@ -34,19 +32,20 @@ def _cut(p, mask, axis, value, half):
 def measure(name: str) -> dict:
     v, t, truth = mh.load_body(name)
     r = o3dbody.process(geometry_from_arrays(v, t))
-    f = r.features
     fr = r.frame
     tj = {k: fr.to_internal(np.asarray(x, float)[None])[0] for k, x in truth["joints"].items()}
-    p, parts, lm, c = r.points, f.parts, f.landmarks, f.centres
+    p, parts, lm = r.points, r.parts, r.landmarks
+    c, axes = r.joint_set.joints, r.joint_set.axes
+    levels, raypairs = r.landmark_set.levels, r.landmark_set.raypairs
     y0 = float(p[:, 1].min())
     H = float(p[:, 1].max()) - y0
-    s = r.clean.voxel * fr.scale
+    s = r.clean.link * fr.scale
     out: dict[str, list] = {}
     add = lambda k, x: out.setdefault(k, []).append(float(x))  # noqa: E731
     every = np.ones(len(p), bool)
     # neck depth in the neck section
-    if "neck" in f.levels:
-        q = _cut(p, parts != PARTS["arm_left"], 1, f.levels["neck"], s)
+    if "neck" in levels:
+        q = _cut(p, parts != PARTS["arm_left"], 1, levels["neck"], s)
         q = q[np.abs(q[:, 0] - c["neck"][0]) < 0.1 * H]
         add("neck_depth", (tj["neck"][2] - q[:, 2].min()) / np.ptp(q[:, 2]))
     for n, sg in SIDES:
@@ -56,17 +55,17 @@ def measure(name: str) -> dict:
         if len(q) >= 4:
             add("knee_depth", (knee[2] - q[:, 2].min()) / np.ptp(q[:, 2]))
         if "crotch" in lm:
-            yc = c.get("crotch_raypair", lm["crotch"].position)[1]
+            yc = raypairs.get("crotch", lm["crotch"].position)[1]
             add("hip_up", (hip[1] - yc) / H)
             q = _cut(p, parts == PARTS[f"leg_{n}"], 1, yc - RULES["hip_thigh_drop"] * H, s)
             if len(q):
                 add("hip_depth", (hip[2] - q[:, 2].min()) / np.ptp(q[:, 2]))
-        if f"elbow_{n}" in c and f"upper_arm_{n}" in f.axes:
-            bis = f.axes[f"upper_arm_{n}"] + f.axes[f"forearm_{n}"]
+        if f"elbow_{n}" in c and f"upper_arm_{n}" in axes:
+            bis = axes[f"upper_arm_{n}"] + axes[f"forearm_{n}"]
             bis /= np.linalg.norm(bis)
             # elbow_c = bend - ELBOW_BACK * H * bis: the truth's offset from the bend
             add("elbow_back", RULES["elbow_back"] - (tj[f"elbow_{n}"] - c[f"elbow_{n}"]) @ bis / H)
-        pit = c.get(f"armpit_{n}_raypair")
+        pit = raypairs.get(f"armpit_{n}")
         top = lm.get(f"shoulder_{n}")
         if pit is not None and top is not None:
             sh = tj[f"shoulder_{n}"]
@@ -79,13 +78,13 @@ def measure(name: str) -> dict:
             a, tip = c[f"ankle_{n}"], lm[f"toe_tip_{n}"].position
             add("toe_fraction", (tj[f"toe_{n}"][2] - a[2]) / (tip[2] - a[2]))
             add("toe_height", (tj[f"toe_{n}"][1] - y0) / H)
-    pits = [c[f"armpit_{n}_raypair"][1] for n, _ in SIDES if f"armpit_{n}_raypair" in c]
-    if pits and "crotch" in f.levels:
-        y_pit, y_cr = float(np.mean(pits)), f.levels["crotch"]
+    pits = [raypairs[f"armpit_{n}"][1] for n, _ in SIDES if f"armpit_{n}" in raypairs]
+    if pits and "crotch" in levels:
+        y_pit, y_cr = float(np.mean(pits)), levels["crotch"]
         add("waist_level", (tj["waist"][1] - y_cr) / (y_pit - y_cr))
         body = (parts != PARTS["arm_left"]) & (parts != PARTS["arm_right"])
         for key, y in (("chest_depth", y_pit), ("waist_depth", tj["waist"][1])):
-            q = _cut(p, body & (np.abs(p[:, 0] - f.landmarks["calvaria"].position[0])
+            q = _cut(p, body & (np.abs(p[:, 0] - lm["calvaria"].position[0])
                                 < 0.012 * H), 1, y, s)
             if len(q) >= 2:
                 add(key, (tj[key.split("_")[0]][2] - q[:, 2].min()) / np.ptp(q[:, 2]))

@@ -10,29 +10,28 @@ finds, by dynamic programming over all closed strip triangulations between
 the two loops, the one with the fewest triangles under 20 degrees summed
 over the bundled bodies (ties: the larger smallest angles), and turns it
 into a monotone map from the first loop's nominal angles to positions among
-the second loop's (``o3dbody.sweep._STRIP_MAP``). ``sweep_layout`` merges
-by those mapped angles at every resolution; at the resolution and density
-calibrated here it reproduces the optimal triangulation exactly.
+the second loop's (``o3dbody.sweep.tables.STRIP_MAP``). ``sweep_layout``
+merges by those mapped angles at every resolution; at the resolution and
+density calibrated here it reproduces the optimal triangulation exactly.
 
-    .venv/bin/python -m tools.calibrate_sweep [--resolution 32] [NAME ...]
+    .venv/bin/python -m tools.calibrate_sweep [--resolution 32] [--write] [NAME ...]
 
-Prints the per-strip counts (current layout, calibrated) and the table to
-paste into o3dbody/sweep.py.
+Prints the per-strip counts (current layout, calibrated); ``--write`` stores
+the new maps in ``o3dbody/sweep/tables.json`` (the diagonal flips are kept).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
 import o3dbody
-from tools import makehuman as mh
-from o3dbody.sweep import (_map_angles, _merge, _strip_table, min_angles,
-                           sweep_layout)
+from o3dbody.sweep import merge_loops, min_angles, sweep_layout
+from o3dbody.sweep.tables import DIAG_FLIP, map_angles, strip_table, write_tables
 from o3dbody.wireframe import default_density
+from tools import makehuman as mh
 
 
 def _cost(m):
@@ -44,7 +43,7 @@ def best_strip(VA, VB):
     """Optimal closed strip between loops A (bodies, na, 3) and B (bodies, nb, 3).
 
     Triangles are (A i, A i+1, B j) ("A step") and (A i, B j+1, B j) ("B
-    step"), as :func:`o3dbody.sweep._merge` makes them. Returns the B index
+    step"), as :func:`o3dbody.sweep.merge_loops` makes them. Returns the B index
     offset of A[0]'s partner and, for each A vertex i = 1..na (na = A[0]
     again), the B index j (0..nb, before the offset) when the strip stepped
     onto it.
@@ -85,6 +84,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("names", nargs="*", help="bundled bodies (default all)")
     ap.add_argument("--resolution", type=int, default=32)
+    ap.add_argument("--write", action="store_true",
+                    help="store the maps in o3dbody/sweep/tables.json")
     a = ap.parse_args(argv)
     res = a.resolution
     lay = sweep_layout(res, default_density(res))
@@ -101,7 +102,7 @@ def main(argv=None) -> int:
         t0, t1 = st["triangles"]
         T = lay.triangles[t0:t1]
         cur = (min_angles(Vs[:, T]) < 20).sum()
-        # A in _merge's order: from its smallest angle, counter-clockwise
+        # A in merge_loops' order: from its smallest angle, counter-clockwise
         ia = int(np.argmin(np.mod(aa, 2 * np.pi)))
         order = np.r_[np.arange(ia, len(A)), np.arange(ia)]
         cost, off, steps = best_strip(Vs[:, A[order]], Vs[:, B])
@@ -119,19 +120,18 @@ def main(argv=None) -> int:
                 hi += 2 * np.pi
             for r, k in enumerate(ks):
                 eff[order[(k + 1) % len(A)]] = lo + (r + 1) / (len(ks) + 1) * (hi - lo)
-        tab = _strip_table(aa, eff)
-        new = np.asarray(_merge(A, _map_angles(aa, tab),
-                                B, bb))
+        tab = strip_table(aa, eff)
+        new = np.asarray(merge_loops(A, map_angles(aa, tab), B, bb))
         got = (min_angles(Vs[:, new]) < 20).sum()
         print(f"{name}: {cur / len(Vs):.1f} -> {got / len(Vs):.1f} triangles under 20 degrees "
               f"per body (optimum {int(cost // 1000) / len(Vs):.1f})", file=sys.stderr)
         out[name] = tab
-    print("_STRIP_MAP = {")
-    for name, (x, y) in out.items():
-        print(f"    {name!r}: (")
-        print(f"        {np.round(x, 4).tolist()},")
-        print(f"        {np.round(y, 4).tolist()}),")
-    print("}")
+    if a.write:
+        write_tables(out, DIAG_FLIP)
+        print("wrote o3dbody/sweep/tables.json", file=sys.stderr)
+    else:
+        for name, (x, y) in out.items():
+            print(f"{name}: {np.round(x, 4).tolist()} -> {np.round(y, 4).tolist()}")
     return 0
 
 

@@ -16,9 +16,9 @@ next to them) the pipeline runs
 * with ``--mesh-frames``, also on the mesh moved into each scan's frame and
   units (``scan.transform_points``), scored against the same truth.
 
-Every run is scored by :func:`o3dbody.evaluate.compare`; the runs are
-summarised (:func:`o3dbody.evaluate.summarize`) and printed as a table
-(:func:`o3dbody.evaluate.format_table`, ``--markdown`` for Markdown).
+Every run is scored by :func:`o3dbody.testing.evaluate.compare`; the runs are
+summarised (:func:`o3dbody.testing.evaluate.summarize`) and printed as a table
+(:func:`o3dbody.testing.evaluate.format_table`, ``--markdown`` for Markdown).
 ``--json OUT`` writes settings, summary and per-run records.
 
 Timing is the whole ``process()`` call plus body.json's per-stage timings.

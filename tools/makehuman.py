@@ -747,7 +747,7 @@ def truth_points(vertices: np.ndarray, triangles: np.ndarray,
 # Contract mapping
 # --------------------------------------------------------------------------
 # contract joint name -> (bone, "head" | "tail") of rig.default.json.
-# The first block is fixed by CONTRACT.md; the rest is our documented choice.
+# The first block is fixed by docs/body-json.md; the rest is our documented choice.
 RIG_MAPPING: dict[str, tuple[str, str]] = {
     "neck": ("neck01", "head"),
     "shoulder_left": ("upperarm01.L", "head"),
@@ -773,7 +773,7 @@ RIG_MAPPING: dict[str, tuple[str, str]] = {
 
 JOINT_DEFINITIONS: dict[str, str] = {
     "contract": "neck, shoulder_*, elbow_*, wrist_*, hip_*, knee_*, ankle_*: HEAD of the "
-                "rig_mapping bone (CONTRACT.md reference definitions)",
+                "rig_mapping bone (docs/body-json.md reference definitions)",
     "pelvis": "head of spine05 = centre of the joint-pelvis cube, between the hip joints",
     "waist": "head of spine03 (joint-spine-3, lumbar), ~0.60-0.63 of stature",
     "chest": "head of spine01 (joint-spine-1, upper thoracic), ~0.73-0.76 of stature, "

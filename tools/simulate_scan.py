@@ -1,6 +1,6 @@
 #!/usr/bin/env python
 """Simulate a raw body-scanner scan of a body mesh (thin CLI over
-:mod:`o3dbody.synthetic`).
+:mod:`o3dbody.testing.simulate`).
 
     python -m tools.simulate_scan data/bodies/f_avg.ply /tmp/scan.ply \\
         --units mm --up z --yaw 30 --translation 1200 -300 850
@@ -9,7 +9,7 @@ writes ``/tmp/scan.ply`` (binary PLY, float64 xyz), ``/tmp/scan.labels.npz``
 (per-point labels etc.) and, when the mesh has a ``<stem>.truth.json`` next
 to it (or ``--truth`` is given), ``/tmp/scan.truth.json`` in the scan's frame
 and units. ``--random SEED`` draws booth and frame from
-:func:`o3dbody.synthetic.random_config`; explicit options override the draw.
+:func:`o3dbody.testing.simulate.random_config`; explicit options override the draw.
 
 The mesh must be in the paper's frame (Y up, facing +Z, left +X) in metres;
 ``--scale`` and ``--drop-to-floor`` fix units and height, ``--group`` picks

@@ -48,6 +48,7 @@ __all__ = [
     "segment_floor",
     "remove_outliers",
     "largest_mesh_component",
+    "add_voxel_neighbours",
     "estimate_outward_normals",
     "orient_normals_outward",
     "pca_normals",
@@ -783,7 +784,7 @@ _MESH_SUB = 8000
 
 def clean_mesh_samples(points: np.ndarray, face_normals: np.ndarray,
                        seed: int = 0) -> CleanCloud:
-    """Clean the points sampled on a mesh (:func:`o3dbody.read.sample_surface`).
+    """Clean the points sampled on a mesh (:func:`o3dbody.geometry.sampling.sample_surface`).
 
     The light version of :func:`clean_cloud`: the samples lie exactly on
     one connected surface, so there are no outliers or stray clusters to
@@ -823,7 +824,7 @@ def clean_mesh_samples(points: np.ndarray, face_normals: np.ndarray,
     conf = np.linalg.norm(hint, axis=1) / np.bincount(inverse, minlength=len(work))
     # Over the voxel and its 6 face neighbours: about the 16-neighbour
     # support of the PCA normals the feature rules were calibrated with.
-    hint = _with_voxel_neighbours(hint, work, points.min(axis=0), voxel)
+    hint = add_voxel_neighbours(hint, work, points.min(axis=0), voxel)
     length = np.linalg.norm(hint, axis=1)
     nrm = hint / np.maximum(length, 1e-300)[:, None]
     nrm[length == 0] = (0.0, 0.0, 1.0)
@@ -850,7 +851,7 @@ def clean_mesh_samples(points: np.ndarray, face_normals: np.ndarray,
                       spacing=_link_scale(dist, voxel), tree=tree)
 
 
-def _with_voxel_neighbours(normals: np.ndarray, work: np.ndarray, lo: np.ndarray,
+def add_voxel_neighbours(normals: np.ndarray, work: np.ndarray, lo: np.ndarray,
                            voxel: float) -> np.ndarray:
     """Per working point, its (K, 3) normal sum plus those of the occupied
     voxels sharing a face with its voxel (grid origin `lo`, as in

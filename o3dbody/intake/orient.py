@@ -238,7 +238,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
     Parameters
     ----------
     clean : CleanCloud
-        Output of :func:`o3dbody.clean.clean_cloud`.
+        Output of :func:`o3dbody.intake.clean.clean_cloud`.
     up, front : {'x', '-x', 'y', '-y', 'z', '-z'} or None
         Overrides; None detects.
     units : {'m', 'cm', 'mm'} or None

@@ -35,6 +35,7 @@ __all__ = [
     "InputGeometry",
     "read_geometry",
     "geometry_from_arrays",
+    "weld_vertices",
 ]
 
 MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".gltf", ".glb")
@@ -297,8 +298,18 @@ def _pts_has_count_line(path: Path) -> bool:
     return len(first) == 1
 
 
-def _weld(v: np.ndarray, t: np.ndarray):
+def weld_vertices(v: np.ndarray, t: np.ndarray):
     """Merge vertices with identical coordinates (first occurrence order).
+
+    Parameters
+    ----------
+    v : (N, 3) float array
+    t : (M, 3) int array
+
+    Returns
+    -------
+    vertices : (K, 3) float array
+    triangles : (M, 3) int array
 
     STL stores three vertices per triangle and glTF exporters split at
     normal/UV seams: without welding the surface falls apart into
@@ -633,7 +644,7 @@ def geometry_from_arrays(vertices, triangles=None, normals=None, *, path=None,
             raise GeometryError(f"{name} has invalid triangle indices; re-export the mesh")
         # Vertices split per triangle (STL, glTF, game exports) are welded
         # so that the surface stays one connected piece.
-        v, t = _weld(v, t)
+        v, t = weld_vertices(v, t)
         if normals is not None and len(normals) != len(v):
             normals = None
     nrm = None

@@ -12,7 +12,7 @@
 
 The paper's ray-pair midpoint gives each gap's level and its x range; the
 reported armpit and crotch are the apex of that gap in the coronal plane
-through the shoulder (hip) joints, as CONTRACT.md defines them
+through the shoulder (hip) joints, as docs/body-json.md defines them
 (:func:`gap_apexes`, run once those joints exist): the highest
 downward-facing surface point over the gap, or the top of a closed crease
 where arm and torso touch; where a scan never saw the apex, the ray-pair

@@ -93,7 +93,7 @@ class LandmarkSet:
     Attributes
     ----------
     landmarks : dict of str -> Landmark
-        Classes I, II and III (CONTRACT names).
+        Classes I, II and III (body.json names).
     missing : dict of str -> str
         Landmarks that could not be found, with the reason.
     parts : (K,) int8 array
@@ -104,7 +104,7 @@ class LandmarkSet:
         knees, ankles.
     raypairs : dict of str -> (3,) array
         The paper's ray-pair points ``armpit_*``, ``crotch`` (the landmarks
-        are the gaps' apexes, as CONTRACT.md defines them).
+        are the gaps' apexes, as docs/body-json.md defines them).
     """
 
     landmarks: dict

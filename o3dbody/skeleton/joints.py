@@ -1,5 +1,5 @@
 """Joints: centres of the sections at the feature points (paper section
-2.3), and the centres of rotation an animator expects (CONTRACT.md).
+2.3), and the centres of rotation an animator expects (docs/body-json.md).
 
 Each joint is read off sections through its feature points; the
 proportions used are in :data:`o3dbody.tolerances.RULES`:
@@ -149,7 +149,7 @@ class Joints:
     Attributes
     ----------
     joints : dict of str -> (3,) float64 array
-        CONTRACT joint names: ``neck``, ``chest``, ``waist``, ``pelvis``,
+        body.json joint names: ``neck``, ``chest``, ``waist``, ``pelvis``,
         ``shoulder_*``, ``elbow_*``, ``wrist_*``, ``hip_*``, ``knee_*``,
         ``ankle_*``, ``toe_*``.
     axes : dict of str -> (3,) unit array

@@ -104,7 +104,7 @@ class SweepLayout:
         Column on its section (split ends: the axis column; caps: ring index
         within the cap times 1000 + position).
     vertex_part : (V,) int8
-        Part label (``o3dbody.features.PARTS``) of each vertex.
+        Part label (``o3dbody.landmarks.PARTS``) of each vertex.
     part_of_section : tuple of str
     strips : dict of str -> dict
         Per transition strip (``crotch_left``, ``shoulder_left``,
@@ -241,7 +241,7 @@ def sweep_layout(resolution: int = DEFAULT_RESOLUTION, density: float = 1.0) -> 
         Vertices per section: a multiple of 4, 8 ... 256.
     density : float
         Section density of the wire frame (see
-        :func:`o3dbody.wireframe.section_plan`).
+        :func:`o3dbody.wireframe.plan.section_plan`).
 
     Returns
     -------

@@ -3,7 +3,7 @@
 Three steps, each a pure function on plain dicts (JSON-ready in and out):
 
 * :func:`compare` -- one run: a ``body.json`` document (schema
-  ``o3dbody.body/1``, see CONTRACT.md) against a truth dict (schema
+  ``o3dbody.body/1``, see docs/body-json.md) against a truth dict (schema
   ``o3dbody.truth/1``) expressed in the SAME frame and units as the run's
   input (for a simulated scan: ``SimulatedScan.transform_truth(truth)``).
   Gives per-point Euclidean errors in millimetres, frame angle errors,

@@ -68,7 +68,7 @@ UP_AXES = {
 
 # Front direction (before yaw) for each up axis. Chosen so that the common
 # conventions come out at yaw 0: Y-up faces +Z (the paper), Z-up faces -Y
-# (left = +X, as in CONTRACT.md's example). Any vector perpendicular to up
+# (left = +X, as in docs/body-json.md's example). Any vector perpendicular to up
 # would do; yaw covers the rest.
 _BASE_FRONT = {
     "x": (0.0, 0.0, 1.0), "-x": (0.0, 0.0, 1.0),
@@ -86,8 +86,8 @@ _MIX_LO, _MIX_HI = 0.15, 0.85
 # Truth keys whose values are lengths (scaled, not transformed).
 _LENGTH_KEYS = ("stature",)
 # Truth keys whose values are {name: position} or {name: {"position": p}}
-# ("bones" as written by o3dbody.makehuman: {name: {"head": p, "tail": p}};
-# a CONTRACT-style list of name pairs is copied unchanged).
+# ("bones" as written by tools.makehuman: {name: {"head": p, "tail": p}};
+# a body.json-style list of name pairs is copied unchanged).
 _POSITION_KEYS = ("joints", "landmarks", "bones")
 _POINT_FIELDS = ("position", "head", "tail")
 
@@ -480,7 +480,7 @@ def _map_truth(truth: Mapping[str, Any], m: np.ndarray, units: str,
         elif key in _LENGTH_KEYS and value is not None:
             out[key] = float(value) * length_scale
         elif key == "measurements" and isinstance(value, Mapping):
-            # By CONTRACT.md every measurement is a length.
+            # By docs/body-json.md every measurement is a length.
             out[key] = {n: float(v) * length_scale for n, v in value.items()}
         elif key == "frame" and isinstance(value, Mapping):
             out[key] = {n: (rot @ np.asarray(v, dtype=np.float64)).tolist()
@@ -493,7 +493,7 @@ def _map_truth(truth: Mapping[str, Any], m: np.ndarray, units: str,
 
 def _map_position(value: Any, m: np.ndarray) -> Any:
     """A position ``[x, y, z]``, None (an unfound landmark), or a dict whose
-    ``position``/``head``/``tail`` entries are positions (CONTRACT-style
+    ``position``/``head``/``tail`` entries are positions (body.json-style
     landmarks, truth bones); other entries are copied."""
     if value is None:
         return None

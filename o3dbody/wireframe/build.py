@@ -47,6 +47,7 @@ from ..errors import FeatureError
 from ..geometry.vectors import X, Y, Z, cross3, matrix_to_rotvec, plane_basis, rotvec_to_matrix, \
     slerp_dirs, unit
 from ..landmarks.model import SIDES
+from ..tolerances import HINGE_DEPTH, HINGE_REACH, INSTEP_REACH, SECTION_REACH
 from .contours import Clip, PartCloud, cut_band, cut_contour, plain_contours, radial_profiles
 from .model import ANGLES, PART_LABEL, PLAIN_AXES, Region, WireFrame, WireSection, contour_points
 from .plan import BASE_INTERVALS, count_sections, section_plan
@@ -250,7 +251,7 @@ class _Builder:
         return np.array([x, y, z])
 
     def _torso_head(self):
-        H, lm, J = self.H, self.lm, self.J
+        H, J = self.H, self.J
         yc = float(self.lmp("crotch")[1])
         pitL, pitR = self.lmp("armpit_left"), self.lmp("armpit_right")
         shL, shR = self.lmp("shoulder_left"), self.lmp("shoulder_right")
@@ -315,14 +316,15 @@ class _Builder:
                 clips = (Clip(clipL[0], clipL[1], 0, "cut"), Clip(clipR[0], clipR[1], 2, "cut"))
             rows.append((label, o, n, clips, key, kind))
         self._add_part("torso", [r[:5] for r in rows],
-                       lambda i: both if rows[i][5] in ("clip", "pin") else tor, 0.45)
+                       lambda i: both if rows[i][5] in ("clip", "pin") else tor,
+                       SECTION_REACH["torso"])
         # head
         hkeys = {"neck": keys["neck"], "head": horiz(yhead)}
         hspecs = self._interp_specs("head", hkeys)[1:]       # the neck ring is the torso's
         head = self.cloud((0,))
         headneck = self.cloud((0, 1))
         self._add_part("head", [(l, o, n, (), k) for l, o, n, kind, k in hspecs],
-                       lambda i: headneck if i == 0 else head, 0.25)
+                       lambda i: headneck if i == 0 else head, SECTION_REACH["head"])
         self.points["crotch"] = self.lmp("crotch").copy()
         c = self.lmp("crotch")
         m = ((np.abs(self.P[:, 0] - c[0]) < 2.0 * self.s) & (self.P[:, 1] < yb + 0.01)
@@ -351,13 +353,14 @@ class _Builder:
         y = pit[1] - h
         xh = pit[0]
         try:
-            tor, _, _ = self.cloud((1,)).slab(np.array([pit[0], y, pit[2]]), Y, self.s, 0.12)
+            tor, _, _ = self.cloud((1,)).slab(np.array([pit[0], y, pit[2]]), Y, self.s,
+                                              HINGE_REACH)
             arm, _, _ = self.cloud((PART_LABEL[f"arm_{side}"],)).slab(
-                np.array([pit[0], y, pit[2]]), Y, self.s, 0.12)
+                np.array([pit[0], y, pit[2]]), Y, self.s, HINGE_REACH)
         except FeatureError:
             tor = arm = np.zeros((0, 3))
-        tor = tor[np.abs(tor[:, 2] - pit[2]) < 0.03]
-        arm = arm[np.abs(arm[:, 2] - pit[2]) < 0.03]
+        tor = tor[np.abs(tor[:, 2] - pit[2]) < HINGE_DEPTH]
+        arm = arm[np.abs(arm[:, 2] - pit[2]) < HINGE_DEPTH]
         if len(tor) and len(arm):
             xt = s * np.max(s * tor[:, 0])
             xa = s * np.min(s * arm[:, 0])
@@ -419,13 +422,13 @@ class _Builder:
         cl = self.cloud((PART_LABEL[part],))
         wrist_at = [j for j, sp in enumerate(specs) if sp[0] == "wrist"][0]
         self._add_part(part, [(l, o, n, (), k_) for l, o, n, kind, k_ in specs], lambda i: cl,
-                       0.16, main_from=wrist_at + 1)
+                       SECTION_REACH["arm"], main_from=wrist_at + 1)
         self._cap(f"hand_{side}", self.partrange[part][1], tip, (PART_LABEL[part],))
 
     # ------------------------------------------------------------------ legs + feet
     def _leg(self, side, s):
         J, H = self.J, self.H
-        part, fpart = f"leg_{side}", f"foot_{side}"
+        part = f"leg_{side}"
         lab = PART_LABEL[part]
         cl = self.cloud((lab,))
         yc = float(self.lmp("crotch")[1])
@@ -442,7 +445,7 @@ class _Builder:
         ytop = yc - LEG_TOP * H
         # the instep clip plane, in front of the shin above the ankle
         yref = float(ank[1]) + 0.02 * H
-        p, _, _ = cl.slab(np.array([ank[0], yref, ank[2]]), Y, 1.5 * self.s, 0.15)
+        p, _, _ = cl.slab(np.array([ank[0], yref, ank[2]]), Y, 1.5 * self.s, INSTEP_REACH)
         if len(p) < 10:
             raise FeatureError(f"cannot build the wire frame: no {side} shin points above "
                                "the ankle")
@@ -450,7 +453,7 @@ class _Builder:
         # top of the foot in the clip plane: the highest level whose section
         # reaches it (front extent along f, second-largest per 2 mm level)
         q = cl.p[(cl.p[:, 1] < yref) & (cl.p[:, 1] > self.sole)
-                 & (np.abs(cl.p[:, 0] - ank[0]) < 0.15)]
+                 & (np.abs(cl.p[:, 0] - ank[0]) < INSTEP_REACH)]
         yt = yref
         if len(q) > 20:
             step = 0.002
@@ -485,7 +488,7 @@ class _Builder:
             if kind in ("clip", "pin"):
                 clips = (Clip(cpt, f, 3, "split" if kind == "clip" else "pin"),)
             rows.append((label, o, n, clips, key))
-        self._add_part(part, rows, lambda i: cl, 0.25, floor=None)
+        self._add_part(part, rows, lambda i: cl, SECTION_REACH["leg"], floor=None)
         last = self.partrange[part][1]
         self._cap(f"heel_{side}", last, None, (lab,), clip=(cpt, f))
         return {"cpt": cpt, "f": f, "yt": yt, "ank": ank, "toe": toe, "cl": cl, "lab": lab}
@@ -505,7 +508,7 @@ class _Builder:
         fkeys = {"instep": (o0, f), "toe": (o1, f)}
         fspecs = self._interp_specs(fpart, fkeys)
         self._add_part(fpart, [(l, o, n, (), k) for l, o, n, kind, k in fspecs],
-                       lambda i: cl, 0.14, foot=True, floor=self.sole)
+                       lambda i: cl, SECTION_REACH["foot"], foot=True, floor=self.sole)
         self._cap(f"toe_{side}", self.partrange[fpart][1], toe, (lab,), floor=self.sole)
 
     # ------------------------------------------------------------------ caps

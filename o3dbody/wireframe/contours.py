@@ -291,25 +291,6 @@ def _bins_to_angles(val: np.ndarray, seen: np.ndarray, ms: np.ndarray, boff: np.
     return r, vis & has[:, None]
 
 
-def _ray_polygon(poly: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Farthest crossing of the rays from ``c`` at the fixed angles with a
-    closed polygon (M, 2); (ANGLES,) distances (0 where none)."""
-    a = poly - c
-    ang = np.arctan2(a[:, 1], a[:, 0])
-    d = np.diff(np.concatenate([ang, ang[:1]]))
-    d = np.mod(d + np.pi, 2 * np.pi) - np.pi
-    if (d > 0).all() and abs(d.sum() - 2 * np.pi) < 1e-6:
-        # star-shaped about c, vertices in angular order: interpolate the
-        # polygon's radius between its vertices (exact along the edges'
-        # chords up to second order)
-        un = ang[0] + np.concatenate([[0.0], np.cumsum(d[:-1])])
-        rad = np.hypot(a[:, 0], a[:, 1])
-        x = np.concatenate([un - 2 * np.pi, un, un + 2 * np.pi])
-        y = np.concatenate([rad, rad, rad])
-        return np.interp(THETA, x, y)
-    return _ray_polygon_slow(a)
-
-
 def _ray_polygon_slow(a: np.ndarray) -> np.ndarray:
     b = np.roll(a, -1, axis=0)
     e = b - a                                              # (M, 2)
@@ -321,16 +302,6 @@ def _ray_polygon_slow(a: np.ndarray) -> np.ndarray:
     tt = -tt
     ok = (s >= 0) & (s < 1) & (tt > 0) & np.isfinite(tt)
     return np.where(ok, tt, 0.0).max(axis=1)
-
-
-def _polygon_centroid(poly: np.ndarray) -> np.ndarray:
-    x, y = poly[:, 0], poly[:, 1]
-    xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))
-    cr = x * yn - xn * y
-    a = cr.sum() / 2.0
-    if abs(a) < 1e-12:
-        return poly.mean(0)
-    return np.array([((x + xn) * cr).sum(), ((y + yn) * cr).sum()]) / (6.0 * a)
 
 
 def plain_contours(profiles: list, c2: np.ndarray, o: np.ndarray, u: np.ndarray,
@@ -376,7 +347,8 @@ def plain_contours(profiles: list, c2: np.ndarray, o: np.ndarray, u: np.ndarray,
 
 
 def _polygon_centroids(poly: np.ndarray) -> np.ndarray:
-    """:func:`_polygon_centroid` of S closed polygons (S, M, 2) -> (S, 2)."""
+    """Area centroids (S, 2) of S closed polygons (S, M, 2) (the vertex mean
+    where the area is near zero)."""
     x, y = poly[..., 0], poly[..., 1]
     xn = np.concatenate((x[:, 1:], x[:, :1]), axis=1)
     yn = np.concatenate((y[:, 1:], y[:, :1]), axis=1)
@@ -391,8 +363,11 @@ def _polygon_centroids(poly: np.ndarray) -> np.ndarray:
 
 
 def _ray_polygons(poly: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """:func:`_ray_polygon` of S polygons (S, M, 2) about centres (S, 2) ->
-    (S, ANGLES)."""
+    """Farthest crossing of the rays from each centre (S, 2) at the fixed
+    angles with its closed polygon (S, M, 2): (S, ANGLES) distances (0 where
+    none). Star-shaped polygons with vertices in angular order interpolate
+    the radius between their vertices (exact along the edges' chords up to
+    second order)."""
     a = poly - c[:, None, :]
     ang = np.arctan2(a[..., 1], a[..., 0])
     d = np.diff(np.concatenate([ang, ang[:, :1]], axis=1), axis=1)
@@ -519,10 +494,10 @@ def cut_contour(r, seen, c2, o, n, u, v, spacing, clips=(), floor=None):
     for cl in clips:
         rc = np.minimum(rc, _clip_r(c2, o, u, v, n, cl))
     poly = c2 + np.stack([rc * COS, rc * SIN], 1)
-    g = _polygon_centroid(poly)
+    g = _polygon_centroids(poly[None])[0]
     # resample the unclipped profile about the centroid, clip again
     poly_u = c2 + np.stack([r * COS, r * SIN], 1)
-    ru = _ray_polygon(poly_u, g)
+    ru = _ray_polygons(poly_u[None], g[None])[0]
     if (ru <= 0).any():
         ru[ru <= 0] = np.nan
         ru = fill_circular(ru)
