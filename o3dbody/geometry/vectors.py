@@ -7,6 +7,7 @@ All take and return float64 numpy arrays; none keeps state.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 __all__ = [
     "X", "Y", "Z",
@@ -98,49 +99,26 @@ def plane_basis(normal, about_y: bool = False) -> tuple[np.ndarray, np.ndarray]:
 
 
 def rotate(v, axis, degrees: float) -> np.ndarray:
-    """Rodrigues rotation of the vector ``v`` about the unit ``axis``.
+    """The vector ``v`` rotated about the unit ``axis`` (right-handed).
 
     Parameters
     ----------
     v, axis : (3,) array_like
     degrees : float
-        Right-handed about ``axis``.
     """
-    v, axis = np.asarray(v, float), np.asarray(axis, float)
-    t = np.radians(degrees)
-    return (v * np.cos(t) + np.cross(axis, v) * np.sin(t)
-            + axis * (axis @ v) * (1 - np.cos(t)))
+    return Rotation.from_rotvec(np.radians(degrees) * np.asarray(axis, float)).apply(
+        np.asarray(v, float))
 
 
 def rotvec_to_matrix(r) -> np.ndarray:
-    """Rotation matrix (3, 3) of a rotation vector (axis times angle, radians).
-
-    The closed form (Rodrigues) rather than ``scipy.spatial.transform
-    .Rotation``: the two agree to 1e-16, not bit for bit, and the wire
-    frame's sections were calibrated with this one.
-    """
-    r = np.asarray(r, float)
-    w = float(np.sqrt(r @ r))
-    if w < 1e-12:
-        return np.eye(3)
-    k = r / w
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(w) * K + (1 - np.cos(w)) * (K @ K)
+    """Rotation matrix (3, 3) of a rotation vector (axis times angle, radians)."""
+    return Rotation.from_rotvec(np.asarray(r, float)).as_matrix()
 
 
 def matrix_to_rotvec(R: np.ndarray) -> np.ndarray:
     """Rotation vector (3,) of a rotation matrix (inverse of
-    :func:`rotvec_to_matrix`; 180 degrees takes the axis from ``R + I``)."""
-    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    w = np.arccos(c)
-    if w < 1e-9:
-        return np.zeros(3)
-    if np.pi - w < 1e-6:
-        M = (R + np.eye(3)) / 2.0
-        ax = unit(M[:, int(np.argmax(np.diag(M)))])
-        return ax * w
-    ax = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / (2 * np.sin(w))
-    return ax * w
+    :func:`rotvec_to_matrix`)."""
+    return Rotation.from_matrix(np.asarray(R, float)).as_rotvec()
 
 
 def slerp_frame(Fa: np.ndarray, Fb: np.ndarray, t: float) -> np.ndarray:
