@@ -62,7 +62,79 @@ POSED: dict[str, tuple[str, dict[str, float]]] = {
     "m_avg_abd70": ("m_avg", dict(arm_abduction=70.0)),
 }
 
+# Bodies as real people stand and booth scanners deliver them (issue: real
+# scans go through): near-straight elbows (elbow_flexion, degrees between
+# upper arm and forearm; MakeHuman's rest pose has 38-47), arms close to the
+# body, fuller thighs that touch, a hair bun, loose clothing. name -> (rest
+# body, pose, finishing). Finishing: "booth" rebuilds the mesh as a booth
+# vendor's software does (o3dbody.testing.remesh.booth_remesh: Poisson at
+# ~8 mm, so fingers fuse into mittens and touching thighs into one surface,
+# ~15 k vertices, holes at the crown, soles and finger tips); "bun" adds a
+# hair bun at the back of the head first; "remesh" rebuilds the union of the
+# surface (where the pose or the garment made it overlap itself) finer
+# (Poisson at ~4 mm, ~20 k vertices) and cuts no holes.
+REAL: dict[str, tuple[str, dict[str, float], str]] = {
+    "f_avg_abd20_elb3_booth": ("f_avg", dict(arm_abduction=20.0, elbow_flexion=3.0), "booth"),
+    "m_slim_tall_abd30_elb0_hand15_booth": ("m_slim_tall", dict(
+        arm_abduction=30.0, elbow_flexion=0.0, hand_deviation=15.0), "booth"),
+    "c_girl_8y_abd25_elb5_booth": ("c_girl_8y", dict(arm_abduction=25.0, elbow_flexion=5.0),
+                                   "booth"),
+    "m_muscular_abd15_elb8_remesh": ("m_muscular", dict(arm_abduction=15.0, elbow_flexion=8.0),
+                                     "remesh"),
+    "f_heavy_thighs_abd30_elb6_booth": ("f_heavy", dict(
+        arm_abduction=30.0, elbow_flexion=6.0, leg_abduction_delta=-4.0, thigh_inflate=0.03,
+        crotch_from_vertex=True), "booth"),
+    "m_heavy_thighs_abd35_elb2_booth": ("m_heavy", dict(
+        arm_abduction=35.0, elbow_flexion=2.0, leg_abduction_delta=-6.0, thigh_inflate=0.03,
+        crotch_from_vertex=True), "booth"),
+    "f_slim_short_bun_abd25_elb4_booth": ("f_slim_short", dict(
+        arm_abduction=25.0, elbow_flexion=4.0), "bun+booth"),
+    "m_avg_clothed_abd30_elb5_remesh": ("m_avg", dict(
+        arm_abduction=30.0, elbow_flexion=5.0, shirt=0.02, trousers=0.015), "remesh"),
+}
+
 DEFAULT_OUT = Path(__file__).resolve().parent.parent / "data" / "bodies"
+
+
+def hair_bun(truth: dict, radius: float = 0.045):
+    """A hair bun: a slightly flattened ball at the back of the head, below
+    the crown (so the calvaria stays the skull's top), sunk 1.5 cm into it.
+
+    Returns (vertices (N, 3), triangles (M, 3)), metres, paper frame.
+    """
+    import open3d as o3d
+
+    top = np.asarray(truth["landmarks"]["calvaria"])
+    back = min(p[2] for p in (truth["joints"]["neck"], top)) - 0.085
+    ball = o3d.geometry.TriangleMesh.create_sphere(radius, resolution=30)
+    v = np.asarray(ball.vertices) * np.array([1.0, 0.85, 1.0])
+    v += np.array([top[0], top[1] - 0.065, back + 0.015])
+    return v, np.asarray(ball.triangles, np.int64)
+
+
+def finish_booth(v: np.ndarray, tri: np.ndarray, truth: dict, finishing: str):
+    """The booth vendor's mesh of a body, or the fine union (see :data:`REAL`)."""
+    from o3dbody.testing.remesh import booth_remesh
+
+    if "bun" in finishing:
+        bv, bt = hair_bun(truth)
+        v, tri = np.vstack([v, bv]), np.vstack([tri, bt + len(v)])
+    j, lm = truth["joints"], truth["landmarks"]
+    if "booth" in finishing:
+        holes = [(lm["calvaria"], 0.035), (j["hand_tip_left"], 0.02),
+                 (j["hand_tip_right"], 0.02)]
+        opts = dict(depth=8, target_vertices=15000, holes=holes, sole_height=0.02)
+    else:
+        opts = dict(depth=9, target_vertices=20000)
+    V, T = booth_remesh(v, tri, **opts)
+    truth["booth"] = {"method": "o3dbody.testing.remesh.booth_remesh", "finishing": finishing,
+                      **{k: val for k, val in opts.items() if k != "holes"},
+                      "holes": [{"centre": list(map(float, c)), "radius": r}
+                                for c, r in opts.get("holes", ())],
+                      "vertex_count": int(len(V)), "triangle_count": int(len(T)),
+                      "note": "joints and landmarks are the source body's (the rig's truth)"}
+    truth["vertex_count"], truth["triangle_count"] = int(len(V)), int(len(T))
+    return V, T
 
 
 def fetch_wheel(dest: Path) -> Path:
@@ -137,6 +209,8 @@ def main(argv: list[str] | None = None) -> int:
         args.out.mkdir(parents=True, exist_ok=True)
         jobs = [(n, m, None) for n, m in BODIES.items()]
         jobs += [(n, BODIES[b], dict(p, rest_body=b)) for n, (b, p) in POSED.items()]
+        finish = {n: f for n, (_, _, f) in REAL.items()}
+        jobs += [(n, BODIES[b], dict(p, rest_body=b)) for n, (b, p, _) in REAL.items()]
         topo = None
         for name, macros, pose in jobs:
             if args.only and name not in args.only:
@@ -151,6 +225,8 @@ def main(argv: list[str] | None = None) -> int:
             if topo is None:
                 topo = mh.mesh_topology_report(tri)
                 print(f"body surface topology: {topo}")
+            if name in finish:
+                v, tri = finish_booth(v, tri, truth, finish[name])
             missing = [k for k, p in truth["landmarks"].items() if p is None]
             if missing:
                 raise SystemExit(f"{name}: landmarks not found: {missing}")

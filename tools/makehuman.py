@@ -822,7 +822,8 @@ def limb_angles(joints: Mapping[str, np.ndarray]) -> dict[str, float]:
 
 def pose_rotations(names: list[str], rest_joints: Mapping[str, np.ndarray],
                    arm_abduction: float | None = None, arm_flexion: float = 0.0,
-                   leg_abduction_delta: float = 0.0) -> dict[int, np.ndarray]:
+                   leg_abduction_delta: float = 0.0, elbow_flexion: float | None = None,
+                   hand_deviation: float = 0.0) -> dict[int, np.ndarray]:
     """Bone rotations for a symmetric pose.
 
     ``arm_abduction`` is the wanted coronal angle of the upper arm from the
@@ -831,7 +832,13 @@ def pose_rotations(names: list[str], rest_joints: Mapping[str, np.ndarray],
     difference to the measured rest angle, which changes the coronal angle by
     exactly that much.  ``arm_flexion`` then turns it about the x axis,
     positive forward.  ``leg_abduction_delta`` turns upperleg01.L/R about z,
-    positive spreading the legs.
+    positive spreading the legs (negative brings the thighs together).
+    ``elbow_flexion`` is the wanted angle between the upper arm and the
+    forearm (0 = straight; MakeHuman's rest pose has 38-47 degrees):
+    lowerarm01.L/R turns about the axis normal to the rest upper arm and
+    forearm, which changes that angle by exactly the difference.
+    ``hand_deviation`` turns wrist.L/R about the front axis, positive
+    moving the finger tips away from the body.
     """
     rest = limb_angles(rest_joints)
     pos = {n: i for i, n in enumerate(names)}
@@ -841,6 +848,16 @@ def pose_rotations(names: list[str], rest_joints: Mapping[str, np.ndarray],
         Rz = rotation_matrix([0, 0, sign], d_abd)
         Rx = rotation_matrix([-1, 0, 0], arm_flexion)  # +flexion moves -y towards +z
         rot[pos[ARM_BONES[side]]] = Rx @ Rz
+        if elbow_flexion is not None:
+            u = rest_joints[f"elbow_{side}"] - rest_joints[f"shoulder_{side}"]
+            f = rest_joints[f"wrist_{side}"] - rest_joints[f"elbow_{side}"]
+            now = float(np.degrees(np.arccos(np.clip(u @ f / np.linalg.norm(u) / np.linalg.norm(f),
+                                                     -1.0, 1.0))))
+            # rotating f about u x f by a positive angle opens the angle to u
+            rot[pos[f"lowerarm01.{side[0].upper()}"]] = rotation_matrix(np.cross(u, f),
+                                                                        elbow_flexion - now)
+        if hand_deviation:
+            rot[pos[f"wrist.{side[0].upper()}"]] = rotation_matrix([0, 0, sign], hand_deviation)
         if leg_abduction_delta:
             rot[pos[LEG_BONES[side]]] = rotation_matrix([0, 0, sign], leg_abduction_delta)
     return {k: v for k, v in rot.items() if not np.allclose(v, np.eye(3))}
@@ -873,6 +890,38 @@ def bone_tip_vertex(vertices: np.ndarray, skin_coo: tuple[np.ndarray, np.ndarray
     return vertices[mine[np.argmax((vertices[mine] - heads[b]) @ axis)]]
 
 
+#: Bones whose vertices a garment or extra fat moves out (skin-weighted).
+THIGH_BONES = ("upperleg01.L", "upperleg01.R", "upperleg02.L", "upperleg02.R")
+SHIRT_BONES = ("spine01", "spine02", "spine03", "spine04", "breast.L", "breast.R", "clavicle.L",
+               "clavicle.R", "shoulder01.L", "shoulder01.R", "upperarm01.L", "upperarm01.R",
+               "upperarm02.L", "upperarm02.R")
+TROUSER_BONES = ("spine05", "pelvis.L", "pelvis.R", "root") + THIGH_BONES + (
+    "lowerleg01.L", "lowerleg01.R", "lowerleg02.L", "lowerleg02.R")
+
+
+def inflate(vertices: np.ndarray, triangles: np.ndarray,
+            skin_coo: tuple[np.ndarray, np.ndarray, np.ndarray], names: list[str],
+            bones: Iterable[str], amount: float) -> np.ndarray:
+    """Move vertices out along their normals by ``amount`` (m) times their
+    summed skin weight on ``bones``: fuller thighs, a loose garment. The
+    skin weights taper the offset smoothly to zero at the bones' ends.
+
+    Returns
+    -------
+    (N, 3) float64 array
+    """
+    rows, cols, w = skin_coo
+    want = np.isin(np.asarray(names)[cols], list(bones))
+    weight = np.bincount(rows[want], w[want], minlength=len(vertices))
+    v = np.asarray(vertices, float)
+    fn = np.cross(v[triangles[:, 1]] - v[triangles[:, 0]], v[triangles[:, 2]] - v[triangles[:, 0]])
+    vn = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(vn, triangles[:, k], fn)
+    vn /= np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-30)
+    return v + (amount * np.clip(weight, 0.0, 1.0))[:, None] * vn
+
+
 def _r6(a) -> list | float:
     """Round to micrometres for stable, compact JSON."""
     return (np.round(np.asarray(a, float), 6) + 0.0).tolist()  # +0.0: no "-0.0"
@@ -887,7 +936,12 @@ def make_body(assets: Assets, name: str, macros: Mapping[str, float],
     macros : MakeHuman macro values (see :func:`macro_component_weights`).
     pose : None for the rest pose, or a dict with optional keys
         ``arm_abduction`` (deg from vertical), ``arm_flexion`` (deg),
-        ``leg_abduction_delta`` (deg), see :func:`pose_rotations`.
+        ``leg_abduction_delta`` (deg), ``elbow_flexion`` (deg),
+        ``hand_deviation`` (deg), see :func:`pose_rotations`;
+        ``thigh_inflate``, ``shirt``, ``trousers`` (m, see :func:`inflate`);
+        ``crotch_from_vertex`` (bool: the crotch truth is the posed position
+        of the surface vertex at the rest pose's crotch, for thighs that
+        touch, where no gap is left to find the apex of).
 
     Returns
     -------
@@ -904,15 +958,24 @@ def make_body(assets: Assets, name: str, macros: Mapping[str, float],
     body = full[vid]
     skin_coo = skin_matrix(assets.skin_weights, names, vid)
     pose_info = None
+    rest_crotch_vertex = None
+    if pose and pose.get("crotch_from_vertex"):
+        rest_lm = truth_points(body, tri, rest_joints)
+        rest_crotch_vertex = int(np.argmin(np.linalg.norm(body - rest_lm["crotch"], axis=1)))
     if pose:
         rots = pose_rotations(names, rest_joints, pose.get("arm_abduction"),
-                              pose.get("arm_flexion", 0.0), pose.get("leg_abduction_delta", 0.0))
+                              pose.get("arm_flexion", 0.0), pose.get("leg_abduction_delta", 0.0),
+                              pose.get("elbow_flexion"), pose.get("hand_deviation", 0.0))
         R, t = pose_transforms(parents, heads, rots)
         body = skin(body, skin_coo, R, t)
         # posed bone ends: each through its own bone's global transform
         # (= the parent chain for the head, since L_b fixes h_b)
         heads = np.einsum("bij,bj->bi", R, heads) + t
         tails = np.einsum("bij,bj->bi", R, tails) + t
+        for key, bones in (("thigh_inflate", THIGH_BONES), ("shirt", SHIRT_BONES),
+                           ("trousers", TROUSER_BONES)):
+            if pose.get(key):
+                body = inflate(body, tri, skin_coo, names, bones, float(pose[key]))
         pose_info = {"requested": dict(pose),
                      "rotated_bones": sorted(names[b] for b in rots),
                      "method": "linear blend skinning, weights.default.json; bone rotations "
@@ -927,6 +990,8 @@ def make_body(assets: Assets, name: str, macros: Mapping[str, float],
     # round to the float32 the PLY stores so truth and file agree exactly
     body32 = body.astype(np.float32).astype(np.float64)
     landmarks = truth_points(body32, tri, joints)
+    if rest_crotch_vertex is not None:
+        landmarks["crotch"] = body32[rest_crotch_vertex].copy()
     # head_top is the calvaria: the head bone's tail (joint-head-2 cube) sits
     # between 7 mm below and 6 mm above the scalp depending on the body
     joints["head_top"] = np.asarray(landmarks["calvaria"])

@@ -143,6 +143,10 @@ def _check_config(config: ScanConfig) -> None:
         raise ValueError(f"max_range must be > 0, got {config.max_range}")
     if config.floor and (config.floor_size <= 0 or config.floor_thickness <= 0):
         raise ValueError("floor_size and floor_thickness must be > 0")
+    if not 0.0 <= config.tilt_deg < 90.0:
+        raise ValueError(f"tilt_deg must be in [0, 90), got {config.tilt_deg}")
+    if config.crop_below is not None and not config.crop_below >= 0.0:
+        raise ValueError(f"crop_below must be >= 0 (m) or None, got {config.crop_below}")
     bad = [i for i in config.missing_sensors if not 0 <= int(i) < config.n_sensors]
     if bad:
         raise ValueError(f"missing_sensors {bad} out of range: the booth has "
@@ -225,6 +229,15 @@ class ScanConfig:
     yaw_deg : float
         Rotation of the subject about the output up axis, degrees
         (right-handed about ``up``).
+    tilt_deg : float
+        The subject leaning (or the camera tilted) by this many degrees from
+        the output up axis, towards ``tilt_azimuth_deg`` (measured like the
+        columns' azimuth, from the subject's front towards its left): no
+        axis of the output is vertical any more.
+    tilt_azimuth_deg : float
+    crop_below : float or None
+        Drop every return lower than this height above the soles (m): legs
+        cut off below the knee by the camera's field of view, no floor.
     translation : (float, float, float)
         Offset of the output origin, added after rotation and scaling, in
         output units.
@@ -259,6 +272,9 @@ class ScanConfig:
     units: str = "m"
     up: str = "y"
     yaw_deg: float = 0.0
+    tilt_deg: float = 0.0
+    tilt_azimuth_deg: float = 0.0
+    crop_below: float | None = None
     translation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     with_normals: bool = False
     with_surface_distance: bool = True
@@ -454,6 +470,11 @@ def scan_transform(config: ScanConfig = ScanConfig()) -> np.ndarray:
     # left = up x front the matrix is orthonormal with det +1.
     left = np.cross(up, front) + 0.0  # + 0.0 turns -0.0 into 0.0
     rot = np.column_stack([left, up, front])
+    if config.tilt_deg:
+        # lean the subject towards the azimuth (paper frame) before the map
+        az = np.radians(config.tilt_azimuth_deg)
+        axis = np.cross([0.0, 1.0, 0.0], [np.sin(az), 0.0, np.cos(az)])
+        rot = rot @ rotvec_to_matrix(np.radians(config.tilt_deg) * axis)
     m = np.eye(4)
     m[:3, :3] = UNITS_PER_METRE[config.units] * rot
     m[:3, 3] = np.asarray(config.translation, dtype=np.float64)
@@ -765,6 +786,12 @@ def simulate_scan(vertices: np.ndarray, triangles: np.ndarray,
     normals = np.concatenate(chunks_n) if chunks_n else np.zeros((0, 3))
     labels = np.concatenate(chunks_l) if chunks_l else np.zeros(0, np.int8)
     sensor = np.concatenate(chunks_s) if chunks_s else np.zeros(0, np.int16)
+
+    if config.crop_below is not None:
+        keep = points[:, 1] >= config.crop_below
+        points, normals, labels, sensor = points[keep], normals[keep], labels[keep], sensor[keep]
+        box_lo = box_lo.copy()
+        box_lo[1] = max(box_lo[1], config.crop_below)
 
     # Stray outliers (dust, reflections, multipath), uniform in the booth box.
     rng = np.random.default_rng(streams[-1])
