@@ -110,6 +110,16 @@ CROTCH_HIGHEST = 0.7
 CROTCH_RESPLIT_WINDOW = 0.05
 #: ... each holding at least this share of the joined loop's points.
 CROTCH_RESPLIT_SHARE = 0.25
+#: Thighs touching below the crotch (no gap between the legs up to near the
+#: knees): the mid-line's ray pairs are followed down from CONTACT_TOP of
+#: the stature; the pelvis's depth there is the largest over its top
+#: CONTACT_TOP_WINDOW; the crotch is the first level below CONTACT_DEPTH of
+#: it where the depth falls by less than CONTACT_FLAT per unit of height
+#: over the next CONTACT_WINDOW (the grooves between touching thighs keep a
+#: steady depth, the perineum's fall has ended), at least CONTACT_ABOVE
+#: (stature) above where the legs' loops join.
+CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_DEPTH = 0.58, 0.04, 0.65
+CONTACT_FLAT, CONTACT_WINDOW, CONTACT_ABOVE = 0.25, 0.018, 0.015
 #: The gap's apex (the contract's armpit and crotch) is searched from this
 #: far below the last separated section to this far above it (stature).
 APEX_BELOW, APEX_ABOVE = 0.01, 0.06
@@ -153,6 +163,16 @@ UPPER_ARM_FIT, FOREARM_FIT = (0.15, 0.85), (0.15, 0.5)
 #: elbow (the forearm is 0.9-1.1 of it), never past WRIST_HAND_LIMIT of the
 #: elbow-finger tip length (a scan may have lost the fingers).
 WRIST_FROM, WRIST_TO, WRIST_HAND_LIMIT = 0.6, 1.3, 0.9
+#: An arm is bent at the elbow when the two segments fitted to its
+#: centreline meet at this angle or more (degrees) between BENT_ELBOW_FROM
+#: and BENT_ELBOW_TO of the armpit-finger tip length; otherwise it is
+#: near-straight (its sharpest kink is the hand's, not the elbow's).
+BENT_ARM_DEG, BENT_ELBOW_FROM, BENT_ELBOW_TO = 20.0, 0.15, 0.5
+#: A near-straight arm's axis: the line through its section centres from
+#: STRAIGHT_AXIS[0] to [1] of the armpit-finger tip length (upper arm and
+#: forearm, not the hand); its wrist is searched from STRAIGHT_WRIST[0] to
+#: [1] of that length.
+STRAIGHT_AXIS, STRAIGHT_WRIST = (0.1, 0.65), (0.5, 0.9)
 #: The forearm's girth sections keep points within this radius (stature).
 FOREARM_RADIUS = 0.06
 #: The hand begins where the girth passes this many times the minimum.
@@ -204,6 +224,10 @@ RULES = {
     # Elbow: the bend of the arm's centreline, moved back along the bend's
     # bisector by ELBOW_BACK of the stature (MakeHuman 0.004).
     "elbow_back": 0.004,
+    # ... on a near-straight arm, ELBOW_FRACTION of the way from the shoulder
+    # joint to the wrist: the upper arm's share of the arm (MakeHuman 0.505,
+    # 0.479-0.528 over the 11 rest bodies' bone lengths).
+    "elbow_fraction": 0.505,
     # Wrist: the distal end of the forearm's plateau of near-minimal girth
     # (girth within WRIST_PLATEAU of the minimum) before the hand widens.
     "wrist_plateau": 1.06,

@@ -153,17 +153,21 @@ def _cylinder(c, r, y0, y1, spacing, rz=None):
     return np.vstack(pts), np.vstack(nrm)
 
 
-def _stick_body(arm_gap: float, leg_gap: float, spacing: float = 0.005):
+def _stick_body(arm_gap: float, leg_gap: float | None, spacing: float = 0.005):
     """A crude standing body of tubes: torso, neck, head, vertical arms at
-    `arm_gap` from the torso, legs `leg_gap` apart. Points inside another
-    tube are dropped, so the surface is one closed skin where tubes touch."""
+    `arm_gap` from the torso, legs `leg_gap` apart (None: no legs, the torso
+    goes down to the floor). Points inside another tube are dropped, so the
+    surface is one closed skin where tubes touch."""
     tubes = [((0.0, 0.0), 0.16, 0.80, 1.42, 0.10),      # torso
              ((0.0, 0.0), 0.06, 1.40, 1.52, 0.06),      # neck
              ((0.0, 0.02), 0.09, 1.50, 1.72, 0.10)]     # head
     ax = 0.16 + arm_gap + 0.045
     tubes += [((s * ax, 0.0), 0.045, 0.72, 1.40, 0.045) for s in (1, -1)]
-    lx = 0.5 * leg_gap + 0.075
-    tubes += [((s * lx, 0.0), 0.075, 0.02, 0.84, 0.075) for s in (1, -1)]
+    if leg_gap is None:
+        tubes += [((0.0, 0.0), 0.16, 0.02, 0.84, 0.10)]
+    else:
+        lx = 0.5 * leg_gap + 0.075
+        tubes += [((s * lx, 0.0), 0.075, 0.02, 0.84, 0.075) for s in (1, -1)]
     # shoulders: a box of tube joining torso top and arms
     tubes += [((0.0, 0.0), ax + 0.045, 1.38, 1.44, 0.10)]
     pts, nrm = [], []
@@ -204,8 +208,17 @@ def test_separated_stick_body_finds_class_one():
     assert abs(cr[0]) < 0.02 and 0.78 < cr[1] < 0.86
 
 
+def test_legs_together_crotch_from_the_midline():
+    """Legs pressed together from the crotch down: no gap to see, the crotch
+    is where the mid-line's front and back meet the legs."""
+    p, n, s = _stick_body(arm_gap=0.05, leg_gap=0.0)
+    f, _ = find_points(p, n, s)
+    cr = f.landmarks["crotch"].position
+    assert abs(cr[0]) < 0.02 and 0.80 < cr[1] < 0.88
+
+
 def test_no_key_points_raises():
-    p, n, s = _stick_body(arm_gap=0.0, leg_gap=0.0)
+    p, n, s = _stick_body(arm_gap=0.0, leg_gap=None)
     with pytest.raises(FeatureError):
         find_points(p, n, s)
 

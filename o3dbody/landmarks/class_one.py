@@ -30,7 +30,9 @@ from ..errors import FeatureError
 from ..geometry.sections import hull_perimeter
 from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREASE_SPACINGS,
                           ARM_APART_CUTS, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS, ARMPIT_LOWEST,
-                          CALVARIA_BAND, CONFIDENCE, CROTCH_HIGHEST, CROTCH_RESPLIT_SHARE,
+                          CALVARIA_BAND, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH,
+                          CONTACT_FLAT, CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_WINDOW,
+                          CROTCH_HIGHEST, CROTCH_RESPLIT_SHARE,
                           CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS, FOOT_HEIGHT,
                           GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB, NECK_TOP_MARGIN,
                           RAYPAIR_CONFIDENCE_SCALE, RULES, SHOULDER_CUT_DEPTH,
@@ -196,7 +198,7 @@ def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
         gaps[key] = Gap(edge - s * m, inner + s * m, sep.y)
 
 
-def _crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> None:
+def _loop_crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> None:
     """The two leg loops of the lower shins, followed upwards section by
     section (a hand beside a thigh is another branch and never joins the
     leg branch unless it touches it); the first section where both legs are
@@ -286,6 +288,88 @@ def _crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> 
                             _raypair_confidence(B, float(zf[kk] - zb[kk])))
     levels["crotch"] = jl.y
     gaps["crotch"] = Gap(inner_r - m, inner_l + m, sep.y)
+
+
+def _midline_pairs(B: BodySlabs, y_hi: float, y_lo: float):
+    """The paper's ray pair in the mid-sagittal plane: level by level (one
+    spacing apart) from ``y_hi`` down to ``y_lo``, the body's back and front
+    at its centre line (the points within a spacing of it, back- and
+    front-facing; the second extreme of each, so one stray point is not the
+    surface).
+
+    Returns
+    -------
+    ys, zback, zfront : (L,) float arrays (NaN where a side is not seen)
+    """
+    ys = np.arange(y_hi, y_lo, -B.s)
+    zb, zf = np.full(len(ys), np.nan), np.full(len(ys), np.nan)
+    for i, y in enumerate(ys):
+        idx = B.slab(y, B.s)
+        q, nz = B.p[idx], B.n[idx][:, 2]
+        mid = np.abs(q[:, 0] - B.cx(y)) < B.s
+        b, f = q[mid & (nz < 0), 2], q[mid & (nz > 0), 2]
+        if len(b) >= 2 and len(f) >= 2:
+            zb[i], zf[i] = np.sort(b)[1], np.sort(f)[-2]
+    return ys, zb, zf
+
+
+def _contact_crotch(B: BodySlabs, y_lo: float):
+    """The crotch of thighs that touch below it: going down the mid-line's
+    ray pairs from the hips, the pelvis's depth falls (front and back
+    converge on the perineum); where thighs are apart the pairs then stop (a
+    gap: None, the horizontal sections found it), where they touch the depth
+    stops falling at the depth of their contact (the front and back grooves
+    between the legs): the first level, below CONTACT_DEPTH of the pelvis's
+    depth, after which it falls by less than CONTACT_FLAT per unit of height
+    over CONTACT_WINDOW.
+
+    Returns
+    -------
+    (3,) float array or None
+        The ray pair's midpoint at that level.
+    """
+    ys, zb, zf = _midline_pairs(B, B.h(CONTACT_TOP), y_lo)
+    t = zf - zb
+    ok = np.isfinite(t)
+    if ok.sum() < 5 or not ok[:3].any():
+        return None
+    top = float(np.nanmax(t[:max(3, int(CONTACT_TOP_WINDOW * B.H / B.s))]))
+    w = max(2, int(round(CONTACT_WINDOW * B.H / B.s)))
+    for i in range(len(ys) - w):
+        if not ok[i]:
+            if i > 0 and not ok[i - 1]:
+                return None        # a gap between the legs: not in contact
+            continue
+        if t[i] > CONTACT_DEPTH * top:
+            continue
+        below = np.flatnonzero(ok[i + 1:i + 1 + w]) + i + 1
+        if len(below) < w // 2:
+            continue
+        fall = (t[i] - float(np.median(t[below]))) / (ys[i] - float(np.median(ys[below])))
+        if fall < CONTACT_FLAT:
+            return np.array([B.cx(ys[i]), ys[i], 0.5 * (zb[i] + zf[i])]), float(t[i])
+    return None
+
+
+def _crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> None:
+    """The crotch: the paper's horizontal sections (:func:`_loop_crotch`),
+    unless the mid-line's ray pairs show thighs touching below a crotch
+    higher up (:func:`_contact_crotch`): then the legs' loops join far below
+    the perineum (near the knees) and the crotch is where the front and back
+    grooves between the legs meet the pelvis."""
+    _loop_crotch(B, lm, missing, levels, gaps)
+    y_loop = levels.get("crotch", B.h(CROTCH_START_LEVELS[0]))
+    found = _contact_crotch(B, y_loop)
+    if found is None:
+        return
+    c, depth = found
+    if c[1] < y_loop + CONTACT_ABOVE * B.H and "crotch" in lm:
+        return
+    missing.pop("crotch", None)
+    lm["crotch"] = Landmark(c, "I", _raypair_confidence(B, depth))
+    levels["crotch"] = float(c[1])
+    m = GAP_MARGIN_SPACINGS * B.s
+    gaps["crotch"] = Gap(float(c[0]) - m, float(c[0]) + m, float(c[1]))
 
 
 def _shoulders(B: BodySlabs, lm: dict, missing: dict) -> None:

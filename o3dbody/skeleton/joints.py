@@ -45,7 +45,8 @@ from ..geometry.sections import SortedCoordinate, slab_centroids, slab_girths, s
 from ..geometry.vectors import closest_between_lines, line_fit
 from ..landmarks.model import PARTS, SIDES, ClassOne
 from ..landmarks.slabs import BodySlabs
-from ..tolerances import (ARM_FROM, ARM_SLAB_SPACINGS, ARM_TO, FOREARM_FIT, FOREARM_RADIUS,
+from ..tolerances import (ARM_FROM, ARM_SLAB_SPACINGS, ARM_TO, BENT_ARM_DEG, BENT_ELBOW_FROM,
+                          BENT_ELBOW_TO, FOREARM_FIT, FOREARM_RADIUS, STRAIGHT_AXIS, STRAIGHT_WRIST,
                           HAND_WIDENS, MECHANICAL_AXIS_MIN, RULES, SHIN_AXIS_ABOVE,
                           SHIN_AXIS_BELOW, SHIN_HIGH, SHIN_LOW, SHOULDER_MIN_DEPTH, SPINE_BAND,
                           THIGH_DROP, UPPER_ARM_FIT, UPPER_ARM_MIN_RISE, WRIST_FROM,
@@ -258,15 +259,57 @@ def _spine(B: BodySlabs, levels: dict, parts: np.ndarray, hips: dict) -> dict:
 # --------------------------------------------------------------------------- arms
 
 
+def _wrist_on(pts, origin, axis, ts, B: BodySlabs):
+    """The wrist on a profile of sections perpendicular to ``axis`` at ``ts``
+    (from ``origin``): the forearm tapers into a plateau of near-minimal girth
+    that ends where the hand widens; the wrist is the plateau's distal end (a
+    noisy cut inside the plateau does not end it: the hand begins where the
+    girth passes HAND_WIDENS of the minimum). The centre of that section, or
+    None with fewer than 5 sections."""
+    g, cen = slab_girths(pts, origin, axis, ts, 2.0 * B.s, FOREARM_RADIUS * B.H)
+    ok = np.isfinite(g)
+    if ok.sum() < 5:
+        return None
+    iw = int(np.flatnonzero(ok)[np.argmin(g[ok])])
+    gmin = g[iw]
+    for i in range(iw + 1, len(g)):
+        if not ok[i]:
+            continue
+        if g[i] > HAND_WIDENS * gmin:
+            break
+        if g[i] <= RULES["wrist_plateau"] * gmin:
+            iw = i
+    wrist = origin + ts[iw] * axis
+    return cen[iw] if np.all(np.isfinite(cen[iw])) else wrist
+
+
+def _shoulder_on(shoulder: tuple | None, m: np.ndarray, e: np.ndarray, raypair: np.ndarray):
+    """The gleno-humeral centre: height and depth from the sagittal section
+    through the armpit (``shoulder`` = (z, y)), x on the upper arm's axis
+    (the line ``m + t e``) at that height."""
+    if shoulder is None:
+        return None
+    z, y = shoulder
+    x = m[0] + (y - m[1]) / e[1] * e[0] if abs(e[1]) > UPPER_ARM_MIN_RISE else raypair[0]
+    return np.array([x, y, z])
+
+
 def _arm(B: BodySlabs, pit: np.ndarray, tip: np.ndarray, pts: np.ndarray,
          shoulder: tuple | None, raypair: np.ndarray, missing: dict, name: str):
-    """An arm's joints from its centreline.
+    """An arm's joints from its sections.
 
     The centreline (centroids of slabs perpendicular to the armpit-to-finger
-    line) is fitted with two straight segments, upper arm and forearm; the
-    elbow is where they meet (the bend of the centreline). The wrist is the
-    thinnest section (convex-hull girth) perpendicular to the forearm
-    before the hand widens.
+    line) is fitted with two straight segments, upper arm and forearm. Where
+    they meet at a clear bend (BENT_ARM_DEG or more, within the arm's upper
+    half) the bend is the elbow and the wrist is the thinnest section
+    perpendicular to the forearm before the hand widens.
+
+    A near-straight arm has no bend at its elbow (the sharpest kink is then
+    the hand's, at the wrist): the wrist is the narrowest section along the
+    arm's axis before the hand widens, and the elbow lies at
+    ``RULES['elbow_fraction']`` of the way from the shoulder joint to the
+    wrist (the upper arm's share of the arm, a proportion of the body's own
+    arm), at the centre of its section.
 
     Returns
     -------
@@ -293,6 +336,10 @@ def _arm(B: BodySlabs, pit: np.ndarray, tip: np.ndarray, pts: np.ndarray,
     if e2 @ d0 < 0:
         e2 = -e2
     elbow = closest_between_lines(m1, e1, m2, e2)
+    bend = float(np.degrees(np.arccos(np.clip(e1 @ e2, -1.0, 1.0))))
+    at = float((elbow - root) @ d0 / L)
+    if bend < BENT_ARM_DEG or not BENT_ELBOW_FROM <= at <= BENT_ELBOW_TO:
+        return _straight_arm(B, root, tip, pts, shoulder, raypair, missing, name)
     # Refine: centroids along each segment with slabs perpendicular to it.
     w = ARM_SLAB_SPACINGS * B.s
     for _ in range(2):
@@ -312,40 +359,45 @@ def _arm(B: BodySlabs, pit: np.ndarray, tip: np.ndarray, pts: np.ndarray,
     # bisector by ELBOW_BACK of the stature.
     bis = e1 + e2
     elbow = elbow - RULES["elbow_back"] * B.H * bis / np.linalg.norm(bis)
-    # Shoulder: height and depth from the sagittal section through the
-    # armpit, x on the upper arm's axis.
-    sh = None
-    if shoulder is not None:
-        z, y = shoulder
-        x = m1[0] + (y - m1[1]) / e1[1] * e1[0] if abs(e1[1]) > UPPER_ARM_MIN_RISE \
-            else raypair[0]
-        sh = np.array([x, y, z])
-    # Wrist: the forearm tapers into a plateau of near-minimal girth that ends
-    # where the hand widens: the wrist is the plateau's distal end. (A noisy
-    # cut inside the plateau does not end it: the hand begins where the girth
-    # passes HAND_WIDENS of the minimum.)
+    sh = _shoulder_on(shoulder, m1, e1, raypair)
+    # Wrist: searched from WRIST_FROM to WRIST_TO upper-arm lengths beyond
+    # the elbow, along the forearm.
     tf = float((tip - elbow) @ e2)
     lua = float(np.linalg.norm(elbow - (sh if sh is not None else root)))
     ts = np.arange(WRIST_FROM * lua, min(WRIST_TO * lua, WRIST_HAND_LIMIT * tf), B.s)
-    g, cen = slab_girths(pts, elbow, e2, ts, 2.0 * B.s, FOREARM_RADIUS * B.H)
-    ok = np.isfinite(g)
-    wrist = None
-    if ok.sum() < 5:
+    wrist = _wrist_on(pts, elbow, e2, ts, B)
+    if wrist is None:
         missing[f"wrist_{name}"] = "no forearm sections"
-    else:
-        iw = int(np.flatnonzero(ok)[np.argmin(g[ok])])
-        gmin = g[iw]
-        for i in range(iw + 1, len(g)):
-            if not ok[i]:
-                continue
-            if g[i] > HAND_WIDENS * gmin:
-                break
-            if g[i] <= RULES["wrist_plateau"] * gmin:
-                iw = i
-        wrist = elbow + ts[iw] * e2
-        wrist = cen[iw] if np.all(np.isfinite(cen[iw])) else wrist
     return ArmJoints(root=root, elbow=elbow, upper_arm=e1, forearm=e2, shoulder=sh, wrist=wrist,
                      points=pts)
+
+
+def _straight_arm(B: BodySlabs, root, tip, pts, shoulder, raypair, missing, name):
+    """:func:`_arm` for a near-straight arm (see there)."""
+    L = float(np.linalg.norm(tip - root))
+    d0 = (tip - root) / L
+    w = ARM_SLAB_SPACINGS * B.s
+    tc, cl = slab_centroids(pts, root, d0, STRAIGHT_AXIS[0] * L, STRAIGHT_AXIS[1] * L, w)
+    if len(cl) < 4:
+        for k in ("elbow", "wrist"):
+            missing[f"{k}_{name}"] = "too few arm sections"
+        return None
+    m, d, _ = line_fit(cl)
+    if d @ d0 < 0:
+        d = -d
+    sh = _shoulder_on(shoulder, m, d, raypair)
+    wrist = _wrist_on(pts, root, d, np.arange(STRAIGHT_WRIST[0] * L, STRAIGHT_WRIST[1] * L, B.s), B)
+    if wrist is None:
+        for k in ("elbow", "wrist"):
+            missing[f"{k}_{name}"] = "no forearm sections"
+        return None
+    start = sh if sh is not None else root
+    t = float((start + RULES["elbow_fraction"] * (wrist - start) - root) @ d)
+    _, cen = slab_girths(pts, root, d, np.array([t]), 2.0 * B.s, FOREARM_RADIUS * B.H)
+    elbow = cen[0] if np.all(np.isfinite(cen[0])) else root + t * d
+    e1, e2 = elbow - start, wrist - elbow
+    return ArmJoints(root=root, elbow=elbow, upper_arm=e1 / np.linalg.norm(e1),
+                     forearm=e2 / np.linalg.norm(e2), shoulder=sh, wrist=wrist, points=pts)
 
 
 # --------------------------------------------------------------------------- legs
