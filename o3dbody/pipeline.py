@@ -178,6 +178,17 @@ def find_points(points: np.ndarray, normals: np.ndarray,
                        raypairs=raypairs), joints
 
 
+def one_blas_thread():
+    """BLAS limited to one thread while the pipeline runs: its matrix
+    products are (N, 3) x (3, 3), where threads never pay (on a busy machine
+    each product can wait milliseconds for a second thread), and a reduction
+    split over threads would depend on their number: one thread gives the
+    same bits on every machine. (threadpoolctl comes with scikit-learn.)"""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def process(source, *, up: str | None = None, front: str | None = None,
             units: str | None = None, resolution: int = DEFAULT_RESOLUTION,
             density: float | None = None, seed: int = 0) -> BodyResult:
@@ -202,7 +213,15 @@ def process(source, *, up: str | None = None, front: str | None = None,
     Returns
     -------
     BodyResult
+        The same input and arguments give the same result, bit for bit,
+        whatever the machine's thread count.
     """
+    with one_blas_thread():
+        return _process(source, up=up, front=front, units=units, resolution=resolution,
+                        density=density, seed=seed)
+
+
+def _process(source, *, up, front, units, resolution, density, seed) -> BodyResult:
     up = None if up in (None, "auto") else up
     front = None if front in (None, "auto") else front
     units = None if units in (None, "auto") else units

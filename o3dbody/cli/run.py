@@ -20,20 +20,6 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _one_blas_thread():
-    """BLAS limited to one thread while the pipeline runs: its matrix
-    products are (N, 3) x (3, 3), where threads never pay, and on a busy
-    machine each product can wait milliseconds for a second thread to be
-    scheduled. (threadpoolctl comes with scikit-learn; without it, no limit.)"""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        import contextlib
-
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
-
-
 def run(args) -> int:
     from ..io.bundle import BODY_JSON, write_bundle
     from ..pipeline import process
@@ -41,9 +27,8 @@ def run(args) -> int:
     src = Path(args.input)
     out = Path(args.out) if args.out else Path.cwd() / f"{src.stem}.o3dbody"
     try:
-        with _one_blas_thread():
-            result = process(src, up=args.up, front=args.front, units=args.units,
-                             resolution=args.resolution)
+        result = process(src, up=args.up, front=args.front, units=args.units,
+                         resolution=args.resolution)
     except BaseException:
         # A failed run must not leave an older body.json looking like its result.
         try:

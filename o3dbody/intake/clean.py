@@ -252,8 +252,6 @@ def segment_floor(points: np.ndarray, voxel: float, seed: int = 0, sample: int =
     plane : (4,) float64 array or None
         Unit normal towards the body, offset.
     """
-    import open3d as o3d
-
     sub = points[:: _stride(len(points), sample)]
     # Candidate point sets: the whole cloud (a booth floor is usually its
     # largest plane), then each end of each principal axis (a small platform
@@ -265,25 +263,74 @@ def segment_floor(points: np.ndarray, voxel: float, seed: int = 0, sample: int =
         t = (sub - cen) @ ax
         lo, hi = np.percentile(t, [1.0, 99.0])
         subsets += [sub[t < lo + 0.12 * (hi - lo)], sub[t > hi - 0.12 * (hi - lo)]]
-    o3d.utility.random.seed(seed)
+    rng = np.random.default_rng(seed)
     for cand in subsets:
         if len(cand) < 50:
             continue
-        pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cand))
-        try:
-            plane, inliers = pcd.segment_plane(distance_threshold=2.5 * voxel, ransac_n=3,
-                                               num_iterations=400, probability=0.9999)
-        except RuntimeError:
+        plane, inliers = ransac_plane(cand, 2.5 * voxel, RANSAC_ITERATIONS, rng)
+        if plane is None:
             continue
         if len(inliers) < 0.02 * len(sub):
             continue
-        plane = np.asarray(plane, float)
         if screen is not None and _accept_floor(screen, plane, voxel, outline=False) is None:
             continue
         found = _accept_floor(points, plane, voxel)
         if found is not None:
             return found
     return np.zeros(len(points), bool), None
+
+
+#: RANSAC draws per candidate point set of :func:`segment_floor`.
+RANSAC_ITERATIONS = 400
+
+
+def ransac_plane(points: np.ndarray, threshold: float, iterations: int,
+                 rng: np.random.Generator):
+    """The largest plane of a point set: RANSAC over seeded draws of three
+    points, the plane with the most points within ``threshold`` (the first
+    on ties), refitted by least squares on those.
+
+    Deterministic for a given generator state whatever the machine's thread
+    count (Open3D's multi-threaded ``segment_plane`` is not, even seeded).
+
+    Parameters
+    ----------
+    points : (K, 3) float array
+    threshold : float
+    iterations : int
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    plane : (4,) float64 array or None
+        Unit normal and offset (``n . p + d = 0``); None when every draw was
+        degenerate.
+    inliers : (M,) int64 array
+    """
+    p = np.asarray(points, float)
+    draw = rng.integers(0, len(p), size=(iterations, 3))
+    a, b, c = p[draw[:, 0]], p[draw[:, 1]], p[draw[:, 2]]
+    nrm = np.cross(b - a, c - a)
+    ln = np.linalg.norm(nrm, axis=1)
+    ok = ln > 1e-12 * max(float(np.ptp(p, axis=0).max()) ** 2, 1e-300)
+    if not ok.any():
+        return None, np.zeros(0, np.int64)
+    nrm, a = nrm[ok] / ln[ok, None], a[ok]
+    off = -(nrm * a).sum(axis=1)
+    best, best_n = None, -1
+    for k in range(0, len(nrm), 64):                 # (64, K) distances at a time
+        cnt = (np.abs(p @ nrm[k:k + 64].T + off[k:k + 64]) <= threshold).sum(axis=0)
+        i = int(np.argmax(cnt))
+        if cnt[i] > best_n:
+            best, best_n = k + i, int(cnt[i])
+    inl = np.flatnonzero(np.abs(p @ nrm[best] + off[best]) <= threshold)
+    q = p[inl]
+    cen = q.mean(axis=0)
+    n = np.linalg.eigh(np.cov((q - cen).T))[1][:, 0]
+    if n @ nrm[best] < 0:
+        n = -n
+    plane = np.r_[n, -n @ cen]
+    return plane, np.flatnonzero(np.abs(p @ plane[:3] + plane[3]) <= threshold)
 
 
 def _accept_floor(points: np.ndarray, plane: np.ndarray, voxel: float, outline: bool = True):
