@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from .errors import FeatureError
 from .frame import Frame
 from .intake.clean import CleanCloud, clean_cloud, clean_mesh_samples, largest_mesh_component
 from .intake.orient import check_standing_human, detect_frame
@@ -26,7 +27,8 @@ from .geometry.sampling import sample_surface
 from .landmarks import (BodySlabs, LandmarkSet, find_class_one, find_tips, gap_apexes,
                         limb_points, segment_parts, torso_points)
 from .result import BodyResult
-from .skeleton import Joints, build_skeleton, initial_skeleton, limb_joints, trunk_joints
+from .skeleton import (Joints, build_skeleton, estimate_joints, initial_skeleton, limb_joints,
+                       trunk_joints)
 from .sweep import DEFAULT_RESOLUTION, build_sweep, check_resolution
 from .wireframe import build_wireframe, default_density
 
@@ -131,15 +133,22 @@ def intake(source, *, up: str | None = None, front: str | None = None,
                   timings=timings)
 
 
-def find_points(points: np.ndarray, normals: np.ndarray,
-                spacing: float) -> tuple[LandmarkSet, Joints]:
+#: The points the body's frame of parts hangs on: without any of them
+#: nothing can be estimated and a run fails (exit 7).
+FRAME_POINTS = ("armpit_left", "armpit_right", "crotch", "neck")
+
+
+def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
+                strict: bool = False) -> tuple[LandmarkSet, Joints]:
     """Feature points and joints of a standing body, in the paper's order.
 
     1. class I on the whole body, the six parts, the tips;
     2. the trunk's joints (shoulder depths, hips, neck), which place the
        contract's armpits and crotch (the gaps' apexes);
-    3. class II / III of the torso; the limbs' joints; the limbs' class II /
-       III at their joints' sections.
+    3. class II / III of the torso; the limbs' joints; the joints their
+       rules could not place estimated from the others
+       (:func:`o3dbody.skeleton.estimate_joints`, unless ``strict``); the
+       limbs' class II / III at their joints' sections.
 
     Parameters
     ----------
@@ -149,18 +158,28 @@ def find_points(points: np.ndarray, normals: np.ndarray,
         Outward unit normals.
     spacing : float
         Working point spacing (metres).
+    strict : bool
+        Estimate nothing: what a rule cannot find stays missing.
 
     Returns
     -------
     LandmarkSet, Joints
+        Estimated joints are in ``Joints.joints`` and ``Joints.estimated``,
+        points read at them in ``LandmarkSet.estimated``.
 
     Raises
     ------
     FeatureError
-        When no class I key point (armpits, crotch) can be found at all.
+        When a frame point (:data:`FRAME_POINTS`) cannot be found.
     """
     B = BodySlabs(np.asarray(points, float), np.asarray(normals, float), float(spacing))
     c1 = find_class_one(B)
+    lost = [k for k in FRAME_POINTS if k not in c1.landmarks]
+    if lost:
+        k = lost[0]
+        raise FeatureError(f"the {k.replace('_', ' ')} was not found ({c1.missing.get(k, '')}): "
+                           "the body's parts cannot be told apart; scan in an A-pose with "
+                           "the arms away from the body and the whole head in view")
     parts = segment_parts(B, c1)
     tips, tips_missing = find_tips(B, c1, parts)
     torso, torso_missing, torso_levels = torso_points(B, c1.levels, parts)
@@ -170,12 +189,18 @@ def find_points(points: np.ndarray, normals: np.ndarray,
     raypairs = {k: c1.landmarks[k].position.copy() for k in ("armpit_left", "armpit_right",
                                                              "crotch") if k in c1.landmarks}
     joints = limb_joints(B, landmarks, c1.levels, parts, trunk, raypairs)
-    limbs, limbs_missing, limb_levels = limb_points(B, joints, parts)
+    if not strict:
+        extra, how = estimate_joints(B, landmarks, c1.levels, parts, joints.joints)
+        joints = replace(joints, joints={**joints.joints, **extra}, estimated=how,
+                         missing={k: v for k, v in joints.missing.items() if k not in extra})
+    limbs, limbs_missing, limbs_estimated, limb_levels = limb_points(
+        B, joints.joints, parts, landmarks, joints.missing, joints.estimated)
     landmarks.update(limbs)
     missing = {**c1.missing, **tips_missing, **torso_missing, **limbs_missing}
+    missing = {k: v for k, v in missing.items() if k not in landmarks}
     levels = {**c1.levels, **torso_levels, **limb_levels}
     return LandmarkSet(landmarks=landmarks, missing=missing, parts=parts, levels=levels,
-                       raypairs=raypairs), joints
+                       raypairs=raypairs, estimated=limbs_estimated), joints
 
 
 def one_blas_thread():
@@ -191,7 +216,7 @@ def one_blas_thread():
 
 def process(source, *, up: str | None = None, front: str | None = None,
             units: str | None = None, resolution: int = DEFAULT_RESOLUTION,
-            density: float | None = None, seed: int = 0) -> BodyResult:
+            density: float | None = None, seed: int = 0, strict: bool = False) -> BodyResult:
     """Run the pipeline on one body.
 
     Parameters
@@ -209,19 +234,32 @@ def process(source, *, up: str | None = None, front: str | None = None,
         ``resolution / 16`` (sections about as far apart as their vertices).
     seed : int
         Seed for every random choice (sampling, RANSAC).
+    strict : bool
+        All or nothing: a joint or point the rules cannot find is not
+        estimated, and a wire frame or sweep that cannot be built fails the
+        run (FeatureError). By default such joints are estimated (listed in
+        ``estimated``) and, where even that leaves the sweep unbuildable (a
+        partial scan), the result has no wire frame or sweep (``missing``
+        says why).
 
     Returns
     -------
     BodyResult
         The same input and arguments give the same result, bit for bit,
         whatever the machine's thread count.
+
+    Raises
+    ------
+    FeatureError
+        A frame point (neck, armpits, crotch) is missing; with ``strict``,
+        anything the sweep needs.
     """
     with one_blas_thread():
         return _process(source, up=up, front=front, units=units, resolution=resolution,
-                        density=density, seed=seed)
+                        density=density, seed=seed, strict=strict)
 
 
-def _process(source, *, up, front, units, resolution, density, seed) -> BodyResult:
+def _process(source, *, up, front, units, resolution, density, seed, strict) -> BodyResult:
     up = None if up in (None, "auto") else up
     front = None if front in (None, "auto") else front
     units = None if units in (None, "auto") else units
@@ -233,27 +271,37 @@ def _process(source, *, up, front, units, resolution, density, seed) -> BodyResu
 
     t = time.perf_counter()
     spacing = clean.link * frame.scale
-    found, joint_set = find_points(internal, normals, spacing)
+    found, joint_set = find_points(internal, normals, spacing, strict=strict)
     timings["features"] = time.perf_counter() - t
     t = time.perf_counter()
     skel = build_skeleton(found.landmarks, joint_set.joints)
     init = initial_skeleton(found.landmarks)
     timings["skeleton"] = time.perf_counter() - t
-    t = time.perf_counter()
-    wf = build_wireframe(internal, normals, found.landmarks, found.parts, skel.joints, spacing,
-                         density=density)
-    timings["wireframe"] = time.perf_counter() - t
-    t = time.perf_counter()
-    sweep = build_sweep(wf, resolution)
-    timings["sweep"] = time.perf_counter() - t
+    missing = {**found.missing, **{f"joint:{k}": joint_set.missing.get(k, v)
+                                   for k, v in skel.missing.items()}}
+    wf = sweep = None
+    try:
+        t = time.perf_counter()
+        wf = build_wireframe(internal, normals, found.landmarks, found.parts, skel.joints,
+                             spacing, density=density)
+        timings["wireframe"] = time.perf_counter() - t
+        t = time.perf_counter()
+        sweep = build_sweep(wf, resolution)
+        timings["sweep"] = time.perf_counter() - t
+    except FeatureError as exc:
+        if strict:
+            raise
+        wf = None
+        missing["sweep"] = str(exc)
+    estimated = {**found.estimated, **{f"joint:{k}": v for k, v in joint_set.estimated.items()}}
 
     measurements = {"stature": it.stature}
-    missing = {**found.missing, **{f"joint:{k}": v for k, v in skel.missing.items()}}
     return BodyResult(input=Path(geom.path).name if geom.path else None, kind=geom.kind,
                       frame=frame, clean=clean, points=internal, normals=normals,
                       parts=found.parts, landmarks=found.landmarks, joints=skel.joints,
                       bones=skel.bones, measurements=measurements, missing=missing,
-                      timings=timings, landmark_set=found, joint_set=joint_set, skeleton=skel,
+                      estimated=estimated, timings=timings, landmark_set=found,
+                      joint_set=joint_set, skeleton=skel,
                       initial_skeleton=init, wireframe=wf, sweep=sweep,
                       extra={"kind": geom.kind})
 

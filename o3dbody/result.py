@@ -43,7 +43,12 @@ class BodyResult:
     bones : list of (parent, child)
     measurements : dict of str -> float, metres
     missing : dict of str -> str
-        Landmarks or joints that could not be found, with the reason.
+        Landmarks or joints (``joint:<name>``) that could not be found, with
+        the reason; ``sweep`` when the wire frame and sweep could not be
+        built (a partial scan).
+    estimated : dict of str -> str
+        Landmarks and joints (``joint:<name>``) their rules could not find,
+        estimated from the others, with how (low confidence).
     timings : dict of str -> float, seconds per stage
     files : dict of str -> str
         Output files written (filled by :func:`o3dbody.io.bundle.write_bundle`).
@@ -70,6 +75,7 @@ class BodyResult:
     bones: list = field(default_factory=list)
     measurements: dict = field(default_factory=dict)
     missing: dict = field(default_factory=dict)
+    estimated: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     files: dict = field(default_factory=dict)
     landmark_set: object = None
@@ -103,6 +109,7 @@ class BodyResult:
             "measurements": {k: round(f.length_to_input(v), 4)
                              for k, v in self.measurements.items()},
             "missing": dict(self.missing),
+            "estimated": dict(self.estimated),
             "cleaning": {"kept_points": int(len(self.clean.kept)),
                          "working_points": int(len(self.clean.points)),
                          "voxel": round(float(self.clean.voxel), 6),

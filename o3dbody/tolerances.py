@@ -38,6 +38,9 @@ rule reads the point off the data, not a calibrated probability. The grades
 0.3        the data ends before the point (a hand whose fingers the scan
            lost: the tip is where the data stops); the floor of the armpit
            and crotch grades
+0.2        estimated: read at a joint its rule could not place, which was
+           estimated from other points by a proportion (listed under
+           ``estimated`` in body.json)
 =========  ==================================================================
 
 The armpit and crotch get ``1 - t / (RAYPAIR_CONFIDENCE_SCALE * H)`` from the
@@ -120,6 +123,9 @@ CROTCH_RESPLIT_SHARE = 0.25
 #: (stature) above where the legs' loops join.
 CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_DEPTH = 0.58, 0.04, 0.65
 CONTACT_FLAT, CONTACT_WINDOW, CONTACT_ABOVE = 0.25, 0.018, 0.015
+#: ... unless the mid-line shows no pair over CONTACT_GAP (stature): a gap
+#: between the legs (shorter runs are a scan's holes at the grooves' bottoms).
+CONTACT_GAP = 0.03
 #: The gap's apex (the contract's armpit and crotch) is searched from this
 #: far below the last separated section to this far above it (stature).
 APEX_BELOW, APEX_ABOVE = 0.01, 0.06
@@ -132,6 +138,12 @@ APEX_CREASE_SPACINGS = 3.0
 SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT = 0.1, 0.15
 #: Neck: cuts stop this far (stature) below the calvaria.
 NECK_TOP_MARGIN = 0.04
+#: A neck whose perimeter never falls to RULES["neck_drop"] of the
+#: shoulders' (short and thick, a hair bun, noise): the first cut within
+#: NECK_REACH (stature) above the shoulders whose perimeter has done all but
+#: NECK_MIN_TOL of its fall to its minimum there (chosen on the 18 rest and
+#: posed bodies: errors within 15 mm of the neck joint's height).
+NECK_REACH, NECK_MIN_TOL = 0.10, 0.15
 #: Toe tips: among the leg points this low (stature).
 FOOT_HEIGHT = 0.06
 
@@ -166,8 +178,9 @@ WRIST_FROM, WRIST_TO, WRIST_HAND_LIMIT = 0.6, 1.3, 0.9
 #: An arm is bent at the elbow when the two segments fitted to its
 #: centreline meet at this angle or more (degrees) between BENT_ELBOW_FROM
 #: and BENT_ELBOW_TO of the armpit-finger tip length; otherwise it is
-#: near-straight (its sharpest kink is the hand's, not the elbow's).
-BENT_ARM_DEG, BENT_ELBOW_FROM, BENT_ELBOW_TO = 20.0, 0.15, 0.5
+#: near-straight (its sharpest kink is the hand's, not the elbow's). The
+#: bundled bodies' bent elbows (36-42 degrees) lie at 0.31-0.36.
+BENT_ARM_DEG, BENT_ELBOW_FROM, BENT_ELBOW_TO = 20.0, 0.22, 0.48
 #: A near-straight arm's axis: the line through its section centres from
 #: STRAIGHT_AXIS[0] to [1] of the armpit-finger tip length (upper arm and
 #: forearm, not the hand); its wrist is searched from STRAIGHT_WRIST[0] to
@@ -175,11 +188,17 @@ BENT_ARM_DEG, BENT_ELBOW_FROM, BENT_ELBOW_TO = 20.0, 0.15, 0.5
 STRAIGHT_AXIS, STRAIGHT_WRIST = (0.1, 0.65), (0.5, 0.9)
 #: The forearm's girth sections keep points within this radius (stature).
 FOREARM_RADIUS = 0.06
+#: A limb section counts towards the narrowest one only if its points cover
+#: this share of the directions around its centre (a scan's hole leaves a
+#: short hull: a false narrowest section).
+SECTION_COVERAGE = 0.75
 #: The hand begins where the girth passes this many times the minimum.
 HAND_WIDENS = 1.15
-#: A class II/III limb point is the surface point farthest in its direction
-#: within this radius (stature) of its joint.
+#: A class II/III limb point is the surface point of its joint's section
+#: farthest in its direction, within this radius (stature) of the joint ...
 SURFACE_RADIUS = 0.06
+#: ... on a leg's section (thighs are wider than arms).
+LEG_SURFACE_RADIUS = 0.1
 #: A hand shorter than this fraction of the forearm lost its fingers.
 SHORT_HAND = 0.6
 #: Shin: the thinnest sections between these levels (stature).
@@ -199,7 +218,18 @@ CONFIDENCE = {
     "between": 0.6,        # forearm, mid-thigh, calf
     "weak": 0.5,           # under-breast; a gap apex the data did not show
     "cut_off": 0.3,        # the data ends before the point; floor of the ray-pair grade
+    "estimated": 0.2,      # estimated from other points by a proportion (body.json "estimated")
 }
+
+#: Proportions that estimate a joint its rule could not place (MakeHuman
+#: means over the 11 rest bodies; skeleton.estimate): the hip beside the
+#: crotch (sd 0.004 of the stature); the shoulder point above the armpit
+#: (0.040, sd 0.007); the wrist along the armpit-finger tip line of a
+#: straight arm (0.69-0.73); the ankle joint above the sole (0.042, sd
+#: 0.0014); a leg whose points come this close (stature) to the sole shows
+#: its foot.
+ESTIMATES = {"hip_lateral": 0.062, "shoulder_above_armpit": 0.040, "wrist_along_arm": 0.71,
+             "ankle_height": 0.042, "feet_in_view": 0.03}
 
 # --------------------------------------------------------------------------- joints
 

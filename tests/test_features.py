@@ -183,15 +183,19 @@ def _stick_body(arm_gap: float, leg_gap: float | None, spacing: float = 0.005):
     return p[~inside], n[~inside], spacing
 
 
-def test_arms_glued_to_torso_are_missing_with_reason():
+def test_arms_glued_to_torso_fail_with_the_reason():
+    """The armpits are frame points: without them the parts cannot be told
+    apart, nothing is estimated, the run fails naming the point and why."""
     p, n, s = _stick_body(arm_gap=0.0, leg_gap=0.06)
-    f, j = find_points(p, n, s)
-    for side in SIDES:
-        assert f"armpit_{side}" not in f.landmarks
-        assert "never separates" in f.missing[f"armpit_{side}"]
-        assert f"elbow_{side}" in f.missing and f"elbow_{side}" not in f.landmarks
-    assert "crotch" in f.landmarks
-    sk = build_skeleton(f.landmarks, j.joints)
+    with pytest.raises(FeatureError, match="armpit left was not found.*never separates"):
+        find_points(p, n, s)
+
+
+def test_a_skeleton_without_some_joints_keeps_only_whole_bones():
+    p, n, s = _stick_body(arm_gap=0.05, leg_gap=0.06)
+    f, j = find_points(p, n, s, strict=True)
+    joints = {k: v for k, v in j.joints.items() if not k.startswith(("shoulder", "elbow"))}
+    sk = build_skeleton(f.landmarks, joints)
     assert "shoulder_left" in sk.missing and "shoulder_left" not in sk.joints
     assert all(b[0] in sk.joints and b[1] in sk.joints for b in sk.bones)
 

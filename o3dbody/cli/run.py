@@ -15,6 +15,9 @@ def add_parser(sub) -> None:
     p.add_argument("--out", metavar="DIR", help="output folder (default ./<input stem>.o3dbody/)")
     add_frame_options(p)
     add_resolution(p)
+    p.add_argument("--strict", action="store_true",
+                   help="all or nothing: estimate no joint a rule cannot find, and fail (exit 7) "
+                        "when the wire frame or sweep cannot be built")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     p.set_defaults(func=run)
@@ -28,7 +31,7 @@ def run(args) -> int:
     out = Path(args.out) if args.out else Path.cwd() / f"{src.stem}.o3dbody"
     try:
         result = process(src, up=args.up, front=args.front, units=args.units,
-                         resolution=args.resolution)
+                         resolution=args.resolution, strict=args.strict)
     except BaseException:
         # A failed run must not leave an older body.json looking like its result.
         try:

@@ -483,7 +483,8 @@ def slab_centroids(points: np.ndarray, origin: np.ndarray, d: np.ndarray, t0: fl
 
 
 def slab_girths(points: np.ndarray, origin: np.ndarray, d: np.ndarray, ts: np.ndarray,
-                thickness: float, radius: float) -> tuple[np.ndarray, np.ndarray]:
+                thickness: float, radius: float,
+                min_coverage: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Convex-hull girth and centroid of slabs perpendicular to a limb axis.
 
     Parameters
@@ -497,11 +498,15 @@ def slab_girths(points: np.ndarray, origin: np.ndarray, d: np.ndarray, ts: np.nd
     radius : float
         Only the slab's points within this distance of its median (in the
         plane) count: the other limb segment or the body stay out.
+    min_coverage : float
+        Share of 16 directions around the slab's centre its points must
+        cover: a section a scan saw only part of has a short hull (a false
+        narrowest section).
 
     Returns
     -------
     girth : (T,) float64 array
-        NaN where a slab holds fewer than 8 such points.
+        NaN where a slab holds fewer than 8 such points or covers too little.
     centroid : (T, 3) float64 array
     """
     u, v = plane_basis(d)
@@ -518,6 +523,11 @@ def slab_girths(points: np.ndarray, origin: np.ndarray, d: np.ndarray, ts: np.nd
         keep = np.linalg.norm(q - np.median(q, axis=0), axis=1) < radius
         if keep.sum() < 8:
             continue
+        if min_coverage > 0.0:
+            a = q[keep] - q[keep].mean(axis=0)
+            bins = (np.floor(np.arctan2(a[:, 1], a[:, 0]) / (np.pi / 8)).astype(np.int64) + 16) % 16
+            if len(np.unique(bins)) < min_coverage * 16:
+                continue
         g[i] = hull_perimeter(q[keep])
         cen[i] = points[sel[keep]].mean(axis=0)
     return g, cen

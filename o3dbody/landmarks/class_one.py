@@ -31,10 +31,11 @@ from ..geometry.sections import hull_perimeter
 from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREASE_SPACINGS,
                           ARM_APART_CUTS, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS, ARMPIT_LOWEST,
                           CALVARIA_BAND, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH,
-                          CONTACT_FLAT, CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_WINDOW,
+                          CONTACT_FLAT, CONTACT_GAP, CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_WINDOW,
                           CROTCH_HIGHEST, CROTCH_RESPLIT_SHARE,
                           CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS, FOOT_HEIGHT,
-                          GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB, NECK_TOP_MARGIN,
+                          GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB, NECK_MIN_TOL,
+                          NECK_REACH, NECK_TOP_MARGIN,
                           RAYPAIR_CONFIDENCE_SCALE, RULES, SHOULDER_CUT_DEPTH,
                           SHOULDER_CUT_HEIGHT)
 from .model import PARTS, SIDES, ClassOne, Gap, Landmark
@@ -317,11 +318,12 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     """The crotch of thighs that touch below it: going down the mid-line's
     ray pairs from the hips, the pelvis's depth falls (front and back
     converge on the perineum); where thighs are apart the pairs then stop (a
-    gap: None, the horizontal sections found it), where they touch the depth
+    gap, no pair over CONTACT_GAP of the stature: None, the horizontal
+    sections found it; shorter runs are a scan's holes), where they touch the depth
     stops falling at the depth of their contact (the front and back grooves
     between the legs): the first level, below CONTACT_DEPTH of the pelvis's
-    depth, after which it falls by less than CONTACT_FLAT per unit of height
-    over CONTACT_WINDOW.
+    depth, after which it changes by less than CONTACT_FLAT per unit of
+    height over CONTACT_WINDOW.
 
     Returns
     -------
@@ -330,23 +332,29 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     """
     ys, zb, zf = _midline_pairs(B, B.h(CONTACT_TOP), y_lo)
     t = zf - zb
+    t[~(t > 0)] = np.nan              # a front behind its back: not a pair (a scan's hole)
     ok = np.isfinite(t)
     if ok.sum() < 5 or not ok[:3].any():
         return None
     top = float(np.nanmax(t[:max(3, int(CONTACT_TOP_WINDOW * B.H / B.s))]))
     w = max(2, int(round(CONTACT_WINDOW * B.H / B.s)))
-    for i in range(len(ys) - w):
+    valid = np.flatnonzero(ok)
+    run = 0
+    for i in range(len(ys)):
         if not ok[i]:
-            if i > 0 and not ok[i - 1]:
+            run += 1
+            if run * B.s >= CONTACT_GAP * B.H:
                 return None        # a gap between the legs: not in contact
             continue
+        run = 0
         if t[i] > CONTACT_DEPTH * top:
             continue
-        below = np.flatnonzero(ok[i + 1:i + 1 + w]) + i + 1
-        if len(below) < w // 2:
+        # the next w levels seen below (a scan may miss the grooves' bottoms)
+        below = valid[valid > i][:w]
+        if len(below) < w or ys[i] - ys[below[-1]] > 2.0 * CONTACT_WINDOW * B.H:
             continue
         fall = (t[i] - float(np.median(t[below]))) / (ys[i] - float(np.median(ys[below])))
-        if fall < CONTACT_FLAT:
+        if abs(fall) < CONTACT_FLAT:
             return np.array([B.cx(ys[i]), ys[i], 0.5 * (zb[i] + zf[i])]), float(t[i])
     return None
 
@@ -395,8 +403,10 @@ def _shoulders(B: BodySlabs, lm: dict, missing: dict) -> None:
 def _neck(B: BodySlabs, lm: dict, missing: dict, levels: dict):
     """Horizontal cuts upwards from the shoulder points; once the perimeter
     has dropped (shoulders to neck), stop at the first cut where it changes
-    less than a threshold per unit height (see :data:`RULES`). The neck
-    point is the section's central front point.
+    less than a threshold per unit height (see :data:`RULES`); where it never
+    drops that far (a short thick neck, a hair bun, noise), the first cut
+    near the perimeter's minimum above the shoulders. The neck point is the
+    section's central front point.
 
     Returns the neck section's loop (cloud indices), or None.
     """
@@ -430,16 +440,29 @@ def _neck(B: BodySlabs, lm: dict, missing: dict, levels: dict):
             if -slope < RULES["neck_settle"]:
                 found = n - 3
                 break
+    conf = CONFIDENCE["settled"]
     if found is None:
-        missing["neck"] = "the perimeter never settles above the shoulders"
-        return None
+        # A short thick neck (or a noisy scan) never falls to NECK_DROP of the
+        # shoulders' perimeter: the first cut whose perimeter has completed
+        # all but NECK_MIN_TOL of its fall from the shoulders to its minimum
+        # within NECK_REACH of the stature above them.
+        ysh = float(np.mean(sh))
+        near_sh = [i for i, y in enumerate(ys) if y <= ysh + NECK_REACH * B.H]
+        if len(near_sh) < 3:
+            missing["neck"] = "the perimeter never settles above the shoulders"
+            return None
+        P = np.array([np.median(per[max(0, i - 1):i + 2]) for i in near_sh])
+        i0 = int(np.argmin(P))
+        thr = P[i0] + NECK_MIN_TOL * (P[0] - P[i0])
+        found = near_sh[int(np.flatnonzero(P[:i0 + 1] <= thr)[0])]
+        conf = CONFIDENCE["profile"]
     b = blobs[found]
     y = ys[found]
     q = B.p[b.idx]
     c = q.mean(axis=0)
     near = q[np.abs(q[:, 0] - c[0]) < 2.0 * B.s]
     front = near[np.argmax(near[:, 2])] if len(near) else q[np.argmax(q[:, 2])]
-    lm["neck"] = Landmark(np.array([front[0], y, front[2]]), "I", CONFIDENCE["settled"])
+    lm["neck"] = Landmark(np.array([front[0], y, front[2]]), "I", conf)
     levels["neck"] = y
     return b.idx
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..tolerances import (CHEST_SPAN, CONFIDENCE, SHORT_HAND, SURFACE_RADIUS,
-                          TORSO_MIDLINE_BAND, WAIST_FLOOR)
+from ..tolerances import (CHEST_SPAN, CONFIDENCE, LEG_SURFACE_RADIUS, SHORT_HAND,
+                          SURFACE_RADIUS, THIGH_DROP, TORSO_MIDLINE_BAND, WAIST_FLOOR)
 from .model import PARTS, SIDES, Landmark
 from .slabs import BodySlabs
 
@@ -108,75 +108,125 @@ def torso_points(B: BodySlabs, levels: dict, parts: np.ndarray) -> tuple[dict, d
     return lm, missing, out_levels
 
 
-def _surface(pts: np.ndarray, c: np.ndarray, dirn: np.ndarray, radius: float) -> np.ndarray:
-    """The point of ``pts`` within ``radius`` of ``c`` farthest along
-    ``dirn`` (``c`` itself when there is none)."""
-    near = pts[np.linalg.norm(pts - c, axis=1) < radius]
-    if len(near) == 0:
-        return c.copy()
-    return near[np.argmax((near - c) @ dirn)].copy()
+def _section_point(pts: np.ndarray, c: np.ndarray, axis: np.ndarray, direction: np.ndarray,
+                   half: float, radius: float) -> np.ndarray | None:
+    """The surface point of a joint's section farthest in a direction.
+
+    Parameters
+    ----------
+    pts : (N, 3) float array
+        The part's points.
+    c : (3,) float array
+        The joint (the section's centre).
+    axis : (3,) unit array
+        The limb's axis there (the section's normal).
+    direction : (3,) array
+        Projected into the section's plane.
+    half : float
+        Half the slab's thickness.
+    radius : float
+        Only points this close to ``c`` (another limb segment stays out).
+
+    Returns
+    -------
+    (3,) float64 array or None when the section is empty
+    """
+    q = pts - c
+    along = q @ axis
+    sel = (np.abs(along) <= half) & ((q * q).sum(axis=1) <= radius * radius)
+    if not sel.any():
+        return None
+    dirn = direction - (direction @ axis) * axis
+    return pts[sel][np.argmax(q[sel] @ dirn)].copy()
 
 
-def _arm_points(B: BodySlabs, arm, s: float, name: str, lm: dict) -> None:
-    """Wrist, elbow, mid-upper-arm and forearm points at the arm's joint
-    sections; the finger tip refined as the hand point furthest from the
-    wrist (the middle finger continues the hand's axis; seen from the
-    armpit the outer fingers of an abducted arm can reach further)."""
-    pts, elbow, wrist = arm.points, arm.elbow, arm.wrist
-    e1, e2 = arm.upper_arm, arm.forearm
-    r = SURFACE_RADIUS * B.H
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / max(float(np.linalg.norm(v)), 1e-12)
+
+
+_Y, _Z = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+#: class, confidence grade and which joints it is read at, per limb point
+_LIMB = {"wrist": ("II", "joint_boundary"), "elbow": ("II", "profile"),
+         "mid_upper_arm": ("III", "profile"), "forearm": ("III", "between"),
+         "thigh": ("II", "joint_boundary"), "knee": ("II", "profile"),
+         "ankle": ("II", "profile"), "mid_thigh": ("III", "between"), "calf": ("III", "between")}
+
+
+def _arm_points(B: BodySlabs, pts: np.ndarray, J: dict, landmarks: dict, name: str,
+                s: float) -> dict:
+    """Wrist, elbow, mid-upper-arm and forearm points on the surface of their
+    joints' sections (perpendicular to the limb there): the wrist's and the
+    mid-points' lateral points, the elbow's back (the olecranon, on the
+    outside of its bend). The finger tip refined: the hand point furthest
+    from the wrist (the middle finger continues the hand's axis; seen from
+    the armpit the outer fingers of an abducted arm can reach further)."""
+    out = {}
+    sh = J.get(f"shoulder_{name}")
+    root = landmarks[f"armpit_{name}"].position if f"armpit_{name}" in landmarks else sh
+    elbow, wrist = J.get(f"elbow_{name}"), J.get(f"wrist_{name}")
+    if elbow is None or wrist is None or (sh is None and root is None) or len(pts) < 10:
+        return out
+    e1 = _unit(elbow - (sh if sh is not None else root))
+    e2 = _unit(wrist - elbow)
+    half, r = B.s, SURFACE_RADIUS * B.H
     lateral = np.array([s, 0.0, 0.0])
-    lm[f"wrist_{name}"] = Landmark(_surface(pts, wrist, lateral, r), "II",
-                                   CONFIDENCE["joint_boundary"])
+    out["wrist"] = _section_point(pts, wrist, e2, lateral, half, r)
     hand = pts[(pts - wrist) @ e2 > 0]
     if len(hand) >= 10:
         d = np.linalg.norm(hand - wrist, axis=1)
         # a hand much shorter than the usual 0.7-0.85 of the forearm lost
         # its fingers (a scan's field of view): the tip is the data's end
         short = d.max() < SHORT_HAND * np.linalg.norm(wrist - elbow)
-        lm[f"finger_tip_{name}"] = Landmark(hand[np.argmax(d)].copy(), "I",
-                                            CONFIDENCE["cut_off" if short else "part_extreme"])
-    back = -e1 - e2 if np.linalg.norm(e1 - e2) > 0.1 else np.array([0, 0, -1.0])
-    lm[f"elbow_{name}"] = Landmark(_surface(pts, elbow, back, r), "II", CONFIDENCE["profile"])
-    mid = arm.root + 0.5 * ((elbow - arm.root) @ e1) * e1
-    lm[f"mid_upper_arm_{name}"] = Landmark(_surface(pts, mid, lateral, r), "III",
-                                           CONFIDENCE["profile"])
-    lm[f"forearm_{name}"] = Landmark(_surface(pts, 0.5 * (elbow + wrist), lateral, r), "III",
-                                     CONFIDENCE["between"])
+        out["finger_tip"] = Landmark(hand[np.argmax(d)].copy(), "I",
+                                     CONFIDENCE["cut_off" if short else "part_extreme"])
+    back = (e1 - e2) if np.linalg.norm(e1 - e2) > 0.1 else -_Z
+    out["elbow"] = _section_point(pts, elbow, _unit(e1 + e2), back, half, r)
+    if root is not None:
+        mid = root + 0.5 * ((elbow - root) @ e1) * e1
+        out["mid_upper_arm"] = _section_point(pts, mid, e1, lateral, half, r)
+    out["forearm"] = _section_point(pts, 0.5 * (elbow + wrist), e2, lateral, half, r)
+    return out
 
 
-def _leg_points(B: BodySlabs, leg, s: float, name: str, region: np.ndarray, lm: dict,
-                levels: dict) -> None:
-    """Thigh, ankle, knee, mid-thigh and calf points on the leg's sections."""
-    ys, cen, zmin, zmax, ok = leg.ys, leg.centres, leg.zmin, leg.zmax, leg.ok
-    if leg.thigh is None:
-        return
-    i0 = leg.thigh
-    lm[f"thigh_{name}"] = Landmark(np.array([cen[i0, 0], ys[i0], zmax[i0]]), "II",
-                                   CONFIDENCE["joint_boundary"])
-    if leg.ankle is None:
-        return
-    ya = leg.ankle_level
-    levels[f"ankle_{name}"] = ya
-    pa = B.p[region & (np.abs(B.p[:, 1] - ya) < B.s)]
-    if len(pa):
-        lm[f"ankle_{name}"] = Landmark(pa[np.argmax(s * pa[:, 0])].copy(), "II",
-                                       CONFIDENCE["profile"])
-    if leg.knee is None:
-        return
-    yk, ik = leg.knee_level, leg.knee_index
-    levels[f"knee_{name}"] = yk
-    lm[f"knee_{name}"] = Landmark(np.array([leg.knee[0], yk, zmax[ik]]), "II",
-                                  CONFIDENCE["profile"])
-    im = int(np.argmin(np.abs(ys - 0.5 * (leg.crotch_level + yk))))
-    if ok[im]:
-        lm[f"mid_thigh_{name}"] = Landmark(np.array([cen[im, 0], ys[im], zmax[im]]), "III",
-                                           CONFIDENCE["between"])
-    calf = np.flatnonzero(ok & (ys > ya + 2 * B.s) & (ys < yk - 2 * B.s))
-    if len(calf):
-        ic = calf[np.argmax(leg.depth[calf])]
-        lm[f"calf_{name}"] = Landmark(np.array([cen[ic, 0], ys[ic], zmin[ic]]), "III",
-                                      CONFIDENCE["between"])
+def _leg_points(B: BodySlabs, pts: np.ndarray, J: dict, landmarks: dict, name: str,
+                s: float, levels: dict) -> dict:
+    """Thigh, knee, ankle, mid-thigh and calf points on the surface of the
+    leg's horizontal sections at their joints: the thigh's (just below the
+    crotch), the knee's and the mid-thigh's front, the ankle's lateral point,
+    the back of the calf's deepest section."""
+    out = {}
+    half, r = B.s, LEG_SURFACE_RADIUS * B.H
+    crotch = landmarks.get("crotch")
+    knee, ankle = J.get(f"knee_{name}"), J.get(f"ankle_{name}")
+    if len(pts) < 10:
+        return out
+
+    def at(y, dirn):
+        q = pts[np.abs(pts[:, 1] - y) <= half]
+        if len(q) < 4:
+            return None
+        c = np.array([0.5 * (q[:, 0].min() + q[:, 0].max()), y,
+                      0.5 * (q[:, 2].min() + q[:, 2].max())])
+        return _section_point(pts, c, _Y, dirn, half, r)
+
+    if crotch is not None:
+        out["thigh"] = at(crotch.position[1] - THIGH_DROP * B.H, _Z)
+    lateral = np.array([s, 0.0, 0.0])
+    if ankle is not None:
+        levels[f"ankle_{name}"] = float(ankle[1])
+        out["ankle"] = _section_point(pts, ankle, _Y, lateral, half, r)
+    if knee is not None:
+        levels[f"knee_{name}"] = float(knee[1])
+        out["knee"] = _section_point(pts, knee, _Y, _Z, half, r)
+        if crotch is not None:
+            out["mid_thigh"] = at(0.5 * (crotch.position[1] + knee[1]), _Z)
+        if ankle is not None:
+            ys = np.arange(ankle[1] + 2 * B.s, knee[1] - 2 * B.s, B.s)
+            depth = [np.ptp(q[:, 2]) if len(q := pts[np.abs(pts[:, 1] - y) <= half]) >= 4 else -1
+                     for y in ys]
+            if len(ys) and max(depth) > 0:
+                out["calf"] = at(ys[int(np.argmax(depth))], -_Z)
+    return out
 
 
 _ARM_POINTS = ("wrist", "elbow", "mid_upper_arm", "forearm")
@@ -189,35 +239,56 @@ _AT_JOINTS = {"wrist": ("elbow", "wrist"), "elbow": ("elbow", "wrist"),
               "mid_thigh": ("ankle", "knee"), "calf": ("ankle", "knee")}
 
 
-def limb_points(B: BodySlabs, joints, parts: np.ndarray) -> tuple[dict, dict, dict]:
-    """The limbs' class II / III points at their joints' sections.
+def limb_points(B: BodySlabs, joints: dict, parts: np.ndarray, landmarks: dict,
+                missing_joints: dict, estimated: dict) -> tuple[dict, dict, dict, dict]:
+    """The limbs' class II / III points, each on the surface of its joint's
+    section (the joint found by its rule, or estimated).
 
     Parameters
     ----------
     B : BodySlabs
-    joints : o3dbody.skeleton.joints.Joints
+    joints : dict of str -> (3,) array
+        Every joint found or estimated.
     parts : (K,) int8 array
+    landmarks : dict of str -> Landmark
+        Class I (for the armpits, the crotch and the finger tips).
+    missing_joints : dict of str -> str
+        Why joints could not be placed.
+    estimated : dict of str -> str
+        Joints that were estimated, and how.
 
     Returns
     -------
-    landmarks, missing, levels : dict, dict, dict
-        ``levels`` holds the ``knee_*`` and ``ankle_*`` section heights. A
-        limb point that is missing gets its joint's reason.
+    landmarks, missing, estimated, levels : dict, dict, dict, dict
+        ``estimated`` names the points read at an estimated joint;
+        ``levels`` holds the ``knee_*`` and ``ankle_*`` section heights.
     """
-    lm, missing, levels = {}, {}, {}
+    lm, missing, est, levels = {}, {}, {}, {}
     for name, s in SIDES:
-        arm = joints.arms.get(name)
-        if arm is not None and arm.wrist is not None:
-            _arm_points(B, arm, s, name, lm)
+        pts = B.p[parts == PARTS[f"arm_{name}"]]
+        got = _arm_points(B, pts, joints, landmarks, name, s)
+        if "finger_tip" in got:
+            lm[f"finger_tip_{name}"] = got.pop("finger_tip")
+        for k in ("wrist", "elbow", "mid_upper_arm", "forearm"):
+            if got.get(k) is not None:
+                cls, grade = _LIMB[k]
+                lm[f"{k}_{name}"] = Landmark(got[k], cls, CONFIDENCE[grade])
     for name, s in SIDES:
-        leg = joints.legs.get(name)
-        if leg is not None:
-            _leg_points(B, leg, s, name, parts == PARTS[f"leg_{name}"], lm, levels)
+        pts = B.p[parts == PARTS[f"leg_{name}"]]
+        got = _leg_points(B, pts, joints, landmarks, name, s, levels)
+        for k in _LEG_POINTS:
+            if got.get(k) is not None:
+                cls, grade = _LIMB[k]
+                lm[f"{k}_{name}"] = Landmark(got[k], cls, CONFIDENCE[grade])
     for name, _ in SIDES:
         for k in _ARM_POINTS + _LEG_POINTS:
             key = f"{k}_{name}"
+            at = [f"{j}_{name}" for j in _AT_JOINTS[k]]
             if key not in lm:
-                why = [joints.missing[f"{j}_{name}"] for j in _AT_JOINTS[k]
-                       if f"{j}_{name}" in joints.missing]
+                why = [missing_joints[j] for j in at if j in missing_joints]
                 missing[key] = why[0] if why else "no surface point at its section"
-    return lm, missing, levels
+            elif any(j in estimated for j in at):
+                lm[key] = Landmark(lm[key].position, lm[key].cls, CONFIDENCE["estimated"])
+                est[key] = "at the estimated " + ", ".join(
+                    j.replace("_", " ") for j in at if j in estimated)
+    return lm, missing, est, levels

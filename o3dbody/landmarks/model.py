@@ -105,6 +105,8 @@ class LandmarkSet:
     raypairs : dict of str -> (3,) array
         The paper's ray-pair points ``armpit_*``, ``crotch`` (the landmarks
         are the gaps' apexes, as docs/body-json.md defines them).
+    estimated : dict of str -> str
+        Landmarks read at an estimated joint (in ``landmarks`` too), and why.
     """
 
     landmarks: dict
@@ -112,3 +114,4 @@ class LandmarkSet:
     parts: np.ndarray
     levels: dict = field(default_factory=dict)
     raypairs: dict = field(default_factory=dict)
+    estimated: dict = field(default_factory=dict)

@@ -47,7 +47,8 @@ from ..landmarks.model import PARTS, SIDES, ClassOne
 from ..landmarks.slabs import BodySlabs
 from ..tolerances import (ARM_FROM, ARM_SLAB_SPACINGS, ARM_TO, BENT_ARM_DEG, BENT_ELBOW_FROM,
                           BENT_ELBOW_TO, FOREARM_FIT, FOREARM_RADIUS, STRAIGHT_AXIS, STRAIGHT_WRIST,
-                          HAND_WIDENS, MECHANICAL_AXIS_MIN, RULES, SHIN_AXIS_ABOVE,
+                          HAND_WIDENS, MECHANICAL_AXIS_MIN, RULES, SECTION_COVERAGE,
+                          SHIN_AXIS_ABOVE,
                           SHIN_AXIS_BELOW, SHIN_HIGH, SHIN_LOW, SHOULDER_MIN_DEPTH, SPINE_BAND,
                           THIGH_DROP, UPPER_ARM_FIT, UPPER_ARM_MIN_RISE, WRIST_FROM,
                           WRIST_HAND_LIMIT, WRIST_TO)
@@ -158,6 +159,9 @@ class Joints:
     arms, legs : dict of side -> ArmJoints / LegJoints
     missing : dict of str -> str
         Joint (or landmark) name -> why it could not be placed.
+    estimated : dict of str -> str
+        Joints placed by :func:`o3dbody.skeleton.estimate_joints` (in
+        ``joints`` too), and how.
     """
 
     joints: dict
@@ -165,6 +169,7 @@ class Joints:
     arms: dict
     legs: dict
     missing: dict = field(default_factory=dict)
+    estimated: dict = field(default_factory=dict)
 
 
 # --------------------------------------------------------------------------- trunk
@@ -264,9 +269,11 @@ def _wrist_on(pts, origin, axis, ts, B: BodySlabs):
     (from ``origin``): the forearm tapers into a plateau of near-minimal girth
     that ends where the hand widens; the wrist is the plateau's distal end (a
     noisy cut inside the plateau does not end it: the hand begins where the
-    girth passes HAND_WIDENS of the minimum). The centre of that section, or
-    None with fewer than 5 sections."""
-    g, cen = slab_girths(pts, origin, axis, ts, 2.0 * B.s, FOREARM_RADIUS * B.H)
+    girth passes HAND_WIDENS of the minimum). Sections a scan saw only part
+    of (SECTION_COVERAGE) do not count. The centre of that section, or None
+    with fewer than 5 sections."""
+    g, cen = slab_girths(pts, origin, axis, ts, 2.0 * B.s, FOREARM_RADIUS * B.H,
+                         min_coverage=SECTION_COVERAGE)
     ok = np.isfinite(g)
     if ok.sum() < 5:
         return None

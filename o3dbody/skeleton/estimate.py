@@ -1,0 +1,123 @@
+"""Joints the section rules could not place, estimated from what was found.
+
+One missing joint must not sink a run: where a limb's or the spine's joint
+cannot be read off its sections (a hole in a scan, an arm too close to the
+body), it is placed from the body's own found points by a proportion
+(:data:`o3dbody.tolerances.ESTIMATES`, MakeHuman means over the 11 rest
+bodies), listed under ``estimated`` in body.json with the rule used. The
+frame points (neck, armpits, crotch) are never estimated: without them the
+body has no frame to estimate in.
+
+Nothing is extrapolated beyond the data: an ankle is estimated only where the
+leg's points reach down to the floor (feet out of view stay missing).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..landmarks.model import PARTS, SIDES
+from ..landmarks.slabs import BodySlabs
+from ..tolerances import ESTIMATES, RULES
+
+__all__ = ["estimate_joints"]
+
+
+def _section_centre(B: BodySlabs, mask: np.ndarray, y: float) -> np.ndarray | None:
+    """Centre (x, z middle of the extent) of the points of ``mask`` in the
+    horizontal slab at height y, or None when it is empty."""
+    idx = B.slab(y, B.s)
+    q = B.p[idx[mask[idx]]]
+    if len(q) < 4:
+        return None
+    return np.array([0.5 * (q[:, 0].min() + q[:, 0].max()), y, 0.5 * (q[:, 2].min() + q[:, 2].max())])
+
+
+def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarray,
+                    joints: dict) -> tuple[dict, dict]:
+    """Estimates of the joints ``joints`` lacks.
+
+    Parameters
+    ----------
+    B : BodySlabs
+    landmarks : dict of str -> Landmark
+    levels : dict of str -> float
+        The class I sections' heights.
+    parts : (K,) int8 array
+    joints : dict of str -> (3,) array
+        The joints found by their rules.
+
+    Returns
+    -------
+    estimates : dict of str -> (3,) array
+    reasons : dict of str -> str
+        How each was estimated.
+    """
+    H, lm = B.H, landmarks
+    J = dict(joints)
+    out, why = {}, {}
+
+    def put(name, pos, reason):
+        J[name] = out[name] = np.asarray(pos, float)
+        why[name] = reason
+
+    crotch = lm.get("crotch")
+    for name, s in SIDES:
+        if f"hip_{name}" not in J and crotch is not None:
+            put(f"hip_{name}", crotch.position + np.array([s * ESTIMATES["hip_lateral"] * H,
+                                                           RULES["hip_up"] * H, 0.0]),
+                f"{ESTIMATES['hip_lateral']} of the stature beside and {RULES['hip_up']} above "
+                "the crotch")
+    pits = [levels[f"armpit_{n}"] for n, _ in SIDES if f"armpit_{n}" in levels]
+    if "chest" not in J and pits:
+        c = _section_centre(B, parts == PARTS["torso"], float(np.mean(pits)))
+        if c is not None:
+            put("chest", c, "the centre of the torso's section at the armpits")
+    if "waist" not in J and pits and crotch is not None:
+        y = crotch.position[1] + RULES["waist_level"] * (float(np.mean(pits)) - crotch.position[1])
+        c = _section_centre(B, parts == PARTS["torso"], y)
+        if c is not None:
+            put("waist", c, f"the centre of the torso's section {RULES['waist_level']} of the way "
+                            "from the crotch to the armpits")
+    if "pelvis" not in J and "hip_left" in J and "hip_right" in J:
+        put("pelvis", 0.5 * (J["hip_left"] + J["hip_right"]) + np.array(
+            [0.0, RULES["pelvis_up"] * H, 0.0]), "between the hips")
+    for name, s in SIDES:
+        pit, tip = lm.get(f"armpit_{name}"), lm.get(f"finger_tip_{name}")
+        if pit is not None and f"shoulder_{name}" not in J:
+            top = lm.get(f"shoulder_{name}")
+            rise = (top.position[1] - pit.position[1]) if top is not None else \
+                ESTIMATES["shoulder_above_armpit"] * H
+            put(f"shoulder_{name}", pit.position + np.array([0.0, RULES["shoulder_height"] * rise,
+                                                             0.0]),
+                f"{RULES['shoulder_height']} of the way from the armpit up to the shoulder point")
+        if pit is not None and tip is not None:
+            root, d = pit.position, tip.position - pit.position
+            if f"wrist_{name}" not in J:
+                put(f"wrist_{name}", root + ESTIMATES["wrist_along_arm"] * d,
+                    f"{ESTIMATES['wrist_along_arm']} of the way from the armpit to the finger tip")
+            if f"elbow_{name}" not in J:
+                sh = J[f"shoulder_{name}"]
+                put(f"elbow_{name}", sh + RULES["elbow_fraction"] * (J[f"wrist_{name}"] - sh),
+                    f"{RULES['elbow_fraction']} of the way from the shoulder to the wrist")
+        leg = parts == PARTS[f"leg_{name}"]
+        hip = J.get(f"hip_{name}")
+        if f"ankle_{name}" not in J and leg.any() and \
+                B.p[leg, 1].min() < B.y0 + ESTIMATES["feet_in_view"] * H:
+            c = _section_centre(B, leg, B.y0 + ESTIMATES["ankle_height"] * H)
+            if c is not None:
+                put(f"ankle_{name}", c, f"the centre of the leg's section {ESTIMATES['ankle_height']} "
+                                        "of the stature above the sole")
+        if f"knee_{name}" not in J and hip is not None and f"ankle_{name}" in J:
+            y = hip[1] + RULES["knee_fraction"] * (J[f"ankle_{name}"][1] - hip[1])
+            c = _section_centre(B, leg, y)
+            if c is not None:
+                put(f"knee_{name}", c, f"the centre of the leg's section {RULES['knee_fraction']} "
+                                       "of the way from the hip down to the ankle")
+        toe = lm.get(f"toe_tip_{name}")
+        if f"toe_{name}" not in J and toe is not None and f"ankle_{name}" in J:
+            a = J[f"ankle_{name}"]
+            t = a + RULES["toe_fraction"] * (toe.position - a)
+            t[1] = B.y0 + RULES["toe_height"] * H
+            put(f"toe_{name}", t, f"{RULES['toe_fraction']} of the way from the ankle to the toe tip")
+    return out, why
