@@ -21,15 +21,16 @@ import numpy as np
 from .errors import FeatureError
 from .frame import Frame
 from .intake.clean import CleanCloud, clean_cloud, clean_mesh_samples, largest_mesh_component
-from .intake.orient import check_standing_human, detect_frame
+from .intake.orient import check_standing_human, detect_frame, feet_in_view
 from .io.read import InputGeometry, geometry_from_arrays, read_geometry
 from .geometry.sampling import sample_surface
-from .landmarks import (BodySlabs, LandmarkSet, find_class_one, find_tips, gap_apexes,
+from .landmarks import (SIDES, BodySlabs, LandmarkSet, find_class_one, find_tips, gap_apexes,
                         limb_points, segment_parts, torso_points)
 from .result import BodyResult
 from .skeleton import (Joints, build_skeleton, estimate_joints, initial_skeleton, limb_joints,
                        trunk_joints)
 from .sweep import DEFAULT_RESOLUTION, build_sweep, check_resolution
+from .tolerances import ARMPIT_HEIGHT
 from .wireframe import build_wireframe, default_density
 
 __all__ = ["process", "intake", "Intake", "load_input", "find_points", "sweep_at",
@@ -78,9 +79,11 @@ class Intake:
     normals : (K, 3) float64 array
         Their outward normals, internal frame.
     stature : float
-        Metres.
+        Metres (the visible height when the feet are out of view).
     timings : dict of str -> float
         Seconds for 'read', 'clean', 'orient'.
+    feet_in_view : bool
+        False when the lowest part is not feet (legs cut off by a camera).
     """
 
     geom: InputGeometry
@@ -91,6 +94,7 @@ class Intake:
     normals: np.ndarray
     stature: float
     timings: dict
+    feet_in_view: bool = True
 
 
 def intake(source, *, up: str | None = None, front: str | None = None,
@@ -127,10 +131,11 @@ def intake(source, *, up: str | None = None, front: str | None = None,
     # would (a 5 k subsample's 4th-neighbour distances).
     check_standing_human(internal, clean.voxel * frame.scale,
                          clean.link * frame.scale if tri is not None else None)
+    feet = clean.floor_plane is not None or feet_in_view(internal)
     timings["orient"] = time.perf_counter() - t
     return Intake(geom=geom, triangles=tri, clean=clean, frame=frame, points=internal,
                   normals=normals, stature=_stature(geom, tri, frame, internal, clean),
-                  timings=timings)
+                  timings=timings, feet_in_view=feet)
 
 
 #: The points the body's frame of parts hangs on: without any of them
@@ -139,7 +144,7 @@ FRAME_POINTS = ("armpit_left", "armpit_right", "crotch", "neck")
 
 
 def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
-                strict: bool = False) -> tuple[LandmarkSet, Joints]:
+                strict: bool = False, feet_in_view: bool = True) -> tuple[LandmarkSet, Joints]:
     """Feature points and joints of a standing body, in the paper's order.
 
     1. class I on the whole body, the six parts, the tips;
@@ -160,6 +165,10 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
         Working point spacing (metres).
     strict : bool
         Estimate nothing: what a rule cannot find stays missing.
+    feet_in_view : bool
+        False for a scan whose legs the camera cut off: the floor, and with
+        it every stature fraction, is estimated from the armpits' height
+        below the crown (:data:`o3dbody.tolerances.ARMPIT_HEIGHT`).
 
     Returns
     -------
@@ -172,8 +181,20 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
     FeatureError
         When a frame point (:data:`FRAME_POINTS`) cannot be found.
     """
-    B = BodySlabs(np.asarray(points, float), np.asarray(normals, float), float(spacing))
+    P, N = np.asarray(points, float), np.asarray(normals, float)
+    B = BodySlabs(P, N, float(spacing))
     c1 = find_class_one(B)
+    floor = None
+    pits = [c1.landmarks[f"armpit_{n}"].position[1] for n, _ in SIDES
+            if f"armpit_{n}" in c1.landmarks]
+    if not feet_in_view and pits:
+        # the higher armpit: a scan's shadow under an arm only ever lowers it
+        floor = B.top - (B.top - float(np.max(pits))) / (1.0 - ARMPIT_HEIGHT)
+        if floor < B.y0:
+            B = BodySlabs(P, N, float(spacing), floor=floor)
+            c1 = find_class_one(B)
+        else:
+            floor = None
     lost = [k for k in FRAME_POINTS if k not in c1.landmarks]
     if lost:
         k = lost[0]
@@ -199,8 +220,17 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
     missing = {**c1.missing, **tips_missing, **torso_missing, **limbs_missing}
     missing = {k: v for k, v in missing.items() if k not in landmarks}
     levels = {**c1.levels, **torso_levels, **limb_levels}
+    if floor is not None:
+        low = float(P[:, 1].min())
+        for k in missing:
+            if k.startswith(("ankle", "toe", "calf")):
+                missing[k] = f"out of view: the scan ends {low - floor:.2f} m above the floor"
+        joints = replace(joints, missing={
+            k: (f"out of view: the scan ends {low - floor:.2f} m above the floor"
+                if k.startswith(("ankle", "toe", "knee")) else v)
+            for k, v in joints.missing.items()})
     return LandmarkSet(landmarks=landmarks, missing=missing, parts=parts, levels=levels,
-                       raypairs=raypairs, estimated=limbs_estimated), joints
+                       raypairs=raypairs, estimated=limbs_estimated, floor=floor), joints
 
 
 def one_blas_thread():
@@ -271,7 +301,8 @@ def _process(source, *, up, front, units, resolution, density, seed, strict) -> 
 
     t = time.perf_counter()
     spacing = clean.link * frame.scale
-    found, joint_set = find_points(internal, normals, spacing, strict=strict)
+    found, joint_set = find_points(internal, normals, spacing, strict=strict,
+                                   feet_in_view=it.feet_in_view)
     timings["features"] = time.perf_counter() - t
     t = time.perf_counter()
     skel = build_skeleton(found.landmarks, joint_set.joints)
@@ -296,6 +327,11 @@ def _process(source, *, up, front, units, resolution, density, seed, strict) -> 
     estimated = {**found.estimated, **{f"joint:{k}": v for k, v in joint_set.estimated.items()}}
 
     measurements = {"stature": it.stature}
+    if found.floor is not None:
+        measurements["stature"] = float(internal[:, 1].max() - found.floor)
+        estimated["measurement:stature"] = (
+            "the feet are out of view: from the armpits' height, "
+            f"{ARMPIT_HEIGHT} of the stature above the floor")
     return BodyResult(input=Path(geom.path).name if geom.path else None, kind=geom.kind,
                       frame=frame, clean=clean, points=internal, normals=normals,
                       parts=found.parts, landmarks=found.landmarks, joints=skel.joints,

@@ -104,8 +104,9 @@ GAP_MARGIN_SPACINGS = 3.0
 #: stature (see the module docstring).
 RAYPAIR_CONFIDENCE_SCALE = 0.1
 #: Crotch: the two leg loops are picked up at the first of these levels that
-#: shows two (shins first: apart on nearly every stance).
-CROTCH_START_LEVELS = (0.25, 0.2, 0.15, 0.12, 0.3)
+#: shows two (shins first: apart on nearly every stance; thighs last, for
+#: scans whose legs a camera cut off).
+CROTCH_START_LEVELS = (0.25, 0.2, 0.15, 0.12, 0.3, 0.35, 0.4)
 #: ... and followed up to this level.
 CROTCH_HIGHEST = 0.7
 #: Inner thighs touching below the crotch: a joined loop that splits again
@@ -228,6 +229,12 @@ CONFIDENCE = {
 #: straight arm (0.69-0.73); the ankle joint above the sole (0.042, sd
 #: 0.0014); a leg whose points come this close (stature) to the sole shows
 #: its foot.
+#: The height above the floor of the armpits' sections (the first joined
+#: section above each arm's gap, as found), a fraction of the stature
+#: (MakeHuman 0.749, sd 0.004 over the 11 rest bodies): where the feet are
+#: out of view the floor, and the stature, are estimated from it.
+ARMPIT_HEIGHT = 0.749
+
 ESTIMATES = {"hip_lateral": 0.062, "shoulder_above_armpit": 0.040, "wrist_along_arm": 0.71,
              "ankle_height": 0.042, "feet_in_view": 0.03}
 

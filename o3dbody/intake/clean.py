@@ -275,7 +275,7 @@ def segment_floor(points: np.ndarray, voxel: float, seed: int = 0, sample: int =
         if screen is not None and _accept_floor(screen, plane, voxel, outline=False) is None:
             continue
         found = _accept_floor(points, plane, voxel)
-        if found is not None:
+        if found is not None and _flat_under(points, found[0], found[1][:3], voxel):
             return found
     return np.zeros(len(points), bool), None
 
@@ -333,6 +333,28 @@ def ransac_plane(points: np.ndarray, threshold: float, iterations: int,
     return plane, np.flatnonzero(np.abs(p @ plane[:3] + plane[3]) <= threshold)
 
 
+#: A floor's points are a flat sheet: the median |cos| between the plane's
+#: normal and their local surface normals (PCA of their neighbours in the
+#: whole cloud) is at least this. A plane that only cuts through the legs
+#: (picked by RANSAC among the feet and a few stray outliers) crosses
+#: surfaces whose normals lie along it.
+FLOOR_FLATNESS = 0.8
+
+
+def _flat_under(points: np.ndarray, mask: np.ndarray, normal: np.ndarray, voxel: float) -> bool:
+    """:data:`FLOOR_FLATNESS` test of a floor candidate's points."""
+    on = np.flatnonzero(mask & (np.abs(points @ normal - np.median(points[mask] @ normal))
+                                < 2.5 * voxel))
+    if len(on) < 10:
+        return False
+    on = on[:: max(1, len(on) // 2000)]
+    _, nb = cKDTree(points).query(points[on], k=12)
+    q = points[nb] - points[nb].mean(axis=1, keepdims=True)
+    cov = np.einsum("nki,nkj->nij", q, q)
+    n = np.linalg.eigh(cov)[1][:, :, 0]
+    return bool(np.median(np.abs(n @ normal)) >= FLOOR_FLATNESS)
+
+
 def _accept_floor(points: np.ndarray, plane: np.ndarray, voxel: float, outline: bool = True):
     """The floor tests of :func:`segment_floor` for one RANSAC plane
     (``outline=False``: all but the outline tests, which need full density)."""
@@ -356,9 +378,10 @@ def _accept_floor(points: np.ndarray, plane: np.ndarray, voxel: float, outline: 
     height = np.percentile(d, 99.0)
     if height <= 0 or np.mean(d < -0.1 * height) > 0.05:
         return None
-    # The inliers span a wide area in both directions.
+    # The inliers span a wide area in both directions (stray outliers in
+    # the plane do not stretch it).
     uv = (q - c) @ basis[:2].T
-    if np.ptp(uv, axis=0).min() < 0.2 * height:
+    if (np.percentile(uv, 98, axis=0) - np.percentile(uv, 2, axis=0)).min() < 0.2 * height:
         return None
     above = d > 6 * voxel
     body = points[above]
@@ -403,7 +426,9 @@ def _dense_cells(uv: np.ndarray, cell: float, lo: np.ndarray, shape) -> np.ndarr
 
 def _outside_outline(plane_uv: np.ndarray, body_uv: np.ndarray, cell: float) -> float:
     """Fraction of plane points outside the (dilated) outline of the body
-    projected onto the plane (cells of `cell` holding at least 4 points)."""
+    projected onto the plane (cells of `cell` holding at least 4 points),
+    counting only plane points in such dense cells: stray outliers that
+    happen to lie in a plane through the feet do not make it a floor."""
     from scipy.ndimage import binary_dilation, binary_fill_holes
 
     if len(body_uv) == 0:
@@ -418,7 +443,8 @@ def _outside_outline(plane_uv: np.ndarray, body_uv: np.ndarray, cell: float) -> 
     # hollow outline (the cap of a cylinder, the top of a box).
     grid = binary_dilation(binary_fill_holes(_dense_cells(body_uv, cell, lo, shape)),
                            iterations=2)
-    return float(np.mean(~grid[ij_p[:, 0], ij_p[:, 1]]))
+    dense = _dense_cells(plane_uv, cell, lo, shape)[ij_p[:, 0], ij_p[:, 1]]
+    return float(np.mean(~grid[ij_p[:, 0], ij_p[:, 1]] & dense))
 
 
 def _knn(points: np.ndarray, k: int = _K):

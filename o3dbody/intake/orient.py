@@ -46,7 +46,12 @@ from ..geometry.vectors import rotate, unit
 from .clean import CleanCloud
 
 __all__ = ["UNIT_RANGES", "OVERRIDE_STATURE", "symmetry_error", "detect_units", "detect_frame",
-           "check_standing_human"]
+           "check_standing_human", "feet_in_view", "FEET_MIN"]
+
+#: Feet in view: their forward reach beyond the shins (the front cue's
+#: strength, a fraction of the height) is at least this (whole bodies
+#: 0.12-0.16, legs cut off below the knee under 0.06).
+FEET_MIN = 0.08
 
 #: Plausible statures per unit: a small child (0.5 m) to a very tall adult
 #: (2.6 m). Disjoint by a factor > 10, so never ambiguous.
@@ -182,9 +187,78 @@ def _front_sign(points, up, depth, lateral):
     return (1.0 if score >= 0 else -1.0), float(abs(score))
 
 
+def _face_sign(points, up, depth, lateral, voxel):
+    """+1 if `depth` is the way the subject faces, from the head: the nose is
+    the narrowest protrusion of the head's horizontal sections (within two
+    voxels of their front, it is a few centimetres wide), the back of the
+    head is wide at every level. Read between the crown and the neck (the
+    narrowest section in the top 30 %). For bodies whose feet are out of
+    view; a hair bun or a ponytail can fool it."""
+    h = points @ up
+    top, H = h.max(), np.ptp(h)
+    x_all, z_all = points @ lateral, points @ depth
+    levels = np.arange(top - 6 * voxel, top - min(0.3 * H, 100 * voxel), -voxel)
+    widths = np.full(len(levels), np.nan)
+    for i, y in enumerate(levels):
+        sel = np.abs(h - y) < voxel
+        if sel.sum() > 20:
+            widths[i] = np.ptp(x_all[sel])
+    if not np.isfinite(widths).any():
+        return 1.0, 0.0
+    i_neck = int(np.nanargmin(widths))
+    narrow = {1: np.inf, -1: np.inf}
+    for y in levels[:max(i_neck - 6, 1)]:
+        sel = np.abs(h - y) < voxel
+        if sel.sum() < 30:
+            continue
+        z, x = z_all[sel], x_all[sel]
+        zc = np.median(z)
+        for sgn in (1, -1):
+            e = np.percentile(sgn * (z - zc), 99.5)
+            near = sgn * (z - zc) > e - 2 * voxel
+            if near.sum() > 2:
+                narrow[sgn] = min(narrow[sgn],
+                                  np.percentile(x[near], 95) - np.percentile(x[near], 5))
+    if not (np.isfinite(narrow[1]) and np.isfinite(narrow[-1])):
+        return 1.0, 0.0
+    score = float(np.log(max(narrow[-1], voxel) / max(narrow[1], voxel)))
+    return (1.0 if score >= 0 else -1.0), abs(score)
+
+
+def feet_in_view(internal: np.ndarray) -> bool:
+    """Whether the lowest part of a body (internal frame) is its feet, which
+    reach forward well beyond their shins (not legs cut off by a camera's
+    field of view)."""
+    s, strength = _front_sign(internal, np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]),
+                              np.array([1.0, 0.0, 0.0]))
+    return bool(s > 0 and strength >= FEET_MIN)
+
+
+def _head_and_shoulders(internal: np.ndarray, link: float) -> bool:
+    """A head on a neck between shoulders: in the top 35 % of the height a
+    section (the neck) narrower than 0.6 of the widest one below it (the
+    shoulders, or the arms) under a wider one above it (the head)."""
+    y, x = internal[:, 1], internal[:, 0]
+    top, H = y.max(), np.ptp(y)
+    fr = np.arange(0.02, 0.35, 0.01)
+    w = np.full(len(fr), np.nan)
+    for i, f in enumerate(fr):
+        sel = np.abs(y - (top - f * H)) < 1.5 * link
+        if sel.sum() >= 10:
+            w[i] = np.ptp(x[sel])
+    neck_zone = (fr >= 0.08) & (fr <= 0.25) & np.isfinite(w)
+    if not neck_zone.any():
+        return False
+    i = int(np.flatnonzero(neck_zone)[np.argmin(w[neck_zone])])
+    head, below = np.nanmax(w[:i + 1]), np.nanmax(w[i:])
+    return bool(w[i] < 0.6 * below and head > 1.15 * w[i])
+
+
 def check_standing_human(internal: np.ndarray, voxel_m: float,
                          link_m: float | None = None) -> None:
-    """Refuse what is not one whole standing human, in the internal frame.
+    """Refuse what is not one standing human, in the internal frame: it is
+    taller than deep and shows two legs in the lower third or, where the
+    legs are out of view or touch, a head on a neck between shoulders.
 
     Parameters
     ----------
@@ -226,9 +300,11 @@ def check_standing_human(internal: np.ndarray, voxel_m: float,
         sizes = np.bincount(lab)
         if len(sizes) >= 2 and sizes[1] > 0.4 * sizes[0]:
             return
-    raise NotHumanError("no two separate legs found in the lower third of the body: the scan is "
-                        "partial (upper body only?), or the legs are pressed together; "
-                        "scan the whole body standing with feet apart")
+    if _head_and_shoulders(internal, link):
+        return
+    raise NotHumanError("neither two legs in the lower third nor a head on shoulders at the top: "
+                        "not shaped like a standing person (an object, or a scan of part of a "
+                        "body?); give a scan of one standing person")
 
 
 def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = None,
@@ -314,8 +390,12 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         # already refined it about every axis in that plane, up included.)
         depth = unit(np.cross(lateral, up_v))
         s, strength = _front_sign(pts, up_v, depth, lateral)
-        front_v = depth * s
         conf["front"] = float(np.clip(strength / 0.03, 0, 1))
+        if strength < FEET_MIN:
+            # No feet in view (legs cut off by the camera): the face decides.
+            s, strength = _face_sign(pts, up_v, depth, lateral, clean.voxel)
+            conf["front"] = float(np.clip(strength / 0.6, 0, 1))
+        front_v = depth * s
     else:
         conf["front"] = 1.0
     if abs(front_v @ up_v) > 1e-6:

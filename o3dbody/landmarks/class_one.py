@@ -323,7 +323,7 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     stops falling at the depth of their contact (the front and back grooves
     between the legs): the first level, below CONTACT_DEPTH of the pelvis's
     depth, after which it changes by less than CONTACT_FLAT per unit of
-    height over CONTACT_WINDOW.
+    height over CONTACT_WINDOW, or grows.
 
     Returns
     -------
@@ -354,7 +354,9 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
         if len(below) < w or ys[i] - ys[below[-1]] > 2.0 * CONTACT_WINDOW * B.H:
             continue
         fall = (t[i] - float(np.median(t[below]))) / (ys[i] - float(np.median(ys[below])))
-        if abs(fall) < CONTACT_FLAT:
+        # the fall has ended: the depth levels off, or turns (the grooves
+        # pinch at the perineum and widen again below it)
+        if abs(fall) < CONTACT_FLAT or t[i] <= float(t[below].min()):
             return np.array([B.cx(ys[i]), ys[i], 0.5 * (zb[i] + zf[i])]), float(t[i])
     return None
 

@@ -107,6 +107,9 @@ class LandmarkSet:
         are the gaps' apexes, as docs/body-json.md defines them).
     estimated : dict of str -> str
         Landmarks read at an estimated joint (in ``landmarks`` too), and why.
+    floor : float or None
+        The floor's height, estimated when the feet are out of view (None
+        when they are in view: the lowest point is the sole).
     """
 
     landmarks: dict
@@ -115,3 +118,4 @@ class LandmarkSet:
     levels: dict = field(default_factory=dict)
     raypairs: dict = field(default_factory=dict)
     estimated: dict = field(default_factory=dict)
+    floor: float | None = None

@@ -90,6 +90,9 @@ class BodySlabs:
         Outward unit normals.
     spacing : float
         Working point spacing (metres).
+    floor : float, optional
+        Height of the floor under the body when its feet are out of view
+        (estimated): every stature fraction is then measured from it.
 
     Attributes
     ----------
@@ -102,16 +105,18 @@ class BodySlabs:
     heights : SortedCoordinate
         The points by height.
     y0, top, H : float
-        Lowest and highest point, their difference (the stature).
+        The floor (the lowest point unless given) and the highest point, their
+        difference (the stature).
     """
 
-    def __init__(self, points: np.ndarray, normals: np.ndarray, spacing: float):
+    def __init__(self, points: np.ndarray, normals: np.ndarray, spacing: float,
+                 floor: float | None = None):
         self.p = points
         self.n = normals
         self.s = spacing
         self.gap = GAP_FACTOR * spacing
         self.heights = SortedCoordinate(points[:, 1])
-        self.y0 = float(self.ysort[0])
+        self.y0 = float(self.ysort[0]) if floor is None else float(floor)
         self.top = float(self.ysort[-1])
         self.H = self.top - self.y0
         self.step = spacing
