@@ -127,6 +127,9 @@ CONTACT_FLAT, CONTACT_WINDOW, CONTACT_ABOVE = 0.25, 0.018, 0.015
 #: ... unless the mid-line shows no pair over CONTACT_GAP (stature): a gap
 #: between the legs (shorter runs are a scan's holes at the grooves' bottoms).
 CONTACT_GAP = 0.03
+#: The depth profile is a running median over this many seen levels either
+#: side (a scan's stray pairs in a hole at the mid-line are not the depth).
+CONTACT_MEDIAN = 2
 #: The gap's apex (the contract's armpit and crotch) is searched from this
 #: far below the last separated section to this far above it (stature).
 APEX_BELOW, APEX_ABOVE = 0.01, 0.06
@@ -134,6 +137,9 @@ APEX_BELOW, APEX_ABOVE = 0.01, 0.06
 APEX_CEILING_NORMAL = 0.5
 #: Facing walls closer than this many spacings are a closed crease.
 APEX_CREASE_SPACINGS = 3.0
+#: Half-depth (spacings) of the coronal band whose wall tops bound an apex a
+#: scan did not see (calibrated on the dev bodies' booth scans).
+APEX_WALL_BAND = 2.0
 #: Shoulder points: the sagittal cut through the armpit, within this depth
 #: (stature) of the armpit's and this height above it.
 SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT = 0.1, 0.15
@@ -228,7 +234,8 @@ CONFIDENCE = {
 #: (0.040, sd 0.007); the wrist along the armpit-finger tip line of a
 #: straight arm (0.69-0.73); the ankle joint above the sole (0.042, sd
 #: 0.0014); a leg whose points come this close (stature) to the sole shows
-#: its foot.
+#: its foot; an estimated limb joint is the centre of its section's points
+#: within "limb_reach" (stature).
 #: The height above the floor of the armpits' sections (the first joined
 #: section above each arm's gap, as found), a fraction of the stature
 #: (MakeHuman 0.749, sd 0.004 over the 11 rest bodies): where the feet are
@@ -236,7 +243,7 @@ CONFIDENCE = {
 ARMPIT_HEIGHT = 0.749
 
 ESTIMATES = {"hip_lateral": 0.062, "shoulder_above_armpit": 0.040, "wrist_along_arm": 0.71,
-             "ankle_height": 0.042, "feet_in_view": 0.03}
+             "ankle_height": 0.042, "feet_in_view": 0.03, "limb_reach": 0.08}
 
 # --------------------------------------------------------------------------- joints
 
@@ -289,9 +296,12 @@ RULES = {
     "shoulder_height": 0.57,
     "shoulder_depth": 0.54,
     # Spine joints on horizontal torso sections at the body's centre line:
-    # chest (upper thoracic) at the armpit level; waist (lumbar) at
-    # WAIST_LEVEL of the way from the crotch up to the armpits; depths from
-    # the back (MakeHuman: 0.526; 0.22, 0.19).
+    # chest (upper thoracic) CHEST_DROP of the stature below the armpits'
+    # apexes (MakeHuman 0.0066, the 18 rest bodies' mean; -0.008 to 0.020
+    # over them: men's sits lower); waist (lumbar) at WAIST_LEVEL of the way
+    # from the crotch up to the armpits; depths from the back (MakeHuman:
+    # 0.526; 0.22, 0.19).
+    "chest_drop": 0.0066,
     "chest_depth": 0.22,
     "waist_level": 0.526,
     "waist_depth": 0.19,

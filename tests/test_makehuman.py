@@ -26,10 +26,22 @@ CONTRACT_JOINTS = ["head_top", "neck", "chest", "waist", "pelvis"] + [
     for s in SIDES]
 
 
+# bodies finished as a booth scanner delivers them (tools/make_bodies.py
+# REAL): remeshed, open (holes at the crown, soles, hand tips), a few stray
+# shells; their truth is the source body's (the rig's), so the tests of a
+# closed MakeHuman mesh and of landmarks on its own surface do not apply
+FINISHED = {n for n in BODIES if "booth" in mh.load_body(n)[2]}
+
+
 @pytest.fixture(scope="module", params=BODIES)
 def body(request):
     v, t, truth = mh.load_body(request.param)
     return request.param, v, t, truth
+
+
+def _closed_only(name):
+    if name in FINISHED:
+        pytest.skip("a booth-finished body is open and remeshed (test_booth_finish)")
 
 
 def _inside(vertices, triangles, point, direction=(0.31, 0.93, 0.17)):
@@ -66,7 +78,7 @@ def test_collection():
     assert min(w) <= 0.15 and max(w) >= 0.9 and min(m) <= 0.1 and max(m) >= 0.9
     assert all(8 <= t["age_years"] <= 10 for t in children)
     total = sum(p.stat().st_size for p in mh.DATA_DIR.rglob("*") if p.is_file())
-    assert total < 12e6, f"data/ is {total / 1e6:.1f} MB"
+    assert total < 20e6, f"data/ is {total / 1e6:.1f} MB"
 
 
 # ---------------------------------------------------------------- per body
@@ -77,7 +89,8 @@ def test_format(body):
     assert truth["frame"] == {"up": [0, 1, 0], "front": [0, 0, 1], "left": [1, 0, 0]}
     assert v.shape == (truth["vertex_count"], 3) and t.shape == (truth["triangle_count"], 3)
     assert t.min() == 0 and t.max() == len(v) - 1
-    assert len(mh.base_vertex_ids(truth)) == len(v)
+    if name not in FINISHED:
+        assert len(mh.base_vertex_ids(truth)) == len(v)
     assert set(CONTRACT_JOINTS) <= set(truth["joints"])
     assert set(truth["landmarks"]) >= {"calvaria", "armpit_left", "armpit_right", "crotch"}
     for k, b in truth["rig_mapping"].items():
@@ -85,7 +98,8 @@ def test_format(body):
 
 
 def test_closed_single_component(body):
-    _, v, t, _ = body
+    name, v, t, _ = body
+    _closed_only(name)
     rep = mh.mesh_topology_report(t)
     assert rep["components"] == 1 and rep["boundary_edges"] == 0 and rep["nonmanifold_edges"] == 0
     # outward orientation: positive signed volume, roughly a human's
@@ -95,8 +109,12 @@ def test_closed_single_component(body):
 
 def test_frame_and_stature(body):
     name, v, _, truth = body
-    assert abs(v[:, 1].min()) < 1e-6  # soles on y = 0
-    assert truth["stature"] == pytest.approx(v[:, 1].max() - v[:, 1].min(), abs=2e-6)
+    if name in FINISHED:   # remeshed: soles and crown within a voxel of the source's
+        assert abs(v[:, 1].min()) < 0.01
+        assert truth["stature"] == pytest.approx(v[:, 1].max() - v[:, 1].min(), abs=0.015)
+    else:
+        assert abs(v[:, 1].min()) < 1e-6  # soles on y = 0
+        assert truth["stature"] == pytest.approx(v[:, 1].max() - v[:, 1].min(), abs=2e-6)
     if truth["age_years"] >= 18:
         assert 1.40 < truth["stature"] < 2.10
     else:
@@ -134,12 +152,13 @@ def test_children_shorter_than_adults():
 
 
 def test_joints_in_bbox_and_inside(body):
-    _, v, t, truth = body
-    lo, hi = v.min(0) - 1e-6, v.max(0) + 1e-6
+    name, v, t, truth = body
+    tol = 0.015 if name in FINISHED else 1e-6     # crown and hand tips cut open
+    lo, hi = v.min(0) - tol, v.max(0) + tol
     for k, p in truth["joints"].items():
         p = np.asarray(p)
         assert np.all(p >= lo) and np.all(p <= hi), k
-        if k not in SURFACE_JOINTS:
+        if k not in SURFACE_JOINTS and name not in FINISHED:   # parity needs a closed mesh
             assert _inside(v, t, p), f"{k} not inside the surface"
 
 
@@ -168,7 +187,8 @@ def test_anatomical_order(body):
 
 
 def test_landmark_definitions(body):
-    _, v, t, truth = body
+    name, v, t, truth = body
+    _closed_only(name)
     lm, j = truth["landmarks"], truth["joints"]
     top = v[np.argmax(v[:, 1])]
     np.testing.assert_allclose(lm["calvaria"], top, atol=2e-6)
@@ -216,7 +236,8 @@ def test_pose_angles(body):
         assert ang[f"arm_flexion_{s}"] - rest[f"arm_flexion_{s}"] == pytest.approx(flex, abs=1.5)
         assert ang[f"leg_abduction_{s}"] - rest[f"leg_abduction_{s}"] == pytest.approx(
             req.get("leg_abduction_delta", 0.0), abs=0.01)
-    assert not any(pose["self_crossings"].values())
+    if "booth" not in truth:   # touching thighs and near-straight arms do cross
+        assert not any(pose["self_crossings"].values())
     # bones are rigid: posed segment lengths equal the rest body's
     rest = mh.load_body(pose["rest_body"])[2]["joints"]
     for a, b in (("shoulder", "elbow"), ("elbow", "wrist"), ("hip", "knee"), ("knee", "ankle")):
@@ -224,6 +245,27 @@ def test_pose_angles(body):
             L = np.linalg.norm(np.subtract(truth["joints"][f"{b}_{s}"], truth["joints"][f"{a}_{s}"]))
             L0 = np.linalg.norm(np.subtract(rest[f"{b}_{s}"], rest[f"{a}_{s}"]))
             assert L == pytest.approx(L0, abs=3e-6)
+
+
+@pytest.mark.parametrize("name", sorted(FINISHED))
+def test_booth_finish(name):
+    """What a booth's software delivers: 15-20 k vertices, open at the stated
+    holes (crown, hand tips; soles cut), one body shell with at most a few
+    stray shells, and the truth of the source body beside it."""
+    v, t, truth = mh.load_body(name)
+    b = truth["booth"]
+    assert b["vertex_count"] == len(v) and b["triangle_count"] == len(t)
+    assert 10_000 < len(v) < 25_000
+    rep = mh.mesh_topology_report(t)
+    assert rep["boundary_edges"] > 100 and rep["components"] <= 4
+    for h in b["holes"]:
+        d = np.linalg.norm(v - np.asarray(h["centre"]), axis=1)
+        assert d.min() > 0.5 * h["radius"], h
+    # the source body's landmarks lie on or near this surface (a remesh
+    # fills the narrow top of a wedge: the armpit of arms 15 deg out)
+    for k in ("armpit_left", "armpit_right", "crotch"):
+        d = np.linalg.norm(v - np.asarray(truth["landmarks"][k]), axis=1).min()
+        assert d < 0.04, (k, d)
 
 
 # ---------------------------------------------------------------- pure functions

@@ -15,8 +15,9 @@ reported armpit and crotch are the apex of that gap in the coronal plane
 through the shoulder (hip) joints, as docs/body-json.md defines them
 (:func:`gap_apexes`, run once those joints exist): the highest
 downward-facing surface point over the gap, or the top of a closed crease
-where arm and torso touch; where a scan never saw the apex, the ray-pair
-point moved onto that plane.
+where arm and torso touch, or the top of the hollow's walls where a scan
+saw neither; where a scan saw no wall either, the ray-pair point moved onto
+that plane.
 
 Internal frame: X = subject's left, Y = up, Z = front, metres.
 """
@@ -29,15 +30,14 @@ from scipy.spatial import cKDTree
 from ..errors import FeatureError
 from ..geometry.sections import hull_perimeter
 from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREASE_SPACINGS,
-                          ARM_APART_CUTS, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS, ARMPIT_LOWEST,
-                          CALVARIA_BAND, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH,
-                          CONTACT_FLAT, CONTACT_GAP, CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_WINDOW,
-                          CROTCH_HIGHEST, CROTCH_RESPLIT_SHARE,
-                          CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS, FOOT_HEIGHT,
-                          GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB, NECK_MIN_TOL,
-                          NECK_REACH, NECK_TOP_MARGIN,
-                          RAYPAIR_CONFIDENCE_SCALE, RULES, SHOULDER_CUT_DEPTH,
-                          SHOULDER_CUT_HEIGHT)
+                          APEX_WALL_BAND, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS, ARMPIT_LOWEST,
+                          ARM_APART_CUTS, CALVARIA_BAND, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH,
+                          CONTACT_FLAT, CONTACT_GAP, CONTACT_MEDIAN, CONTACT_TOP,
+                          CONTACT_TOP_WINDOW, CONTACT_WINDOW, CROTCH_HIGHEST,
+                          CROTCH_RESPLIT_SHARE, CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS,
+                          FOOT_HEIGHT, GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB,
+                          NECK_MIN_TOL, NECK_REACH, NECK_TOP_MARGIN, RAYPAIR_CONFIDENCE_SCALE,
+                          RULES, SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT)
 from .model import PARTS, SIDES, ClassOne, Gap, Landmark
 from .slabs import BodySlabs, lateral_blob
 
@@ -314,6 +314,29 @@ def _midline_pairs(B: BodySlabs, y_hi: float, y_lo: float):
     return ys, zb, zf
 
 
+def _running_median(t: np.ndarray, ok: np.ndarray, half: int = 2) -> np.ndarray:
+    """Each seen level's value as the median of it and its ``half`` seen
+    neighbours on each side (a run of up to ``half`` stray pairs, a scan's
+    spikes into a hole, is not the depth; a monotone profile is unchanged).
+
+    Parameters
+    ----------
+    t : (L,) float array
+    ok : (L,) bool array, the levels seen
+    half : int
+
+    Returns
+    -------
+    (L,) float array, unseen levels unchanged (NaN)
+    """
+    out = t.copy()
+    v = np.flatnonzero(ok)
+    for a in range(len(v)):
+        w = v[max(0, a - half):a + half + 1]
+        out[v[a]] = float(np.median(t[w]))
+    return out
+
+
 def _contact_crotch(B: BodySlabs, y_lo: float):
     """The crotch of thighs that touch below it: going down the mid-line's
     ray pairs from the hips, the pelvis's depth falls (front and back
@@ -322,8 +345,11 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     sections found it; shorter runs are a scan's holes), where they touch the depth
     stops falling at the depth of their contact (the front and back grooves
     between the legs): the first level, below CONTACT_DEPTH of the pelvis's
-    depth, after which it changes by less than CONTACT_FLAT per unit of
-    height over CONTACT_WINDOW, or grows.
+    depth and under a level above it (the fall comes from the pelvis),
+    after which it changes by less than CONTACT_FLAT per unit of height over
+    CONTACT_WINDOW, or grows. The depth profile is a running median
+    (CONTACT_MEDIAN levels either side): stray pairs in a scan's hole at the
+    mid-line are not the perineum.
 
     Returns
     -------
@@ -336,10 +362,11 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     ok = np.isfinite(t)
     if ok.sum() < 5 or not ok[:3].any():
         return None
+    t = _running_median(t, ok, CONTACT_MEDIAN)
     top = float(np.nanmax(t[:max(3, int(CONTACT_TOP_WINDOW * B.H / B.s))]))
     w = max(2, int(round(CONTACT_WINDOW * B.H / B.s)))
     valid = np.flatnonzero(ok)
-    run = 0
+    run, deep = 0, False
     for i in range(len(ys)):
         if not ok[i]:
             run += 1
@@ -348,6 +375,9 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
             continue
         run = 0
         if t[i] > CONTACT_DEPTH * top:
+            deep = True
+            continue
+        if not deep:               # a fall needs the pelvis's depth above it
             continue
         # the next w levels seen below (a scan may miss the grooves' bottoms)
         below = valid[valid > i][:w]
@@ -544,31 +574,44 @@ def _apex(B: BodySlabs, z0: float, xlo: float, xhi: float, ylo: float, yhi: floa
     p, n = B.p, B.n
     sel = np.flatnonzero((np.abs(p[:, 2] - z0) < B.s) & (p[:, 0] >= min(xlo, xhi))
                          & (p[:, 0] <= max(xlo, xhi)) & (p[:, 1] >= ylo) & (p[:, 1] <= yhi))
-    if len(sel) < 3:
-        return None
-    q, nq = p[sel], n[sel]
     cands = []
-    down = q[nq[:, 1] < -APEX_CEILING_NORMAL]
-    if len(down) >= 2:
-        top = np.sort(down[:, 1])[-2]          # one stray point is not the apex
-        near = down[down[:, 1] >= top - B.s]
-        cands.append((float(top), float(near[:, 0].mean())))
-    inner = q[side * nq[:, 0] > 0.5]           # wall facing outwards (torso, right leg)
-    outer = q[side * nq[:, 0] < -0.5]          # wall facing back at it (arm, left leg)
-    if len(inner) and len(outer):
-        d, j = cKDTree(outer[:, :2]).query(inner[:, :2],
-                                           distance_upper_bound=APEX_CREASE_SPACINGS * B.s)
-        ok = np.isfinite(d)
-        if ok.any():
-            a, b = inner[ok], outer[j[ok]]
-            facing = side * (b[:, 0] - a[:, 0]) > 0
-            if facing.sum() >= 2:
-                a, b = a[facing], b[facing]
-                ys = 0.5 * (a[:, 1] + b[:, 1])
-                order = np.argsort(ys)
-                top = ys[order[-2]]
-                i = order[-2]
-                cands.append((float(top), float(0.5 * (a[i, 0] + b[i, 0]))))
+    if len(sel) >= 3:
+        q, nq = p[sel], n[sel]
+        down = q[nq[:, 1] < -APEX_CEILING_NORMAL]
+        if len(down) >= 2:
+            top = np.sort(down[:, 1])[-2]          # one stray point is not the apex
+            near = down[down[:, 1] >= top - B.s]
+            cands.append((float(top), float(near[:, 0].mean())))
+        inner = q[side * nq[:, 0] > 0.5]           # wall facing outwards (torso, right leg)
+        outer = q[side * nq[:, 0] < -0.5]          # wall facing back at it (arm, left leg)
+        if len(inner) and len(outer):
+            d, j = cKDTree(outer[:, :2]).query(inner[:, :2],
+                                               distance_upper_bound=APEX_CREASE_SPACINGS * B.s)
+            ok = np.isfinite(d)
+            if ok.any():
+                a, b = inner[ok], outer[j[ok]]
+                facing = side * (b[:, 0] - a[:, 0]) > 0
+                if facing.sum() >= 2:
+                    a, b = a[facing], b[facing]
+                    ys = 0.5 * (a[:, 1] + b[:, 1])
+                    order = np.argsort(ys)
+                    top = ys[order[-2]]
+                    i = order[-2]
+                    cands.append((float(top), float(0.5 * (a[i, 0] + b[i, 0]))))
+    # The hollow's walls where a scan saw neither its ceiling nor a crease
+    # (the vault above a narrow wedge is in the sensors' shadow, and the
+    # slabs join where the wedge is narrower than their link, well below
+    # it): the highest point of either wall over the gap, facing sideways or
+    # down (above the vault the column is the body's inside; a band of
+    # APEX_WALL_BAND spacings, as a sparse scan crosses a thin plane rarely).
+    band = np.flatnonzero((np.abs(p[:, 2] - z0) < APEX_WALL_BAND * B.s)
+                          & (p[:, 0] >= min(xlo, xhi)) & (p[:, 0] <= max(xlo, xhi))
+                          & (p[:, 1] >= ylo) & (p[:, 1] <= yhi)
+                          & (n[:, 1] < APEX_CEILING_NORMAL))
+    if len(band) >= 2:
+        top = float(np.sort(p[band, 1])[-2])          # one stray point is not the wall
+        near = band[p[band, 1] >= top - B.s]
+        cands.append((top, float(p[near, 0].mean())))
     if not cands:
         return None
     y, x = max(cands)

@@ -33,6 +33,17 @@ def _section_centre(B: BodySlabs, mask: np.ndarray, y: float) -> np.ndarray | No
     return np.array([0.5 * (q[:, 0].min() + q[:, 0].max()), y, 0.5 * (q[:, 2].min() + q[:, 2].max())])
 
 
+def _across_centre(B: BodySlabs, mask: np.ndarray, p: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Centre of the points of ``mask`` in the slab through ``p``
+    perpendicular to ``axis`` (a limb's section: on the limb even where it
+    bends away from the line it was estimated on), ``p`` itself when empty."""
+    axis = axis / np.linalg.norm(axis)
+    q = B.p[mask]
+    sel = q[np.abs((q - p) @ axis) < B.s]
+    sel = sel[np.linalg.norm(sel - p, axis=1) < ESTIMATES["limb_reach"] * B.H]
+    return sel.mean(axis=0) if len(sel) >= 8 else np.asarray(p, float)
+
+
 def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarray,
                     joints: dict) -> tuple[dict, dict]:
     """Estimates of the joints ``joints`` lacks.
@@ -68,9 +79,11 @@ def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarr
                                                            RULES["hip_up"] * H, 0.0]),
                 f"{ESTIMATES['hip_lateral']} of the stature beside and {RULES['hip_up']} above "
                 "the crotch")
-    pits = [levels[f"armpit_{n}"] for n, _ in SIDES if f"armpit_{n}" in levels]
+    pits = [lm[f"armpit_{n}"].position[1] if f"armpit_{n}" in lm else levels[f"armpit_{n}"]
+            for n, _ in SIDES if f"armpit_{n}" in levels]
     if "chest" not in J and pits:
-        c = _section_centre(B, parts == PARTS["torso"], float(np.mean(pits)))
+        c = _section_centre(B, parts == PARTS["torso"],
+                            float(np.mean(pits)) - RULES["chest_drop"] * H)
         if c is not None:
             put("chest", c, "the centre of the torso's section at the armpits")
     if "waist" not in J and pits and crotch is not None:
@@ -93,13 +106,19 @@ def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarr
                 f"{RULES['shoulder_height']} of the way from the armpit up to the shoulder point")
         if pit is not None and tip is not None:
             root, d = pit.position, tip.position - pit.position
+            arm = parts == PARTS[f"arm_{name}"]
             if f"wrist_{name}" not in J:
-                put(f"wrist_{name}", root + ESTIMATES["wrist_along_arm"] * d,
-                    f"{ESTIMATES['wrist_along_arm']} of the way from the armpit to the finger tip")
+                put(f"wrist_{name}", _across_centre(B, arm, root + ESTIMATES["wrist_along_arm"] * d,
+                                                    d),
+                    f"the arm's section {ESTIMATES['wrist_along_arm']} of the way from the armpit "
+                    "to the finger tip")
             if f"elbow_{name}" not in J:
                 sh = J[f"shoulder_{name}"]
-                put(f"elbow_{name}", sh + RULES["elbow_fraction"] * (J[f"wrist_{name}"] - sh),
-                    f"{RULES['elbow_fraction']} of the way from the shoulder to the wrist")
+                put(f"elbow_{name}", _across_centre(
+                    B, arm, sh + RULES["elbow_fraction"] * (J[f"wrist_{name}"] - sh),
+                    J[f"wrist_{name}"] - sh),
+                    f"the arm's section {RULES['elbow_fraction']} of the way from the shoulder to "
+                    "the wrist")
         leg = parts == PARTS[f"leg_{name}"]
         hip = J.get(f"hip_{name}")
         if f"ankle_{name}" not in J and leg.any() and \

@@ -238,15 +238,19 @@ def trunk_joints(B: BodySlabs, c1: ClassOne, parts: np.ndarray) -> TrunkJoints:
                        missing=missing)
 
 
-def _spine(B: BodySlabs, levels: dict, parts: np.ndarray, hips: dict) -> dict:
-    """Chest, waist and pelvis joints (see :data:`RULES`)."""
+def _spine(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarray,
+           hips: dict) -> dict:
+    """Chest, waist and pelvis joints (see :data:`RULES`). The armpits'
+    height is their apexes' (on near-straight arms the slabs part well
+    below the apex, where the narrow wedge opens wider than their link)."""
     out = {}
-    pits = [levels[f"armpit_{n}"] for n, _ in SIDES if f"armpit_{n}" in levels]
+    pits = [landmarks[f"armpit_{n}"].position[1] if f"armpit_{n}" in landmarks
+            else levels[f"armpit_{n}"] for n, _ in SIDES if f"armpit_{n}" in levels]
     if not pits or "crotch" not in levels:
         return out
     y_pit, y_cr = float(np.mean(pits)), levels["crotch"]
     body = (parts != PARTS["arm_left"]) & (parts != PARTS["arm_right"])
-    for key, y, f in (("chest", y_pit, RULES["chest_depth"]),
+    for key, y, f in (("chest", y_pit - RULES["chest_drop"] * B.H, RULES["chest_depth"]),
                       ("waist", y_cr + RULES["waist_level"] * (y_pit - y_cr),
                        RULES["waist_depth"])):
         q = B.p[body & (np.abs(B.p[:, 1] - y) < B.s)
@@ -547,7 +551,7 @@ def limb_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarray,
     joints: dict[str, np.ndarray] = {}
     if trunk.neck is not None:
         joints["neck"] = trunk.neck
-    joints.update(_spine(B, levels, parts, trunk.hips))
+    joints.update(_spine(B, landmarks, levels, parts, trunk.hips))
     axes: dict[str, np.ndarray] = {}
     arms: dict[str, ArmJoints] = {}
     for name, _ in SIDES:

@@ -1,0 +1,152 @@
+"""Real scans go through: the bodies and scan variants real booths deliver
+(data/README.md, "As real people stand"), each failure class kept fixed:
+near-straight arms with fused hands, touching thighs, floorless tilted scans
+with outliers, a hair bun, heavy noise, one missing joint, a camera that
+cut the legs off. Tolerances are the issue's targets or a little above the
+measured errors; the full figures come from benchmarks/bench_realscans.py.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import o3dbody
+from o3dbody.cli import main
+from o3dbody.io.read import geometry_from_arrays
+from o3dbody.landmarks import BodySlabs, find_class_one, segment_parts
+from o3dbody.pipeline import intake
+from o3dbody.skeleton import estimate_joints
+from o3dbody.testing.simulate import ScanConfig, random_config, simulate_scan, write_scan
+from tools.makehuman import load_body
+
+FAST = dict(resolution=(160, 220))
+
+
+def _mm(result, truth_pos, p):
+    return 1000.0 * float(np.linalg.norm(result.frame.to_input(p) - np.asarray(truth_pos)))
+
+
+def _scan(name, cfg):
+    v, t, truth = load_body(name)
+    sc = simulate_scan(v, t, cfg)
+    return sc, sc.transform_truth(truth)
+
+
+@pytest.fixture(scope="module")
+def straight():
+    v, t, truth = load_body("f_avg_abd20_elb3_booth")
+    return o3dbody.process((v, t)), truth
+
+
+def test_straight_arms_elbow_and_wrist_at_their_joints(straight):
+    """Elbows bent 3 degrees, mittens (fused fingers), holes at the finger
+    tips: the elbow is not put at the hand's bend."""
+    r, truth = straight
+    for side in ("left", "right"):
+        for j in ("elbow", "wrist"):
+            err = _mm(r, truth["joints"][f"{j}_{side}"], r.joints[f"{j}_{side}"])
+            assert err < 25.0, f"{j}_{side}: {err:.0f} mm"
+    assert not r.estimated and "sweep" not in r.missing
+
+
+def test_limb_landmarks_on_their_joints_sections(straight):
+    """Each class II/III limb point is a surface point of its own joint's
+    section (perpendicular to the limb there), not a point up the arm."""
+    r, _ = straight
+    J = r.joints
+    for side in ("left", "right"):
+        e1 = J[f"elbow_{side}"] - J[f"shoulder_{side}"]
+        e2 = J[f"wrist_{side}"] - J[f"elbow_{side}"]
+        for name, c, axis in (("elbow", J[f"elbow_{side}"], e1 / np.linalg.norm(e1)
+                               + e2 / np.linalg.norm(e2)),
+                              ("wrist", J[f"wrist_{side}"], e2)):
+            p = r.landmarks[f"{name}_{side}"].position
+            axis = axis / np.linalg.norm(axis)
+            assert abs((p - c) @ axis) < 0.012, f"{name}_{side} off its section"
+            assert 0.01 < np.linalg.norm(p - c) < 0.07, f"{name}_{side} not on the surface"
+
+
+def test_touching_thighs_crotch_height():
+    """Thighs in contact from the crotch to near the knees: the crotch is
+    where the grooves between the legs meet the pelvis, not at the knees."""
+    v, t, truth = load_body("f_heavy_thighs_abd30_elb6_booth")
+    r = o3dbody.process((v, t))
+    got = r.frame.to_input(r.landmarks["crotch"].position)[1]
+    assert abs(got - truth["landmarks"]["crotch"][1]) < 0.025
+    knee = r.frame.to_input(r.joints["knee_left"])
+    assert np.linalg.norm(knee - truth["joints"]["knee_left"]) < 0.03
+
+
+@pytest.mark.parametrize("seed", [7, 8])
+def test_floorless_tilted_scan_with_outliers(seed):
+    """No platform, 2 % stray outliers, the camera tilted 12 degrees: up
+    within 2 degrees, nothing refused."""
+    cfg = random_config(seed, floor=False, outlier_fraction=0.02, tilt_deg=12.0,
+                        tilt_azimuth_deg=40.0 * seed, **FAST)
+    sc, tr = _scan("m_avg", cfg)
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    up = r.frame.up / np.linalg.norm(r.frame.up)
+    assert np.degrees(np.arccos(np.clip(up @ tr["frame"]["up"], -1, 1))) < 2.0
+    assert not r.clean.floor_plane is not None, "a false floor was found"
+    assert "sweep" not in r.missing
+
+
+def test_hair_bun_and_heavy_noise():
+    """A hair bun at the back of the head, three times the range noise, 3 %
+    outliers, one sensor dead: the neck is found."""
+    base = random_config(3)
+    cfg = random_config(3, noise_a=3 * base.noise_a, noise_b=3 * base.noise_b,
+                        outlier_fraction=0.03, missing_sensors=(2,), **FAST)
+    sc, tr = _scan("f_slim_short_bun_abd25_elb4_booth", cfg)
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+    neck = r.frame.to_input(r.joints["neck"])
+    assert np.linalg.norm(neck - tr["joints"]["neck"]) * mm < 30.0
+
+
+def test_missing_joints_are_estimated_with_the_rule():
+    """A joint its rule could not place is estimated from the found points,
+    near where it belongs, with the rule stated."""
+    v, t, truth = load_body("f_avg")
+    it = intake((v, t))
+    B = BodySlabs(it.points, it.normals, it.clean.link * it.frame.scale)
+    c1 = find_class_one(B)
+    parts = segment_parts(B, c1)
+    r = o3dbody.process((v, t))
+    found = {k: p for k, p in r.joints.items()
+             if not k.startswith(("elbow_left", "wrist_left", "hip_right", "ankle_right",
+                                  "knee_right"))}
+    lm = {**r.landmarks}
+    est, how = estimate_joints(B, lm, c1.levels, parts, found)
+    assert {"elbow_left", "wrist_left", "hip_right", "ankle_right", "knee_right"} <= set(est)
+    for k, p in est.items():
+        err = np.linalg.norm(it.frame.to_input(p) - truth["joints"][k]) * 1000.0
+        assert err < 60.0, f"{k}: {err:.0f} mm"
+        assert how[k]
+
+
+def test_legs_cut_off_below_the_knee(tmp_path):
+    """A turntable depth camera: one height, legs cut off below the knee,
+    no floor, tilted. The body is a person, its landmarks and joints are
+    reported, what is out of view is missing with the reason, the stature is
+    estimated; with --strict the run fails instead of leaving the sweep out."""
+    cfg = ScanConfig(seed=5, n_columns=24, heights=(1.0,), distance=2.0, pitch_deg=-8.0,
+                     resolution=(200, 260), floor=False, crop_below=0.45, tilt_deg=8.0,
+                     tilt_azimuth_deg=30.0, yaw_deg=70.0)
+    sc, tr = _scan("m_avg", cfg)
+    inp = tmp_path / "partial.ply"
+    write_scan(inp, sc, sidecar=False)
+    assert main(["run", str(inp), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    doc = json.loads((tmp_path / "out" / "body.json").read_text())
+    assert "out of view" in doc["missing"]["joint:ankle_left"]
+    assert "sweep" in doc["missing"] and "sweep" not in doc["files"]
+    assert "measurement:stature" in doc["estimated"]
+    assert abs(doc["measurements"]["stature"] - tr["stature"]) < 0.08
+    for k in ("neck", "shoulder_left", "elbow_right", "hip_left"):
+        assert np.linalg.norm(np.asarray(doc["joints"][k]) - tr["joints"][k]) < 0.04, k
+    assert main(["run", str(inp), "--out", str(tmp_path / "strict"), "--strict",
+                 "--quiet"]) == 7
+    assert not (tmp_path / "strict" / "body.json").exists()
