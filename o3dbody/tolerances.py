@@ -88,6 +88,10 @@ LEAN_LIMIT = 0.2
 #: Top band whose points give the calvaria, in spacings (one stray point on
 #: the crown is not the top).
 CALVARIA_BAND = 1.5
+#: An open crown: the cap within CALVARIA_CAP (stature) of the top gives a
+#: paraboloid whose vertex, farther than CALVARIA_HOLE spacings from every
+#: cap point, is the calvaria.
+CALVARIA_CAP, CALVARIA_HOLE = 0.02, 3.0
 #: Armpits: horizontal cuts from this level down to ARMPIT_LOWEST (an arm
 #: loop never separates above the shoulders or below the waist).
 ARMPIT_HIGHEST, ARMPIT_LOWEST = 0.93, 0.50
@@ -122,7 +126,7 @@ CROTCH_RESPLIT_SHARE = 0.25
 #: over the next CONTACT_WINDOW (the grooves between touching thighs keep a
 #: steady depth, the perineum's fall has ended), at least CONTACT_ABOVE
 #: (stature) above where the legs' loops join.
-CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_DEPTH = 0.58, 0.04, 0.65
+CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_DEPTH = 0.58, 0.04, 0.7
 CONTACT_FLAT, CONTACT_WINDOW, CONTACT_ABOVE = 0.25, 0.018, 0.015
 #: ... unless the mid-line shows no pair over CONTACT_GAP (stature): a gap
 #: between the legs (shorter runs are a scan's holes at the grooves' bottoms).
@@ -140,6 +144,9 @@ APEX_CREASE_SPACINGS = 3.0
 #: Half-depth (spacings) of the coronal band whose wall tops bound an apex a
 #: scan did not see (calibrated on the dev bodies' booth scans).
 APEX_WALL_BAND = 2.0
+#: ... its points linked within this many spacings to the walls at the
+#: bottom of the search.
+APEX_WALL_LINK = 3.0
 #: Shoulder points: the sagittal cut through the armpit, within this depth
 #: (stature) of the armpit's and this height above it.
 SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT = 0.1, 0.15

@@ -90,7 +90,7 @@ def test_floorless_tilted_scan_with_outliers(seed):
     r = o3dbody.process(geometry_from_arrays(sc.points))
     up = r.frame.up / np.linalg.norm(r.frame.up)
     assert np.degrees(np.arccos(np.clip(up @ tr["frame"]["up"], -1, 1))) < 2.0
-    assert not r.clean.floor_plane is not None, "a false floor was found"
+    assert r.clean.floor_plane is None, "a false floor was found"
     assert "sweep" not in r.missing
 
 
@@ -150,3 +150,45 @@ def test_legs_cut_off_below_the_knee(tmp_path):
     assert main(["run", str(inp), "--out", str(tmp_path / "strict"), "--strict",
                  "--quiet"]) == 7
     assert not (tmp_path / "strict" / "body.json").exists()
+
+
+def test_slim_body_turned_sideways_mirrors_left_to_right():
+    """A tall slim man with his arms 30 degrees out in the coronal plane,
+    turned 90 degrees, no floor: he mirrors front to back almost as well as
+    left to right; his width decides (he was refused as 0.38 m wide and
+    1.23 m deep; the benchmark's draw of its scan, exactly)."""
+    cfg = random_config(101, floor=False, units="m", up="y", outlier_fraction=0.007860046941888505)
+    sc, tr = _scan("m_slim_tall_abd30_elb0_hand15_booth", cfg)
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    left = r.frame.left / np.linalg.norm(r.frame.left)
+    assert abs(left @ tr["frame"]["left"]) > 0.99
+    tip = r.frame.to_input(r.joints["hand_tip_left"])
+    assert np.linalg.norm(tip - tr["joints"]["hand_tip_left"]) < 0.05
+
+
+def test_cut_scan_with_a_bun_finds_up_from_the_head():
+    """A turntable capture cut below the knees of a short woman with a hair
+    bun: the ends' areas hardly differ (two open thigh rings, a head), the
+    end with a head on shoulders is the top (all three seeds were refused
+    upside down)."""
+    cfg = ScanConfig(seed=100, n_columns=30, heights=(1.0,), distance=2.0, pitch_deg=-8.0,
+                     resolution=(240, 320), fov_deg=55.0, noise_a=0.001, noise_b=0.001,
+                     floor=False, crop_below=0.45, tilt_deg=8.0, tilt_azimuth_deg=200.0,
+                     yaw_deg=120.0, outlier_fraction=0.005)
+    sc, tr = _scan("f_slim_short_bun_abd25_elb4_booth", cfg)
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    up = r.frame.up / np.linalg.norm(r.frame.up)
+    assert up @ tr["frame"]["up"] > np.cos(np.radians(3.0))
+    neck = r.frame.to_input(r.joints["neck"])
+    assert np.linalg.norm(neck - tr["joints"]["neck"]) < 0.04
+
+
+def test_open_crown_calvaria():
+    """A booth's hole at the crown (3.5 cm): the calvaria is the vertex of
+    the cap around it, not a point of the hole's rim (it was 45 mm forward)."""
+    v, t, truth = load_body("m_heavy_thighs_abd35_elb2_booth")
+    hole = np.asarray(truth["booth"]["holes"][0]["centre"])
+    assert np.linalg.norm(v - hole, axis=1).min() > 0.02
+    r = o3dbody.process((v, t))
+    got = r.frame.to_input(r.landmarks["calvaria"].position)
+    assert np.linalg.norm(got - truth["landmarks"]["calvaria"]) < 0.03

@@ -48,6 +48,12 @@ from .clean import CleanCloud
 __all__ = ["UNIT_RANGES", "OVERRIDE_STATURE", "symmetry_error", "detect_units", "detect_frame",
            "check_standing_human", "feet_in_view", "FEET_MIN"]
 
+#: The ends' log area ratio below which the up sign asks the head
+#: (:func:`_head_decides`).
+UP_SIGN_SURE = 0.4
+#: Two mirror planes whose errors are within this factor are a tie that the
+#: body's width breaks (:func:`_lateral_not_depth`).
+LATERAL_TIE = 1.15
 #: Feet in view: their forward reach beyond the shins (the front cue's
 #: strength, a fraction of the height) is at least this (whole bodies
 #: 0.12-0.16, legs cut off below the knee under 0.06).
@@ -165,6 +171,31 @@ def _up_sign(points, up, cell):
     a_high = _end_area(-h, planar, 0.04, cell)
     score = np.log((a_low + 1) / (a_high + 1))
     return (1.0 if score >= 0 else -1.0), float(abs(score))
+
+
+def _head_decides(points, up, lateral, sign, strength, link):
+    """The up sign where the ends' areas hardly differ (a scan cut at the
+    thighs ends in two open rings, much like a head): the end that shows a
+    head on a neck between shoulders is the top, when only one does.
+
+    Parameters
+    ----------
+    points : (K, 3) float array
+    up, lateral : (3,) float arrays, unit
+    sign : float, +-1, from :func:`_up_sign`
+    strength : float, its log area ratio
+    link : float, the cloud's link scale
+
+    Returns
+    -------
+    float, +-1
+    """
+    if strength >= UP_SIGN_SURE:
+        return sign
+    depth = np.cross(lateral, up)
+    shows = [_head_and_shoulders(np.c_[points @ lateral, points @ (k * up), points @ depth], link)
+             for k in (sign, -sign)]
+    return -sign if shows[1] and not shows[0] else sign
 
 
 def _front_sign(points, up, depth, lateral):
@@ -355,6 +386,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, front_v), front_v, bound)
         up_v = unit(np.cross(front_v, lateral))
         s, strength = _up_sign(pts, up_v, 4 * clean.voxel)
+        s = _head_decides(pts, up_v, lateral, s, strength, clean.link)
         up_v = up_v * s
         conf["up"] = float(np.clip(strength / 0.4, 0, 1))
     elif up_v is None and floor_n is not None:
@@ -368,6 +400,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         w, v = np.linalg.eigh(np.cov(proj.T))
         up_v = unit(v[:, -1])
         s, strength = _up_sign(pts, up_v, 4 * clean.voxel)
+        s = _head_decides(pts, up_v, lateral, s, strength, clean.link)
         up_v = up_v * s
         conf["up"] = float(np.clip(strength / 0.4, 0, 1))
     else:
@@ -386,6 +419,7 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
     if front_v is None:
         if lateral is None:
             lateral, _, _ = _best_lateral(pts, tree, _perp_candidates(pts, up_v), up_v, bound)
+        lateral = _lateral_not_depth(pts, tree, lateral, up_v, bound)
         # (Found with up: up lies in its plane, and the free search has
         # already refined it about every axis in that plane, up included.)
         depth = unit(np.cross(lateral, up_v))
@@ -412,6 +446,37 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
     u, uconf = detect_units(abs(height), units)
     conf["units"] = uconf
     return Frame(up=up_v, front=front_v, left=left_v, units=u, origin=origin, confidence=conf)
+
+
+def _lateral_not_depth(pts, tree, lateral, up, bound):
+    """The symmetry normal, or the depth axis where the two mirror the body
+    almost equally well (a slim body with its arms out in the coronal plane
+    mirrors front to back nearly as well as left to right once the trim
+    drops the face and feet): then the body's width decides, as a person's
+    shoulders and arms span more than their depth.
+
+    Parameters
+    ----------
+    pts : (K, 3) float array
+    tree : cKDTree over them
+    lateral, up : (3,) float arrays, unit
+    bound : float, see :func:`symmetry_error`
+
+    Returns
+    -------
+    (3,) float array, unit, perpendicular to ``up``
+    """
+    lateral = unit(lateral - (lateral @ up) * up)
+    depth = unit(np.cross(lateral, up))
+    sub = _subsample(pts, 3000)
+    e_lat = symmetry_error(sub, tree, lateral, bound)
+    e_dep = symmetry_error(sub, tree, depth, bound)
+    if e_dep > LATERAL_TIE * e_lat:
+        return lateral
+    h = (pts - pts.mean(axis=0)) @ up
+    upper = pts[h > np.median(h)]
+    span = lambda a: float(np.ptp(np.percentile(upper @ a, [2.0, 98.0])))  # noqa: E731
+    return depth if span(depth) > span(lateral) else lateral
 
 
 def _perp_candidates(pts, axis):

@@ -28,16 +28,18 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import FeatureError
+from ..geometry.graphs import cluster_labels
 from ..geometry.sections import hull_perimeter
 from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREASE_SPACINGS,
-                          APEX_WALL_BAND, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS, ARMPIT_LOWEST,
-                          ARM_APART_CUTS, CALVARIA_BAND, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH,
-                          CONTACT_FLAT, CONTACT_GAP, CONTACT_MEDIAN, CONTACT_TOP,
-                          CONTACT_TOP_WINDOW, CONTACT_WINDOW, CROTCH_HIGHEST,
-                          CROTCH_RESPLIT_SHARE, CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS,
-                          FOOT_HEIGHT, GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB,
-                          NECK_MIN_TOL, NECK_REACH, NECK_TOP_MARGIN, RAYPAIR_CONFIDENCE_SCALE,
-                          RULES, SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT)
+                          APEX_WALL_BAND, APEX_WALL_LINK, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS,
+                          ARMPIT_LOWEST, ARM_APART_CUTS, CALVARIA_BAND, CALVARIA_CAP,
+                          CALVARIA_HOLE, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH, CONTACT_FLAT,
+                          CONTACT_GAP, CONTACT_MEDIAN, CONTACT_TOP, CONTACT_TOP_WINDOW,
+                          CONTACT_WINDOW, CROTCH_HIGHEST, CROTCH_RESPLIT_SHARE,
+                          CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS, FOOT_HEIGHT, GAP_BISECTIONS,
+                          GAP_MARGIN_SPACINGS, MIN_BLOB, NECK_MIN_TOL, NECK_REACH,
+                          NECK_TOP_MARGIN, RAYPAIR_CONFIDENCE_SCALE, RULES, SHOULDER_CUT_DEPTH,
+                          SHOULDER_CUT_HEIGHT)
 from .model import PARTS, SIDES, ClassOne, Gap, Landmark
 from .slabs import BodySlabs, lateral_blob
 
@@ -91,9 +93,29 @@ def _raypair_confidence(B: BodySlabs, thick: float) -> float:
 
 
 def _calvaria(B: BodySlabs) -> Landmark:
+    """The highest point; where a scan left the crown open (a booth's hole
+    at the top of the head), the vertex of the paraboloid through the cap
+    around the hole (the highest points are then the hole's rim, to one
+    side of the crown)."""
     top = B.p[B.p[:, 1] > B.top - CALVARIA_BAND * B.s]
-    return Landmark(np.array([top[:, 0].mean(), B.top, top[:, 2].mean()]), "I",
-                    CONFIDENCE["extreme"])
+    here = np.array([top[:, 0].mean(), B.top, top[:, 2].mean()])
+    cap = B.p[B.p[:, 1] > B.top - CALVARIA_CAP * B.H]
+    if len(cap) < 20:
+        return Landmark(here, "I", CONFIDENCE["extreme"])
+    x, y, z = cap[:, 0] - here[0], cap[:, 1], cap[:, 2] - here[2]
+    A = np.column_stack([np.ones_like(x), x, z, x * x, z * z, x * z])
+    c = np.linalg.lstsq(A, y, rcond=None)[0]
+    Hm = np.array([[2 * c[3], c[5]], [c[5], 2 * c[4]]])
+    if not np.all(np.linalg.eigvalsh(Hm) < 0):
+        return Landmark(here, "I", CONFIDENCE["extreme"])
+    u = np.linalg.solve(Hm, -c[1:3])                  # the cap's highest (x, z)
+    gap = float(np.min(np.hypot(x - u[0], z - u[1])))
+    if gap < CALVARIA_HOLE * B.s or np.hypot(*u) > CALVARIA_CAP * B.H:
+        return Landmark(here, "I", CONFIDENCE["extreme"])    # the crown is there
+    yv = float(c[0] + c[1] * u[0] + c[2] * u[1] + c[3] * u[0] ** 2 + c[4] * u[1] ** 2
+               + c[5] * u[0] * u[1])
+    return Landmark(np.array([here[0] + u[0], max(yv, B.top), here[2] + u[1]]), "I",
+                    CONFIDENCE["weak"])
 
 
 def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
@@ -603,11 +625,17 @@ def _apex(B: BodySlabs, z0: float, xlo: float, xhi: float, ylo: float, yhi: floa
     # slabs join where the wedge is narrower than their link, well below
     # it): the highest point of either wall over the gap, facing sideways or
     # down (above the vault the column is the body's inside; a band of
-    # APEX_WALL_BAND spacings, as a sparse scan crosses a thin plane rarely).
+    # APEX_WALL_BAND spacings, as a sparse scan crosses a thin plane rarely),
+    # along the walls from the gap's bottom (a stray point inside the body
+    # is not on them).
     band = np.flatnonzero((np.abs(p[:, 2] - z0) < APEX_WALL_BAND * B.s)
                           & (p[:, 0] >= min(xlo, xhi)) & (p[:, 0] <= max(xlo, xhi))
                           & (p[:, 1] >= ylo) & (p[:, 1] <= yhi)
                           & (n[:, 1] < APEX_CEILING_NORMAL))
+    if len(band) >= 2:
+        lab = cluster_labels(p[band], APEX_WALL_LINK * B.s)
+        low = np.unique(lab[p[band, 1] <= ylo + APEX_WALL_LINK * B.s])
+        band = band[np.isin(lab, low)]
     if len(band) >= 2:
         top = float(np.sort(p[band, 1])[-2])          # one stray point is not the wall
         near = band[p[band, 1] >= top - B.s]

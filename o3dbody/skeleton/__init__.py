@@ -3,9 +3,10 @@ points (paper section 2.3), bones linking them in one tree rooted at the
 pelvis."""
 
 from .estimate import estimate_joints
-from .joints import ArmJoints, Joints, LegJoints, TrunkJoints, limb_joints, trunk_joints
+from .joints import (ArmJoints, Joints, LegJoints, TrunkJoints, hips_at, limb_joints,
+                     trunk_joints)
 from .tree import BONES, JOINTS, Skeleton, build_skeleton, initial_skeleton
 
 __all__ = ["BONES", "JOINTS", "Skeleton", "build_skeleton", "initial_skeleton", "Joints",
-           "TrunkJoints", "ArmJoints", "LegJoints", "trunk_joints", "limb_joints",
+           "TrunkJoints", "ArmJoints", "LegJoints", "trunk_joints", "hips_at", "limb_joints",
            "estimate_joints"]

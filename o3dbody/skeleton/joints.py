@@ -53,7 +53,8 @@ from ..tolerances import (ARM_FROM, ARM_SLAB_SPACINGS, ARM_TO, BENT_ARM_DEG, BEN
                           THIGH_DROP, UPPER_ARM_FIT, UPPER_ARM_MIN_RISE, WRIST_FROM,
                           WRIST_HAND_LIMIT, WRIST_TO)
 
-__all__ = ["TrunkJoints", "ArmJoints", "LegJoints", "Joints", "trunk_joints", "limb_joints"]
+__all__ = ["TrunkJoints", "ArmJoints", "LegJoints", "Joints", "trunk_joints", "hips_at",
+           "limb_joints"]
 
 
 @dataclass(frozen=True)
@@ -189,6 +190,64 @@ def _shoulder_section(B: BodySlabs, pit: np.ndarray, top: np.ndarray):
     return None
 
 
+def _thigh_section(q: np.ndarray, comps: list) -> np.ndarray:
+    """The thigh's loop in a leg's section: the largest loop and the loops
+    over the same x range (a scan or a fused remesh of touching thighs
+    leaves the front and back arcs apart, with no inner surface between
+    them), not what lies beside it (a hand against the thigh).
+
+    Parameters
+    ----------
+    q : (M, 3) float array
+    comps : list of int arrays, largest first (:func:`split_loops`)
+
+    Returns
+    -------
+    (M', 3) float array
+    """
+    if not comps:
+        return q
+    x0, x1 = q[comps[0], 0].min(), q[comps[0], 0].max()
+    keep = [comps[0]]
+    for c in comps[1:]:
+        a, b = q[c, 0].min(), q[c, 0].max()
+        if min(b, x1) - max(a, x0) >= 0.5 * (b - a):
+            keep.append(c)
+    return q[np.concatenate(keep)]
+
+
+def hips_at(B: BodySlabs, parts: np.ndarray, y_crotch: float) -> tuple[dict, dict]:
+    """The hip joints (femoral heads) from the crotch's height: HIP_UP of
+    the stature above it, laterally at the centre of each thigh's section
+    HIP_THIGH_DROP below it, in depth at HIP_DEPTH of that section from its
+    back (see :data:`RULES`).
+
+    Parameters
+    ----------
+    B : BodySlabs
+    parts : (K,) int8 array
+    y_crotch : float
+
+    Returns
+    -------
+    hips : dict of side -> (3,) float array
+    missing : dict of str -> str
+    """
+    hips, missing = {}, {}
+    for name, _ in SIDES:
+        region = parts == PARTS[f"leg_{name}"]
+        q = B.p[region & (np.abs(B.p[:, 1] - (y_crotch - RULES["hip_thigh_drop"] * B.H)) < B.s)]
+        if len(q) < 8:
+            missing[f"hip_{name}"] = "no thigh section below the crotch"
+            continue
+        q = _thigh_section(q, split_loops(q[:, [0, 2]], B.gap, min_points=4))
+        c = q.mean(axis=0)
+        zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
+        hips[name] = np.array([c[0], y_crotch + RULES["hip_up"] * B.H,
+                               zb + RULES["hip_depth"] * (zf - zb)])
+    return hips, missing
+
+
 def trunk_joints(B: BodySlabs, c1: ClassOne, parts: np.ndarray) -> TrunkJoints:
     """Neck joint, shoulder depths and hips from the class I sections.
 
@@ -221,19 +280,8 @@ def trunk_joints(B: BodySlabs, c1: ClassOne, parts: np.ndarray) -> TrunkJoints:
         neck = np.array([c[0], c1.levels["neck"], zb + RULES["neck_depth"] * (zf - zb)])
     hips = {}
     if "crotch" in lm:
-        yc = lm["crotch"].position[1]
-        for name, s in SIDES:
-            region = parts == PARTS[f"leg_{name}"]
-            q = B.p[region & (np.abs(B.p[:, 1] - (yc - RULES["hip_thigh_drop"] * B.H)) < B.s)]
-            if len(q) < 8:
-                missing[f"hip_{name}"] = "no thigh section below the crotch"
-                continue
-            comps = split_loops(q[:, [0, 2]], B.gap, min_points=4)
-            q = q[comps[0]] if comps else q
-            c = q.mean(axis=0)
-            zb, zf = float(q[:, 2].min()), float(q[:, 2].max())
-            hips[name] = np.array([c[0], yc + RULES["hip_up"] * B.H,
-                                   zb + RULES["hip_depth"] * (zf - zb)])
+        hips, hips_missing = hips_at(B, parts, float(lm["crotch"].position[1]))
+        missing.update(hips_missing)
     return TrunkJoints(neck=neck, shoulder_depth=depth, shoulder_height=height, hips=hips,
                        missing=missing)
 
