@@ -2,7 +2,7 @@
 """Real scans go through: refusals and accuracy on the bodies and scan
 variants real booths deliver.
 
-    python -m benchmarks.bench_realscans [--set dev|held|orig|real|all] [--seeds N]
+    python -m benchmarks.bench_realscans [--set dev|held|fresh|orig|real|all] [--seeds N]
         [--variants mesh,booth,nofloor,tilted,noisy,kinect] [--jobs 2] [--json OUT]
 
 Every body of the set runs as its mesh and as simulated raw scans
@@ -18,8 +18,10 @@ Every body of the set runs as its mesh and as simulated raw scans
 Printed per variant: runs, refusals (with the reasons), and the errors in mm
 (median / p90 / max) of the limb joints, trunk joints, armpits and crotch,
 the elbows and wrists, the crotch's height, and the up axis's error in
-degrees. ``--set held`` is the held-out set (never used to choose a rule,
-data/README.md); report it separately from ``dev``.
+degrees. ``--set held`` is the first held-out set (its failures were looked
+at once and fixed, data/README.md), ``--set fresh`` the bodies made after
+that and never looked at before their figures; report each apart from
+``dev``.
 """
 
 from __future__ import annotations
@@ -35,46 +37,28 @@ import numpy as np
 HELD = ("m_slim_tall_abd30_elb0_hand15_booth", "c_girl_8y_abd25_elb5_booth",
         "m_heavy_thighs_abd35_elb2_booth", "f_slim_short_bun_abd25_elb4_booth",
         "m_avg_clothed_abd30_elb5_remesh")
+FRESH = ("f_athletic_tall_abd18_elb2_booth", "m_old_short_thighs_abd25_elb4_booth",
+         "c_boy_9y_abd20_elb0_hand10_booth")
 DEV = ("f_avg_abd20_elb3_booth", "f_heavy_thighs_abd30_elb6_booth",
        "m_muscular_abd15_elb8_remesh")
-TOUCHING = ("f_heavy_thighs_abd30_elb6_booth", "m_heavy_thighs_abd35_elb2_booth")
+TOUCHING = ("f_heavy_thighs_abd30_elb6_booth", "m_heavy_thighs_abd35_elb2_booth",
+            "m_old_short_thighs_abd25_elb4_booth")
 VARIANTS = ("mesh", "booth", "nofloor", "tilted", "noisy", "kinect")
 
 
 def bodies(which: str) -> list[str]:
     from tools.makehuman import list_bodies
 
-    real = DEV + HELD
+    real = DEV + HELD + FRESH
     orig = [b for b in list_bodies() if b not in real]
-    return {"dev": list(DEV), "held": list(HELD), "real": list(real), "orig": orig,
-            "all": orig + list(real)}[which]
+    return {"dev": list(DEV), "held": list(HELD), "fresh": list(FRESH), "real": list(real),
+            "orig": orig, "all": orig + list(real)}[which]
 
 
 def scan_config(variant: str, seed: int):
-    from o3dbody.testing.simulate import ScanConfig, random_config
+    from o3dbody.testing.simulate import variant_config
 
-    rng = np.random.default_rng([seed, 0x7E57])
-    if variant == "booth":
-        return random_config(seed)
-    if variant == "nofloor":
-        return random_config(seed, floor=False, units="m", up="y",
-                             outlier_fraction=float(rng.uniform(0.005, 0.03)))
-    if variant == "tilted":
-        return random_config(seed, floor=False, tilt_deg=float(rng.uniform(3.0, 20.0)),
-                             tilt_azimuth_deg=float(rng.uniform(0.0, 360.0)),
-                             outlier_fraction=float(rng.uniform(0.005, 0.03)))
-    if variant == "noisy":
-        base = random_config(seed)
-        return random_config(seed, noise_a=3 * base.noise_a, noise_b=3 * base.noise_b,
-                             outlier_fraction=0.03,
-                             missing_sensors=(int(rng.integers(base.n_sensors)),))
-    if variant == "kinect":
-        return ScanConfig(seed=seed, n_columns=30, heights=(1.0,), distance=2.0, pitch_deg=-8.0,
-                          resolution=(240, 320), fov_deg=55.0, noise_a=0.001, noise_b=0.001,
-                          floor=False, crop_below=0.45, tilt_deg=8.0,
-                          tilt_azimuth_deg=float(rng.uniform(0, 360)),
-                          yaw_deg=float(rng.uniform(0, 360)), outlier_fraction=0.005)
-    raise ValueError(variant)
+    return variant_config(variant, seed)
 
 
 def run_case(body: str, variant: str, seed: int) -> dict:
@@ -155,7 +139,7 @@ def report(recs: list[dict]) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--set", default="dev", choices=("dev", "held", "orig", "real", "all"))
+    ap.add_argument("--set", default="dev", choices=("dev", "held", "fresh", "orig", "real", "all"))
     ap.add_argument("--bodies", help="comma-separated names (instead of --set)")
     ap.add_argument("--seeds", type=int, default=2, help="scans per variant and body")
     ap.add_argument("--seed0", type=int, default=100)

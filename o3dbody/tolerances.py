@@ -134,6 +134,10 @@ CONTACT_GAP = 0.03
 #: The depth profile is a running median over this many seen levels either
 #: side (a scan's stray pairs in a hole at the mid-line are not the depth).
 CONTACT_MEDIAN = 2
+#: A level's depth must follow from the last plausible one above it: within
+#: CONTACT_JUMP of the stature, or CONTACT_SLOPE per unit of height across a
+#: hole (the perineum's steepest fall is ~7).
+CONTACT_JUMP, CONTACT_SLOPE = 0.04, 4.0
 #: The gap's apex (the contract's armpit and crotch) is searched from this
 #: far below the last separated section to this far above it (stature).
 APEX_BELOW, APEX_ABOVE = 0.01, 0.06

@@ -19,7 +19,8 @@ from o3dbody.io.read import geometry_from_arrays
 from o3dbody.landmarks import BodySlabs, find_class_one, segment_parts
 from o3dbody.pipeline import intake
 from o3dbody.skeleton import estimate_joints
-from o3dbody.testing.simulate import ScanConfig, random_config, simulate_scan, write_scan
+from o3dbody.testing.simulate import (ScanConfig, random_config, simulate_scan, variant_config,
+                                      write_scan)
 from tools.makehuman import load_body
 
 FAST = dict(resolution=(160, 220))
@@ -192,3 +193,28 @@ def test_open_crown_calvaria():
     r = o3dbody.process((v, t))
     got = r.frame.to_input(r.landmarks["calvaria"].position)
     assert np.linalg.norm(got - truth["landmarks"]["calvaria"]) < 0.03
+
+
+def test_touching_thighs_with_the_perineum_unseen():
+    """The booth saw no pair at the mid-line for 6 cm around the perineum
+    (more than a gap between the legs would leave), but pairs at the
+    thighs' contact depth go on below it: a hole, not a gap (the crotch was
+    put 222 mm low, at the knees)."""
+    sc, tr = _scan("m_heavy_thighs_abd35_elb2_booth", variant_config("booth", 202))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+    up = np.asarray(tr["frame"]["up"], float)
+    got = r.frame.to_input(r.landmarks["crotch"].position)
+    assert abs((got - tr["landmarks"]["crotch"]) @ up) * mm < 25.0
+
+
+def test_cut_scan_of_a_child_faces_the_way_the_neck_leans():
+    """A turntable camera, legs cut below the knee, an 8-year-old: the nose
+    alone read her back to front (left and right swapped: shoulders 220 mm
+    off); the neck's forward lean outvotes it."""
+    sc, tr = _scan("c_girl_8y_abd25_elb5_booth", variant_config("kinect", 200))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    front = r.frame.front / np.linalg.norm(r.frame.front)
+    assert front @ tr["frame"]["front"] > 0.99
+    sh = r.frame.to_input(r.joints["shoulder_left"])
+    assert np.linalg.norm(sh - tr["joints"]["shoulder_left"]) < 0.04

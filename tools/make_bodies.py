@@ -91,6 +91,15 @@ REAL: dict[str, tuple[str, dict[str, float], str]] = {
         arm_abduction=25.0, elbow_flexion=4.0), "bun+booth"),
     "m_avg_clothed_abd30_elb5_remesh": ("m_avg", dict(
         arm_abduction=30.0, elbow_flexion=5.0, shirt=0.02, trousers=0.015), "remesh"),
+    # Fresh held-out bodies, made after every rule of the issue was set and
+    # never used to calibrate one (benchmarks/bench_realscans.py --set fresh).
+    "f_athletic_tall_abd18_elb2_booth": ("f_athletic_tall", dict(
+        arm_abduction=18.0, elbow_flexion=2.0), "booth"),
+    "m_old_short_thighs_abd25_elb4_booth": ("m_old_short", dict(
+        arm_abduction=25.0, elbow_flexion=4.0, leg_abduction_delta=-5.0, thigh_inflate=0.025,
+        crotch_from_vertex=True), "booth"),
+    "c_boy_9y_abd20_elb0_hand10_booth": ("c_boy_9y", dict(
+        arm_abduction=20.0, elbow_flexion=0.0, hand_deviation=10.0), "booth"),
 }
 
 DEFAULT_OUT = Path(__file__).resolve().parent.parent / "data" / "bodies"

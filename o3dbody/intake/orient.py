@@ -51,6 +51,9 @@ __all__ = ["UNIT_RANGES", "OVERRIDE_STATURE", "symmetry_error", "detect_units", 
 #: The ends' log area ratio below which the up sign asks the head
 #: (:func:`_head_decides`).
 UP_SIGN_SURE = 0.4
+#: The neck's lean (:func:`_neck_sign`): its centre band (half-width, of
+#: the height) and the offset (of the height) that counts as a sure cue.
+NECK_LEAN_BAND, NECK_LEAN_SCALE = 0.04, 0.01
 #: Two mirror planes whose errors are within this factor are a tie that the
 #: body's width breaks (:func:`_lateral_not_depth`).
 LATERAL_TIE = 1.15
@@ -256,6 +259,50 @@ def _face_sign(points, up, depth, lateral, voxel):
     return (1.0 if score >= 0 else -1.0), abs(score)
 
 
+def _neck_sign(points, up, depth, lateral, voxel):
+    """+1 if `depth` is the way the subject faces, from the neck: it leans
+    forward out of the shoulders, so the middle (in depth) of the centre
+    band of the sections a little below its narrowest lies behind the
+    neck's own (MakeHuman: 1.4-5.4 cm over 29 bodies, 4 cm below). A hair
+    bun sits above it. For bodies whose feet are out of view.
+
+    Returns
+    -------
+    sign : float, +-1
+    strength : float, the offset over NECK_LEAN_SCALE of the height
+    """
+    h = points @ up
+    top, H = h.max(), np.ptp(h)
+    x_all, z_all = points @ lateral, points @ depth
+    levels = np.arange(top - 6 * voxel, top - 0.3 * H, -voxel)
+    widths = np.full(len(levels), np.nan)
+    for i, y in enumerate(levels):
+        sel = np.abs(h - y) < voxel
+        if sel.sum() > 20:
+            widths[i] = np.ptp(x_all[sel])
+    if not np.isfinite(widths).any():
+        return 1.0, 0.0
+    y_neck = levels[int(np.nanargmin(widths))]
+    near = np.abs(h - y_neck) < 2 * voxel
+    if near.sum() < 10:
+        return 1.0, 0.0
+    xc = float(np.median(x_all[near]))
+    band = np.abs(x_all - xc) < NECK_LEAN_BAND * H
+
+    def middle(lo, hi):
+        sel = band & (h > y_neck - hi * H) & (h < y_neck - lo * H)
+        if sel.sum() < 10:
+            return None
+        z = z_all[sel]
+        return 0.5 * (np.percentile(z, 1) + np.percentile(z, 99))
+
+    at, below = middle(-0.005, 0.005), middle(0.015, 0.025)
+    if at is None or below is None:
+        return 1.0, 0.0
+    score = (at - below) / H
+    return (1.0 if score >= 0 else -1.0), abs(score) / NECK_LEAN_SCALE
+
+
 def feet_in_view(internal: np.ndarray) -> bool:
     """Whether the lowest part of a body (internal frame) is its feet, which
     reach forward well beyond their shins (not legs cut off by a camera's
@@ -263,6 +310,23 @@ def feet_in_view(internal: np.ndarray) -> bool:
     s, strength = _front_sign(internal, np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]),
                               np.array([1.0, 0.0, 0.0]))
     return bool(s > 0 and strength >= FEET_MIN)
+
+
+def _two_legs(internal: np.ndarray, link: float) -> bool:
+    """Two legs: somewhere between 8 % and 35 % of the height the section
+    is two separate loops of similar size (internal frame, Y up)."""
+    y = internal[:, 1]
+    y0, height = y.min(), np.ptp(y)
+    for f in np.linspace(0.08, 0.35, 10):
+        sel = np.abs(y - (y0 + f * height)) < 1.5 * link
+        if sel.sum() < 20:
+            continue
+        pts = internal[sel][:, [0, 2]]
+        lab = cluster_labels(np.c_[pts, np.zeros(len(pts))], 4.0 * link)
+        sizes = np.sort(np.bincount(lab))[::-1]
+        if len(sizes) >= 2 and sizes[1] > 0.4 * sizes[0]:
+            return True
+    return False
 
 
 def _head_and_shoulders(internal: np.ndarray, link: float) -> bool:
@@ -320,18 +384,7 @@ def check_standing_human(internal: np.ndarray, voxel_m: float,
     if link_m is None:
         dist, _ = cKDTree(internal).query(internal[:: max(1, len(internal) // 5000)], k=5)
         link_m = max(voxel_m, float(np.median(dist[:, 4])) / 1.2)
-    link = link_m
-    y0 = y.min()
-    for f in np.linspace(0.08, 0.35, 10):
-        sel = np.abs(y - (y0 + f * height)) < 1.5 * link
-        if sel.sum() < 20:
-            continue
-        pts = internal[sel][:, [0, 2]]
-        lab = cluster_labels(np.c_[pts, np.zeros(len(pts))], 4.0 * link)
-        sizes = np.bincount(lab)
-        if len(sizes) >= 2 and sizes[1] > 0.4 * sizes[0]:
-            return
-    if _head_and_shoulders(internal, link):
+    if _two_legs(internal, link_m) or _head_and_shoulders(internal, link_m):
         return
     raise NotHumanError("neither two legs in the lower third nor a head on shoulders at the top: "
                         "not shaped like a standing person (an object, or a scan of part of a "
@@ -426,9 +479,13 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         s, strength = _front_sign(pts, up_v, depth, lateral)
         conf["front"] = float(np.clip(strength / 0.03, 0, 1))
         if strength < FEET_MIN:
-            # No feet in view (legs cut off by the camera): the face decides.
-            s, strength = _face_sign(pts, up_v, depth, lateral, clean.voxel)
-            conf["front"] = float(np.clip(strength / 0.6, 0, 1))
+            # No feet in view (legs cut off by the camera): the neck's lean
+            # and the face (the nose) vote, each by its strength.
+            s1, w1 = _neck_sign(pts, up_v, depth, lateral, clean.voxel)
+            s2, w2 = _face_sign(pts, up_v, depth, lateral, clean.voxel)
+            vote = s1 * w1 + s2 * w2 / 0.6
+            s, strength = (1.0 if vote >= 0 else -1.0), abs(vote)
+            conf["front"] = float(np.clip(strength, 0, 1))
         front_v = depth * s
     else:
         conf["front"] = 1.0

@@ -34,12 +34,12 @@ from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREA
                           APEX_WALL_BAND, APEX_WALL_LINK, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS,
                           ARMPIT_LOWEST, ARM_APART_CUTS, CALVARIA_BAND, CALVARIA_CAP,
                           CALVARIA_HOLE, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH, CONTACT_FLAT,
-                          CONTACT_GAP, CONTACT_MEDIAN, CONTACT_TOP, CONTACT_TOP_WINDOW,
-                          CONTACT_WINDOW, CROTCH_HIGHEST, CROTCH_RESPLIT_SHARE,
-                          CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS, FOOT_HEIGHT, GAP_BISECTIONS,
-                          GAP_MARGIN_SPACINGS, MIN_BLOB, NECK_MIN_TOL, NECK_REACH,
-                          NECK_TOP_MARGIN, RAYPAIR_CONFIDENCE_SCALE, RULES, SHOULDER_CUT_DEPTH,
-                          SHOULDER_CUT_HEIGHT)
+                          CONTACT_GAP, CONTACT_JUMP, CONTACT_MEDIAN, CONTACT_SLOPE, CONTACT_TOP,
+                          CONTACT_TOP_WINDOW, CONTACT_WINDOW, CROTCH_HIGHEST,
+                          CROTCH_RESPLIT_SHARE, CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS,
+                          FOOT_HEIGHT, GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB,
+                          NECK_MIN_TOL, NECK_REACH, NECK_TOP_MARGIN, RAYPAIR_CONFIDENCE_SCALE,
+                          RULES, SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT)
 from .model import PARTS, SIDES, ClassOne, Gap, Landmark
 from .slabs import BodySlabs, lateral_blob
 
@@ -336,6 +336,34 @@ def _midline_pairs(B: BodySlabs, y_hi: float, y_lo: float):
     return ys, zb, zf
 
 
+def _plausible(t: np.ndarray, ok: np.ndarray, ys: np.ndarray, H: float) -> np.ndarray:
+    """The seen levels whose depth follows from the last plausible one
+    above: a body's depth changes by at most CONTACT_JUMP of the stature, or
+    CONTACT_SLOPE per unit of height across a hole (a sensor that missed the
+    front leaves pairs of back points, a few millimetres "thick").
+
+    Parameters
+    ----------
+    t : (L,) float array
+    ok : (L,) bool array
+    ys : (L,) float array, the levels' heights
+    H : float, the stature
+
+    Returns
+    -------
+    (L,) bool array
+    """
+    out = ok.copy()
+    last = None
+    for i in np.flatnonzero(ok):
+        if last is not None and abs(t[i] - t[last]) > max(
+                CONTACT_JUMP * H, CONTACT_SLOPE * abs(ys[last] - ys[i])):
+            out[i] = False
+            continue
+        last = i
+    return out
+
+
 def _running_median(t: np.ndarray, ok: np.ndarray, half: int = 2) -> np.ndarray:
     """Each seen level's value as the median of it and its ``half`` seen
     neighbours on each side (a run of up to ``half`` stray pairs, a scan's
@@ -363,8 +391,9 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     """The crotch of thighs that touch below it: going down the mid-line's
     ray pairs from the hips, the pelvis's depth falls (front and back
     converge on the perineum); where thighs are apart the pairs then stop (a
-    gap, no pair over CONTACT_GAP of the stature: None, the horizontal
-    sections found it; shorter runs are a scan's holes), where they touch the depth
+    gap, no pair over CONTACT_GAP of the stature and none below: None, the
+    horizontal sections found it; shorter runs, or runs with pairs below
+    them, are a scan's holes), where they touch the depth
     stops falling at the depth of their contact (the front and back grooves
     between the legs): the first level, below CONTACT_DEPTH of the pelvis's
     depth and under a level above it (the fall comes from the pelvis),
@@ -384,6 +413,8 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     ok = np.isfinite(t)
     if ok.sum() < 5 or not ok[:3].any():
         return None
+    ok = _plausible(t, ok, ys, B.H)
+    t[~ok] = np.nan
     t = _running_median(t, ok, CONTACT_MEDIAN)
     top = float(np.nanmax(t[:max(3, int(CONTACT_TOP_WINDOW * B.H / B.s))]))
     w = max(2, int(round(CONTACT_WINDOW * B.H / B.s)))
@@ -392,9 +423,9 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     for i in range(len(ys)):
         if not ok[i]:
             run += 1
-            if run * B.s >= CONTACT_GAP * B.H:
+            if run * B.s >= CONTACT_GAP * B.H and not (valid > i).any():
                 return None        # a gap between the legs: not in contact
-            continue
+            continue               # (pairs below it: a hole the scan left)
         run = 0
         if t[i] > CONTACT_DEPTH * top:
             deep = True

@@ -47,6 +47,8 @@ __all__ = [
     "SimulatedScan",
     "simulate_scan",
     "random_config",
+    "SCAN_VARIANTS",
+    "variant_config",
     "scan_transform",
     "write_scan",
     "read_scan_sidecar",
@@ -572,6 +574,60 @@ def random_config(seed: int, **overrides: Any) -> ScanConfig:
         yaw_deg=float(rng.uniform(0.0, 360.0)),
         translation=translation,
     )
+    return dataclasses.replace(cfg, **overrides) if overrides else cfg
+
+
+#: The raw-scan variants real booths and cameras deliver
+#: (:func:`variant_config`); ``mesh`` is the body itself, no scan.
+SCAN_VARIANTS = ("booth", "nofloor", "tilted", "noisy", "kinect")
+
+
+def variant_config(variant: str, seed: int, **overrides: Any) -> ScanConfig:
+    """One of the scan variants of the real-scan benchmark, drawn from a seed.
+
+    - ``booth``: :func:`random_config` (any up axis, yaw, units, a floor);
+    - ``nofloor``: no platform, metres, Y up, 0.5-3 % stray outliers;
+    - ``tilted``: no platform, any up axis tilted 3-20 degrees, 0.5-3 %
+      outliers;
+    - ``noisy``: three times the range noise, 3 % outliers, one sensor dead;
+    - ``kinect``: a turntable depth camera (one height, 30 views, 2 m away,
+      no floor, legs cut off below the knee, tilted 8 degrees, twice the
+      noise).
+
+    Parameters
+    ----------
+    variant : str, one of :data:`SCAN_VARIANTS`
+    seed : int
+    **overrides
+        Fields to force afterwards.
+
+    Returns
+    -------
+    ScanConfig
+    """
+    rng = np.random.default_rng([seed, 0x7E57])
+    if variant == "booth":
+        cfg = random_config(seed)
+    elif variant == "nofloor":
+        cfg = random_config(seed, floor=False, units="m", up="y",
+                            outlier_fraction=float(rng.uniform(0.005, 0.03)))
+    elif variant == "tilted":
+        cfg = random_config(seed, floor=False, tilt_deg=float(rng.uniform(3.0, 20.0)),
+                            tilt_azimuth_deg=float(rng.uniform(0.0, 360.0)),
+                            outlier_fraction=float(rng.uniform(0.005, 0.03)))
+    elif variant == "noisy":
+        base = random_config(seed)
+        cfg = random_config(seed, noise_a=3 * base.noise_a, noise_b=3 * base.noise_b,
+                            outlier_fraction=0.03,
+                            missing_sensors=(int(rng.integers(base.n_sensors)),))
+    elif variant == "kinect":
+        cfg = ScanConfig(seed=seed, n_columns=30, heights=(1.0,), distance=2.0, pitch_deg=-8.0,
+                         resolution=(240, 320), fov_deg=55.0, noise_a=0.001, noise_b=0.001,
+                         floor=False, crop_below=0.45, tilt_deg=8.0,
+                         tilt_azimuth_deg=float(rng.uniform(0, 360)),
+                         yaw_deg=float(rng.uniform(0, 360)), outlier_fraction=0.005)
+    else:
+        raise ValueError(f"unknown scan variant {variant!r}; one of {', '.join(SCAN_VARIANTS)}")
     return dataclasses.replace(cfg, **overrides) if overrides else cfg
 
 
