@@ -221,6 +221,25 @@ def _front_sign(points, up, depth, lateral):
     return (1.0 if score >= 0 else -1.0), float(abs(score))
 
 
+def _top_widths(h, x, voxel, reach):
+    """Widths (extent in ``x``) of the horizontal sections one voxel apart
+    from 6 voxels under the top down to ``reach`` under it (NaN where a
+    section holds 20 points or fewer).
+
+    Returns
+    -------
+    levels, widths : (L,) float arrays
+    """
+    top = h.max()
+    levels = np.arange(top - 6 * voxel, top - reach, -voxel)
+    widths = np.full(len(levels), np.nan)
+    for i, y in enumerate(levels):
+        sel = np.abs(h - y) < voxel
+        if sel.sum() > 20:
+            widths[i] = np.ptp(x[sel])
+    return levels, widths
+
+
 def _face_sign(points, up, depth, lateral, voxel):
     """+1 if `depth` is the way the subject faces, from the head: the nose is
     the narrowest protrusion of the head's horizontal sections (within two
@@ -229,14 +248,8 @@ def _face_sign(points, up, depth, lateral, voxel):
     narrowest section in the top 30 %). For bodies whose feet are out of
     view; a hair bun or a ponytail can fool it."""
     h = points @ up
-    top, H = h.max(), np.ptp(h)
     x_all, z_all = points @ lateral, points @ depth
-    levels = np.arange(top - 6 * voxel, top - min(0.3 * H, 100 * voxel), -voxel)
-    widths = np.full(len(levels), np.nan)
-    for i, y in enumerate(levels):
-        sel = np.abs(h - y) < voxel
-        if sel.sum() > 20:
-            widths[i] = np.ptp(x_all[sel])
+    levels, widths = _top_widths(h, x_all, voxel, min(0.3 * np.ptp(h), 100 * voxel))
     if not np.isfinite(widths).any():
         return 1.0, 0.0
     i_neck = int(np.nanargmin(widths))
@@ -272,14 +285,9 @@ def _neck_sign(points, up, depth, lateral, voxel):
     strength : float, the offset over NECK_LEAN_SCALE of the height
     """
     h = points @ up
-    top, H = h.max(), np.ptp(h)
+    H = np.ptp(h)
     x_all, z_all = points @ lateral, points @ depth
-    levels = np.arange(top - 6 * voxel, top - 0.3 * H, -voxel)
-    widths = np.full(len(levels), np.nan)
-    for i, y in enumerate(levels):
-        sel = np.abs(h - y) < voxel
-        if sel.sum() > 20:
-            widths[i] = np.ptp(x_all[sel])
+    levels, widths = _top_widths(h, x_all, voxel, 0.3 * H)
     if not np.isfinite(widths).any():
         return 1.0, 0.0
     y_neck = levels[int(np.nanargmin(widths))]
