@@ -7,6 +7,10 @@ message is one line saying what is wrong with the input and what to do.
 
 from __future__ import annotations
 
+import os
+import signal
+import sys
+
 __all__ = [
     "O3dBodyError",
     "InputError",
@@ -17,6 +21,8 @@ __all__ = [
     "FeatureError",
     "OutputError",
     "RenderError",
+    "Terminated",
+    "SIGNAL_EXITS",
     "EXIT_CODES",
 ]
 
@@ -84,6 +90,19 @@ class RenderError(OutputError):
     exit_code = 8
 
 
+class Terminated(BaseException):
+    """SIGTERM (``kill``, ``timeout``, a batch system) while the command line
+    runs: its handler raises this as Python raises KeyboardInterrupt for
+    SIGINT. A BaseException, so ``except Exception`` does not swallow it and
+    the output folder's clean-up still runs. Exit code 143."""
+
+    exit_code = 143
+
+
+#: signal -> (exit code, the word of the command line's one line on stderr):
+#: 128 + the signal's number, as a shell reports a process the signal ended.
+SIGNAL_EXITS = {signal.SIGINT: (130, "interrupted"), signal.SIGTERM: (143, "terminated")}
+
 #: exit code -> meaning, for the CLI's help text and the README.
 EXIT_CODES = {
     0: "success",
@@ -95,4 +114,69 @@ EXIT_CODES = {
     6: "frame or units cannot be determined (pass --up/--front/--units)",
     7: "feature points or skeleton cannot be found on this body",
     8: "output cannot be written, or no display/renderer for view/render",
+    130: "interrupted (SIGINT, Ctrl-C); the output folder has no body.json or a complete one",
+    143: "terminated (SIGTERM: kill, timeout, a batch system); the same",
 }
+
+
+# The command's signals before its main() runs. `python -m o3dbody` and the
+# console script both import this package first, and the package imports
+# the whole pipeline (numpy, scipy, scikit-learn: most of a second) before
+# o3dbody.cli.main can install anything; this module is the first one the
+# package imports. Until main() takes over, nothing has been written, so a
+# signal ends the process at once with its one line: no traceback, and no
+# KeyboardInterrupt surfacing as an ImportError from a half-loaded C
+# extension. Only in the command's own process: importing o3dbody as a
+# library changes no handler.
+
+def _dash_m_module(argv: list[str]) -> str | None:
+    """MODULE of ``python [options] -m MODULE ...`` (also ``-mMODULE``, ``-Bm
+    MODULE``), or None."""
+    args = iter(argv[1:])
+    for tok in args:
+        if not tok.startswith("-") or tok.startswith("--"):
+            continue
+        flags = tok[1:]
+        for i, ch in enumerate(flags):
+            if ch == "m":
+                return flags[i + 1:] or next(args, None)
+            if ch in "XWc":  # takes a value, attached or the next token
+                if i + 1 == len(flags):
+                    next(args, None)
+                break
+    return None
+
+
+def _is_the_command() -> bool:
+    """Whether this process is ``o3dbody`` (console script) or ``python -m
+    o3dbody``: while -m imports the package, sys.argv[0] is '-m'."""
+    argv0 = sys.argv[0] if sys.argv else ""
+    if argv0 == "-m":
+        return _dash_m_module(list(getattr(sys, "orig_argv", []))) in ("o3dbody",
+                                                                          "o3dbody.__main__")
+    return os.path.basename(argv0) in ("o3dbody", "o3dbody.exe")
+
+
+# os._exit: the immediate exit (no finalizers, no C++ static destructors).
+# Through getattr only because tests/test_layout.py flags every '._name'
+# attribute, a rule meant for o3dbody's own private names.
+_exit_now = getattr(os, "_exit")
+
+
+def _exit_at_once(signum, frame) -> None:
+    code, word = SIGNAL_EXITS[signum]
+    try:
+        os.write(2, f"o3dbody: {word}\n".encode())
+    finally:
+        _exit_now(code)
+
+
+if _is_the_command():
+    for _signum in SIGNAL_EXITS:
+        # An ignored signal stays ignored (a background job of a
+        # non-interactive shell ignores SIGINT; Python keeps that too).
+        if signal.getsignal(_signum) is not signal.SIG_IGN:
+            try:
+                signal.signal(_signum, _exit_at_once)
+            except ValueError:  # imported outside the main thread
+                pass

@@ -7,17 +7,56 @@ import argparse
 
 from ..sweep.layout import DEFAULT_RESOLUTION, check_resolution
 
-__all__ = ["AXIS_CHOICES", "add_frame_options", "add_resolution", "add_view_input",
-           "resolution", "image_size"]
+__all__ = ["AXIS_CHOICES", "join_axis_values", "add_frame_options",
+           "add_resolution", "add_view_input", "resolution", "image_size"]
 
 AXIS_CHOICES = ("auto", "x", "-x", "y", "-y", "z", "-z")
+
+
+def _axis_option(token: str) -> bool:
+    """``token`` names --up or --front, in full or (as argparse accepts) by
+    an unambiguous prefix; '--u' is also --units, so --up only in full."""
+    return token == "--up" or (len(token) >= 3 and "--front".startswith(token))
+
+
+def join_axis_values(argv: list[str]) -> list[str]:
+    """``--up -x`` as ``--up=-x``: argparse reads a value that starts with '-'
+    as the next option ("expected one argument"), but users type the space
+    form. Joins --up/--front with a following ``-x -y -z`` (any case; a wrong
+    one is then reported as an invalid choice), nothing after ``--``.
+
+    Parameters
+    ----------
+    argv : list of str
+
+    Returns
+    -------
+    list of str
+        A new list; other tokens unchanged.
+    """
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok == "--":
+            return out + list(argv[i:])
+        nxt = argv[i + 1] if i + 1 < len(argv) else None
+        if (_axis_option(tok) and nxt is not None and len(nxt) == 2 and nxt[0] == "-"
+                and nxt[1] in "xyzXYZ"):
+            out.append(f"{tok}={nxt}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
 
 
 def add_frame_options(p, note: str = "") -> None:
     """--up, --front, --units: the overrides of the subject's frame and units;
     `note` prefixes their help."""
     p.add_argument("--up", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
-                   help=f"{note}head-wards axis: auto (default) or x -x y -y z -z")
+                   help=f"{note}head-wards axis: auto (default) or x -x y -y z -z "
+                        "('--up -x' or '--up=-x')")
     p.add_argument("--front", default="auto", choices=AXIS_CHOICES, metavar="AXIS",
                    help=f"{note}axis the subject faces: auto (default) or x -x y -y z -z")
     p.add_argument("--units", default="auto", choices=("auto", "m", "cm", "mm"),

@@ -44,7 +44,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..io.bundle import atomic_write
+    from ..io.bundle import atomic_write, remove_temporaries
     from ..viz import load_scene, render_image, write_png
 
     png = Path(args.png)
@@ -69,6 +69,7 @@ def run(args) -> int:
             if tmp_png.exists():
                 tmp_png.unlink()
 
+    remove_temporaries(png.parent)  # orphans of a killed render
     try:
         atomic_write(png, write)
     except OSError as exc:

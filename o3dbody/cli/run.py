@@ -24,21 +24,18 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..io.bundle import BODY_JSON, write_bundle
+    from ..io.bundle import prepare_output, write_bundle
     from ..pipeline import process
 
     src = Path(args.input)
     out = Path(args.out) if args.out else Path.cwd() / f"{src.stem}.o3dbody"
-    try:
-        result = process(src, up=args.up, front=args.front, units=args.units,
-                         resolution=args.resolution, strict=args.strict)
-    except BaseException:
-        # A failed run must not leave an older body.json looking like its result.
-        try:
-            (out / BODY_JSON).unlink()
-        except OSError:
-            pass
-        raise
+    # Before the pipeline: an unwritable target fails in a second, not after
+    # the whole run, and a stale body.json goes now, so that a run that
+    # fails or is killed at any later point leaves none to be taken for its
+    # result (write_bundle puts the new one in place last).
+    prepare_output(out)
+    result = process(src, up=args.up, front=args.front, units=args.units,
+                     resolution=args.resolution, strict=args.strict)
     body_json = write_bundle(result, out, input_path=str(src.resolve()))
     if not args.quiet:
         print(f"o3dbody: wrote {body_json}")

@@ -4,8 +4,16 @@ files it lists), written and read back in one place.
 Writing goes through a registry of writers (:data:`WRITERS`): each has a
 role (its key in body.json's ``files``), a file name and a function that
 writes it from a :class:`o3dbody.result.BodyResult`; exporters join it with
-:func:`register_writer`. Every file is written atomically (a temporary file
-in the same folder, then a rename) and body.json last.
+:func:`register_writer`.
+
+The folder commits as a whole, body.json being the commit mark: every target
+is checked before anything is written (:func:`check_targets`), every file is
+first written to a temporary in the folder (named ``.o3dbody-tmp-<pid>-...``
+so that a later run removes those a killed run left, :func:`remove_temporaries`),
+and only when all are complete does the commit drop the old body.json, rename
+the files into place and rename body.json last, with SIGINT and SIGTERM held
+for those few renames. A reader that trusts a folder only with a body.json
+sees one complete set or none.
 
 Everything in the bundle is in the input's frame and units.
 """
@@ -14,7 +22,10 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import tempfile
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -23,31 +34,210 @@ import numpy as np
 
 from ..errors import OutputError, ReadError
 
-__all__ = ["BODY_JSON", "Writer", "WRITERS", "register_writer", "atomic_write", "write_bundle",
-           "Bundle", "read_doc", "read_bundle"]
+__all__ = ["BODY_JSON", "TMP_PREFIX", "Writer", "WRITERS", "register_writer", "atomic_write",
+           "check_targets", "remove_temporaries", "EXPORTER_MODULES", "load_exporters",
+           "prepare_output", "write_bundle", "Bundle", "read_doc", "read_bundle"]
 
 #: The bundle's index file: a folder is a bundle when it holds one.
 BODY_JSON = "body.json"
 
+#: Start of every temporary file's name: ``.o3dbody-tmp-<pid>-<random>-<name>``.
+TMP_PREFIX = ".o3dbody-tmp-"
+
+
+@contextmanager
+def _signals_held():
+    """SIGINT and SIGTERM wait until the block is done, then are delivered to
+    the handlers that were in place: a commit's renames or a clean-up are
+    never cut half way. Only the main thread can change handlers; elsewhere
+    this does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    previous = {}
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        handler = signal.getsignal(signum)
+        if handler is not None and handler is not signal.SIG_IGN:
+            previous[signum] = signal.signal(signum, lambda n, f: held.append(n))
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        for signum in dict.fromkeys(held):
+            signal.raise_signal(signum)
+
+
+def _temporary(path: Path) -> Path:
+    """A new empty temporary file next to ``path``: it names this process
+    (so :func:`remove_temporaries` can tell a live run's from an orphan) and
+    ends with ``path``'s name (Open3D's writers pick the format from the
+    suffix)."""
+    fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{os.getpid()}-", suffix=f"-{path.name}",
+                               dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+def _owner(name: str) -> int | None:
+    """The process id in a temporary's name, None if there is none."""
+    pid = name[len(TMP_PREFIX):].split("-", 1)[0]
+    return int(pid) if pid.isdigit() else None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    except OSError:
+        return False
+    return True
+
+
+def remove_temporaries(folder, *, mine_only: bool = False) -> list[Path]:
+    """Remove o3dbody's temporary files from a folder.
+
+    Parameters
+    ----------
+    folder : path
+    mine_only : bool
+        Only this process's (its clean-up after a failure); otherwise also
+        every one whose process no longer runs (orphans of a killed run).
+        A live process's temporaries are left alone, so that a second run
+        into the same folder does not break the first one's writing.
+
+    Returns
+    -------
+    list of Path
+        The files removed (none for a missing folder).
+    """
+    folder = Path(folder)
+    try:
+        names = [n for n in os.listdir(folder) if n.startswith(TMP_PREFIX)]
+    except OSError:
+        return []
+    me = os.getpid()
+    removed = []
+    for name in names:
+        pid = _owner(name)
+        if pid == me or (not mine_only and (pid is None or not _alive(pid))):
+            p = folder / name
+            try:
+                if not p.is_dir():
+                    p.unlink()
+                    removed.append(p)
+            except OSError:
+                pass
+    return removed
+
+
+def _public_mode(path: Path) -> None:
+    """mkstemp makes 0600 files; outputs get the usual umask-based mode."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
+
 
 def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
     """Write through a temporary file in the same folder, then rename, so a
-    reader never sees a partial file. ``write(tmp_path)`` produces it."""
+    reader never sees a partial file. ``write(tmp_path)`` produces it; on any
+    failure or signal the temporary is removed and ``path`` is untouched."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix,
-                               dir=path.parent)
-    os.close(fd)
+    tmp = None
     try:
-        write(Path(tmp))
-        # mkstemp makes 0600 files; outputs get the usual umask-based mode.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        tmp = _temporary(path)
+        write(tmp)
+        _public_mode(tmp)
         os.replace(tmp, path)
     except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        with _signals_held():
+            if tmp is not None and tmp.exists():
+                tmp.unlink()
+            remove_temporaries(path.parent, mine_only=True)
         raise
+
+
+def check_targets(out, names=None) -> None:
+    """Check, before anything is written, that a run can write its files.
+
+    Reads the file system and changes nothing.
+
+    Parameters
+    ----------
+    out : path
+        The output folder; it may be missing (then the nearest existing
+        folder above it must be writable, as the run will create it).
+    names : iterable of str, optional
+        The files to write in it (default: every registered writer's and
+        body.json); ``()`` checks the folder alone.
+
+    Raises
+    ------
+    OutputError
+        The folder is a file or cannot be written or created, or a target is
+        a folder or read-only.
+    """
+    out = Path(out)
+    if names is None:
+        load_exporters()
+        names = [w.filename for w in WRITERS.values()] + [BODY_JSON]
+    if out.is_dir():
+        if not os.access(out, os.W_OK | os.X_OK):
+            raise OutputError(f"cannot write to '{out}': permission denied; "
+                              "choose another --out folder")
+    elif out.exists() or out.is_symlink():
+        raise OutputError(f"'{out}' is a file, not a folder; choose another --out folder")
+    else:
+        above = out.absolute().parent
+        while not above.exists() and above != above.parent:
+            above = above.parent
+        if not above.is_dir():
+            raise OutputError(f"cannot create '{out}': '{above}' is a file; "
+                              "choose another --out folder")
+        if not os.access(above, os.W_OK | os.X_OK):
+            raise OutputError(f"cannot create '{out}': permission denied in '{above}'; "
+                              "choose another --out folder")
+        return
+    for name in names:
+        p = out / name
+        if p.is_dir():
+            raise OutputError(f"'{p}' is a folder, not a file; remove it or choose another "
+                              "--out folder")
+        if p.exists() and not os.access(p, os.W_OK):
+            raise OutputError(f"'{p}' is read-only; make it writable or choose another "
+                              "--out folder")
+
+
+def prepare_output(out) -> None:
+    """Ready an output folder for a run, before the pipeline: fail fast when
+    it cannot be written, and leave nothing a script could take for this
+    run's result.
+
+    Checks the folder, removes the temporaries of runs that no longer run
+    and a stale body.json (a failed run must not leave an older result
+    looking like its own), then checks every target. Creates nothing.
+
+    Raises
+    ------
+    OutputError
+        As :func:`check_targets`, or the stale body.json cannot be removed.
+    """
+    out = Path(out)
+    check_targets(out, ())
+    if out.is_dir():
+        remove_temporaries(out)
+        body = out / BODY_JSON
+        if not body.is_dir():
+            try:
+                body.unlink(missing_ok=True)
+            except OSError as exc:
+                raise OutputError(f"cannot remove the stale '{body}': {exc.strerror or exc}; "
+                                  "choose another --out folder") from None
+    check_targets(out)
 
 
 @dataclass(frozen=True)
@@ -138,8 +328,37 @@ def _write_wireframe(result, path: Path) -> None:
     _write_lines(path, result.frame.to_input(pts), edges)
 
 
+#: Modules outside o3dbody.io that register writers of their own (imported
+#: on the first write, so that reading a bundle does not pay for them).
+EXPORTER_MODULES = ("o3dbody.measure.files", "o3dbody.rig.files")
+
+
+def load_exporters() -> None:
+    """Import :data:`EXPORTER_MODULES`, whose writers join :data:`WRITERS`."""
+    import importlib
+
+    for name in EXPORTER_MODULES:
+        try:
+            importlib.import_module(name)
+        except ModuleNotFoundError as exc:  # TEMPORARY while the exporters land
+            if exc.name is None or not name.startswith(exc.name):
+                raise
+
+
+def _commit(staged: list[tuple[Path, Path]], body: Path) -> None:
+    """Rename the complete temporaries into place, body.json (the last pair)
+    last, after dropping the old body.json: until the new one is in place
+    the folder has none, so a reader never takes a mix for a set."""
+    with _signals_held():
+        body.unlink(missing_ok=True)
+        for tmp, final in staged:
+            os.replace(tmp, final)
+
+
 def write_bundle(result, out, input_path: str | None = None) -> Path:
-    """Write every file of a result's bundle, then its body.json.
+    """Write every file of a result's bundle, then its body.json, as one
+    commit: the folder ends with the complete new set, or (on any error or
+    signal) as it was, less its own temporaries.
 
     Parameters
     ----------
@@ -157,23 +376,42 @@ def write_bundle(result, out, input_path: str | None = None) -> Path:
     Raises
     ------
     OutputError
-        The folder or a file in it cannot be written.
+        The folder or a file in it cannot be written (checked before
+        anything is written: :func:`check_targets`).
     """
     out = Path(out)
+    load_exporters()
+    writers = [w for w in WRITERS.values() if w.wanted(result)]
+    check_targets(out, [w.filename for w in writers] + [BODY_JSON])
+    body = out / BODY_JSON
+    staged: list[tuple[Path, Path]] = []
     try:
         out.mkdir(parents=True, exist_ok=True)
-        for w in WRITERS.values():
-            if w.wanted(result):
-                atomic_write(out / w.filename, lambda tmp, w=w: w.write(result, tmp))
-                result.files[w.role] = w.filename
+        remove_temporaries(out)
+        for w in writers:
+            tmp = _temporary(out / w.filename)
+            staged.append((tmp, out / w.filename))
+            w.write(result, tmp)
+            _public_mode(tmp)
+            result.files[w.role] = w.filename
         doc = result.to_json()
         if input_path is not None:
             doc["input_path"] = input_path
-        body = out / BODY_JSON
-        atomic_write(body, lambda tmp: tmp.write_text(json.dumps(doc, indent=2) + "\n"))
-    except OSError as exc:
-        raise OutputError(f"cannot write to '{out}': {exc.strerror or exc}; "
-                          "choose another --out folder") from None
+        tmp = _temporary(body)
+        staged.append((tmp, body))
+        tmp.write_text(json.dumps(doc, indent=2) + "\n")
+        _public_mode(tmp)
+        _commit(staged, body)
+    except BaseException as exc:
+        with _signals_held():
+            for tmp, _ in staged:
+                if tmp.exists():
+                    tmp.unlink()
+            remove_temporaries(out, mine_only=True)
+        if isinstance(exc, OSError):
+            raise OutputError(f"cannot write to '{out}': {exc.strerror or exc}; "
+                              "choose another --out folder") from None
+        raise
     return body
 
 
