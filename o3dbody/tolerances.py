@@ -71,6 +71,9 @@ MIN_LOOP_POINTS = 6
 #: Smallest loop that counts as a limb in a horizontal slab, in points (a
 #: finger tip or a few stray points are smaller).
 MIN_BLOB = 12
+#: An arm loop lies beside the torso: it reaches over the torso's width by
+#: at most this share of its own width.
+LATERAL_OVERLAP = 0.25
 
 # --------------------------------------------------------------------------- the body's centre line
 

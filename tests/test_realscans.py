@@ -218,3 +218,17 @@ def test_cut_scan_of_a_child_faces_the_way_the_neck_leans():
     assert front @ tr["frame"]["front"] > 0.99
     sh = r.frame.to_input(r.joints["shoulder_left"])
     assert np.linalg.norm(sh - tr["joints"]["shoulder_left"]) < 0.04
+
+
+def test_arm_joined_to_an_arc_of_a_broken_torso_ring():
+    """A booth left a hole in the back below the right armpit: the torso's
+    ring opened and its back arc joined the arm's loop. That loop reaches
+    over the torso: it is not yet the arm, the armpit is found where the arm
+    lies beside the torso (the right arm took in the leg, its wrist 0.8 m
+    off)."""
+    sc, tr = _scan("m_heavy_thighs_abd35_elb2_booth", variant_config("booth", 300))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+    for k in ("shoulder_right", "elbow_right", "wrist_right"):
+        got = r.frame.to_input(r.joints[k])
+        assert np.linalg.norm(got - tr["joints"][k]) * mm < 30.0, k

@@ -41,7 +41,7 @@ from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREA
                           NECK_MIN_TOL, NECK_REACH, NECK_TOP_MARGIN, RAYPAIR_CONFIDENCE_SCALE,
                           RULES, SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT)
 from .model import PARTS, SIDES, ClassOne, Gap, Landmark
-from .slabs import BodySlabs, lateral_blob
+from .slabs import BodySlabs, lateral_blob, lies_beside
 
 __all__ = ["ray_pairs", "find_class_one", "find_tips", "gap_apexes"]
 
@@ -171,7 +171,10 @@ def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
             A2, T2 = B.shared(sep, A, cur), B.shared(sep, T, cur)
             if not A2 or not T2:
                 break
+            # (an arm loop that has taken in an arc of the torso's ring, a
+            # scan's hole at the back, has joined it too)
             if A2 & T2 or any(cur.blobs[i].xmin <= B.cx(cur.y) <= cur.blobs[i].xmax
+                              or not lies_beside(cur.blobs[i], [cur.blobs[j] for j in T2], s)
                               for i in A2):
                 joined_lv = cur
                 break

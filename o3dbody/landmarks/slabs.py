@@ -23,9 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry.sections import SortedCoordinate, loop_labels
-from ..tolerances import CENTRE_LINE_LEVELS, GAP_FACTOR, LEAN_LIMIT, LEAN_LEVEL, MIN_BLOB
+from ..tolerances import (CENTRE_LINE_LEVELS, GAP_FACTOR, LATERAL_OVERLAP, LEAN_LIMIT,
+                          LEAN_LEVEL, MIN_BLOB)
 
-__all__ = ["Blob", "Level", "BodySlabs", "lateral_blob"]
+__all__ = ["Blob", "Level", "BodySlabs", "lateral_blob", "lies_beside"]
 
 
 @dataclass(frozen=True)
@@ -266,12 +267,23 @@ class BodySlabs:
                 and (b is big or b.n >= MIN_BLOB)]
 
 
+def lies_beside(b: Blob, pieces: list, side: float) -> bool:
+    """Whether loop ``b`` lies beside the torso loops ``pieces`` on one side:
+    it reaches over their width by at most LATERAL_OVERLAP of its own."""
+    over = (max(t.xmax for t in pieces) - b.xmin) if side > 0 else \
+        (b.xmax - min(t.xmin for t in pieces))
+    return over <= LATERAL_OVERLAP * (b.xmax - b.xmin)
+
+
 def lateral_blob(lv: Level, pieces: list, side: float) -> Blob | None:
     """The biggest loop lying beside the torso loops ``pieces`` on one side
-    (``side`` +1: the subject's left, -1 right)."""
+    (``side`` +1: the subject's left, -1 right), reaching over the torso's
+    width by at most LATERAL_OVERLAP of its own (an arm joined to an arc of
+    a torso ring a scan's hole broke open is not an arm loop yet)."""
     labs = {b.label for b in pieces}
     xmax = max(b.xmax for b in pieces)
     xmin = min(b.xmin for b in pieces)
     out = [b for b in lv.blobs if b.label not in labs and b.n >= MIN_BLOB
-           and (b.centre[0] > xmax if side > 0 else b.centre[0] < xmin)]
+           and (b.centre[0] > xmax if side > 0 else b.centre[0] < xmin)
+           and lies_beside(b, pieces, side)]
     return max(out, key=lambda b: b.n) if out else None
