@@ -332,6 +332,12 @@ def _process(source, *, up, front, units, resolution, density, seed, strict) -> 
         estimated["measurement:stature"] = (
             "the feet are out of view: from the armpits' height, "
             f"{ARMPIT_HEIGHT} of the stature above the floor")
+    t = time.perf_counter()
+    mset = _measure(it, found, skel, estimated, sweep, measurements["stature"], spacing)
+    measurements = {**measurements, **{k: v.value for k, v in mset.values.items()
+                                       if k != "stature"}}
+    missing.update({f"measurement:{k}": v for k, v in mset.missing.items()})
+    timings["measure"] = time.perf_counter() - t
     return BodyResult(input=Path(geom.path).name if geom.path else None, kind=geom.kind,
                       frame=frame, clean=clean, points=internal, normals=normals,
                       parts=found.parts, landmarks=found.landmarks, joints=skel.joints,
@@ -339,7 +345,30 @@ def _process(source, *, up, front, units, resolution, density, seed, strict) -> 
                       estimated=estimated, timings=timings, landmark_set=found,
                       joint_set=joint_set, skeleton=skel,
                       initial_skeleton=init, wireframe=wf, sweep=sweep,
-                      extra={"kind": geom.kind})
+                      measurement_set=mset, extra={"kind": geom.kind})
+
+
+def _measure(it: Intake, found: LandmarkSet, skel, estimated: dict, sweep, stature: float,
+             spacing: float):
+    """The measurement stage (:mod:`o3dbody.measure`): a mesh on its exact
+    sections, a scan on point slabs; heights above the sole plane."""
+    from .measure.run import measure_run
+
+    mesh = None
+    if it.triangles is not None:
+        used = np.unique(it.triangles)
+        remap = np.full(len(it.geom.vertices), -1, np.int64)
+        remap[used] = np.arange(len(used))
+        mesh = (it.frame.to_internal(it.geom.vertices[used]), remap[it.triangles])
+    if found.floor is not None:
+        floor = float(found.floor)
+    elif mesh is not None:
+        floor = float(mesh[0][:, 1].min())
+    else:  # the frame's origin lies on a scan's floor plane (as in _stature)
+        floor = 0.0 if it.clean.floor_plane is not None else float(it.points[:, 1].min())
+    return measure_run(mesh=mesh, points=it.points, normals=it.normals, spacing=spacing,
+                       parts=found.parts, landmarks=found.landmarks, joints=skel.joints,
+                       estimated=estimated, stature=stature, floor=floor, sweep=sweep)
 
 
 def sweep_at(result: BodyResult, resolution: int = DEFAULT_RESOLUTION,

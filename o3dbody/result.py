@@ -42,6 +42,7 @@ class BodyResult:
     joints : dict of str -> (3,) array, internal metres
     bones : list of (parent, child)
     measurements : dict of str -> float, metres
+        (areas m^2, volumes m^3).
     missing : dict of str -> str
         Landmarks or joints (``joint:<name>``) that could not be found, with
         the reason; ``sweep`` when the wire frame and sweep could not be
@@ -59,6 +60,9 @@ class BodyResult:
     skeleton, initial_skeleton : o3dbody.skeleton.Skeleton or None
     wireframe : o3dbody.wireframe.WireFrame or None
     sweep : o3dbody.sweep.SweepSurface or None
+    measurement_set : o3dbody.measure.MeasurementSet or None
+        The measurements with their definitions, methods and confidences
+        (body.json's ``measurement_details``).
     extra : dict
         More top-level body.json keys.
     """
@@ -84,6 +88,7 @@ class BodyResult:
     initial_skeleton: object = None
     wireframe: object = None
     sweep: object = None
+    measurement_set: object = None
     extra: dict = field(default_factory=dict)
 
     def _pos(self, p) -> list[float]:
@@ -106,8 +111,10 @@ class BodyResult:
             },
             "joints": {name: self._pos(p) for name, p in self.joints.items()},
             "bones": [list(b) for b in self.bones],
-            "measurements": {k: round(f.length_to_input(v), 4)
-                             for k, v in self.measurements.items()},
+            "measurements": (self.measurement_set.in_units(f.length_to_input(1.0))
+                             if self.measurement_set is not None else
+                             {k: round(f.length_to_input(v), 4)
+                              for k, v in self.measurements.items()}),
             "missing": dict(self.missing),
             "estimated": dict(self.estimated),
             "cleaning": {"kept_points": int(len(self.clean.kept)),
@@ -118,6 +125,9 @@ class BodyResult:
             "timings": {k: round(float(v), 4) for k, v in self.timings.items()},
             "files": dict(self.files),
         }
+        if self.measurement_set is not None:
+            doc["measurement_details"] = self.measurement_set.details_json(
+                f.length_to_input(1.0), f.units)
         if self.sweep is not None:
             doc["sweep"] = self.sweep.to_json(self.files.get("sweep", "sweep.ply"))
         doc.update(self.extra)

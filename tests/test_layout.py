@@ -26,6 +26,7 @@ RANK = {
     "o3dbody.sweep": 7,
     "o3dbody.result": 8,
     "o3dbody.io": 9,              # the bundle and schema: what a run writes
+    "o3dbody.measure": 9,         # measurements: geometry on the stages' points; its CSV writer
     "o3dbody.pipeline": 10,
     "o3dbody.viz": 11,
     "o3dbody.cli": 12, "o3dbody.__main__": 12, "o3dbody": 12,

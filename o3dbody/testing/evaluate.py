@@ -46,6 +46,12 @@ __all__ = [
     "compare",
     "summarize",
     "format_table",
+    "MEASURE_GROUPS",
+    "measure_target",
+    "truth_measurements",
+    "compare_measurements",
+    "summarize_measurements",
+    "format_measurement_table",
 ]
 
 #: Millimetres per unit of length.
@@ -574,3 +580,155 @@ def format_table(summary: Mapping[str, Any], *, markdown: bool = False) -> str:
         if len(errors) > 20:
             parts.append(f"- ... {len(errors) - 20} more")
     return "\n".join(parts) + "\n"
+
+
+# --------------------------------------------------------------------------
+# measurements (docs/measurements.md)
+
+#: Allowance groups of the measurements: (median target mm, names). The
+#: targets are ISO 20685-1's maximum allowable errors as issue 12 states
+#: them; a group's p90 target is twice its median's. Areas and volumes are
+#: scored in percent, without a target.
+MEASURE_GROUPS: dict[str, tuple[float, tuple[str, ...]]] = {}
+
+
+def _measure_groups() -> dict:
+    if MEASURE_GROUPS:
+        return MEASURE_GROUPS
+    from ..measure.definitions import DEFINITIONS
+
+    large = ("chest_girth", "bust_girth", "underbust_girth", "waist_girth", "hip_girth",
+             "thigh_girth", "mid_thigh_girth")
+    groups = {"heights": (4.0, []), "small girths": (4.0, []), "large girths": (9.0, []),
+              "lengths": (5.0, []), "area/volume %": (float("nan"), [])}
+    for n, d in DEFINITIONS.items():
+        if d.kind == "height":
+            groups["heights"][1].append(n)
+        elif d.kind == "girth":
+            groups["large girths" if d.base in large else "small girths"][1].append(n)
+        elif d.kind == "length":
+            groups["lengths"][1].append(n)
+        else:
+            groups["area/volume %"][1].append(n)
+    MEASURE_GROUPS.update({k: (t, tuple(v)) for k, (t, v) in groups.items()})
+    return MEASURE_GROUPS
+
+
+def measure_target(name: str) -> tuple[str, float]:
+    """(group, median target in mm) of a measurement."""
+    for g, (t, names) in _measure_groups().items():
+        if name in names:
+            return g, t
+    return "other", float("nan")
+
+
+def truth_measurements(vertices: np.ndarray, triangles: np.ndarray,
+                       truth: Mapping[str, Any]) -> dict[str, float]:
+    """The measurements of a MakeHuman body by o3dbody's definitions, taken
+    on its ground-truth mesh at the rig's levels (its truth joints, armpits
+    and crotch; floor and head top from the mesh), never from o3dbody's own
+    points.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float array
+        The truth mesh in the truth's frame (paper frame, metres).
+    triangles : (F, 3) int array
+    truth : dict, schema ``o3dbody.truth/1``
+
+    Returns
+    -------
+    dict of str -> float
+        Millimetres (areas mm^2, volumes mm^3); what the definitions cannot
+        take on this body is left out.
+    """
+    from ..measure import BodySurface, anchors_from_points, measure_body
+    from ..measure.definitions import DEFINITIONS
+
+    scale = MM_PER_UNIT[truth.get("units", "m")]
+    pts = {k: np.asarray(v, float) for k, v in truth["joints"].items()}
+    pts.update({k: np.asarray(v, float) for k, v in truth["landmarks"].items()})
+    used = np.unique(np.asarray(triangles))
+    y = np.asarray(vertices, float)[used, 1]
+    A = anchors_from_points(pts, float(y.min()), float(y.max()))
+    ms = measure_body(BodySurface(vertices, triangles), A,
+                      closed_surfaces=[("truth mesh", vertices, triangles)])
+    return {k: float(v.value) * scale ** DEFINITIONS[k].power for k, v in ms.values.items()}
+
+
+def compare_measurements(body_json: Mapping[str, Any] | None,
+                         truth_mm: Mapping[str, float]) -> dict[str, float | None]:
+    """Signed error (mm; percent for areas and volumes) per measurement of
+    a body.json against :func:`truth_measurements`; None where the run has
+    no value."""
+    from ..measure.definitions import DEFINITIONS
+
+    m = (body_json or {}).get("measurements") or {}
+    mm = MM_PER_UNIT.get((body_json or {}).get("units"), float("nan"))
+    out: dict[str, float | None] = {}
+    for k, t in truth_mm.items():
+        if k not in m:
+            out[k] = None
+            continue
+        p = DEFINITIONS[k].power
+        v = float(m[k]) * mm ** p
+        out[k] = 100.0 * (v - t) / t if p > 1 else v - t
+    return out
+
+
+def summarize_measurements(errors: Sequence[Mapping[str, float | None]]) -> dict:
+    """Per measurement: median / p90 / max of the absolute errors, count,
+    missing count, its group, target and whether median and p90 meet it.
+
+    Parameters
+    ----------
+    errors : sequence of dicts from :func:`compare_measurements` (or of
+        |scan - mesh| differences in the same form)
+
+    Returns
+    -------
+    dict of name -> dict
+    """
+    from ..measure.definitions import NAMES
+
+    out = {}
+    for k in NAMES:
+        vals = [abs(e[k]) for e in errors if k in e and e[k] is not None]
+        miss = sum(1 for e in errors if k in e and e[k] is None)
+        if not vals and not miss:
+            continue
+        s = describe(vals, miss)
+        g, t = measure_target(k)
+        s.update(group=g, target=t,
+                 median_ok=(None if not math.isfinite(t) or not vals else s["median"] <= t),
+                 p90_ok=(None if not math.isfinite(t) or not vals else s["p90"] <= 2 * t))
+        out[k] = s
+    return out
+
+
+def format_measurement_table(summaries: Mapping[str, Mapping], *,
+                             markdown: bool = False) -> str:
+    """Summaries (label -> :func:`summarize_measurements`) side by side:
+    per measurement median / p90 / max (mm; % for area and volume), its
+    target and whether each summary meets it ('ok' / 'no')."""
+    labels = list(summaries)
+    names: list[str] = []
+    for lab in labels:
+        names += [k for k in summaries[lab] if k not in names]
+
+    def verdict(s):
+        if s.get("median_ok") is None:
+            return ""
+        return " ok" if s["median_ok"] and s["p90_ok"] else " no"
+
+    rows = []
+    for k in names:
+        g, t = measure_target(k)
+        row = [k, "-" if not math.isfinite(t) else f"{t:g}/{2 * t:g}"]
+        for lab in labels:
+            s = summaries[lab].get(k)
+            row.append("-" if not s else _triple(s, 1) + verdict(s)
+                       + (f" ({s['missing']} n/a)" if s.get("missing") else ""))
+        rows.append(row)
+    head = ["measurement", "target"] + [f"{lab} med/p90/max" for lab in labels]
+    return _render(head, rows, markdown)

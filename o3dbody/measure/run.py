@@ -1,0 +1,71 @@
+"""The pipeline's measurement stage: what a run found -> a MeasurementSet.
+
+Meshes are measured on their exact sections (the input's largest piece, in
+the internal frame), scans on point slabs of the cleaned cloud.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .stage import ESTIMATED_CONFIDENCE, MeasurementSet, anchors_from_points, measure_body
+from .surface import BodySurface
+
+__all__ = ["measure_run", "ANCHOR_LANDMARKS"]
+
+#: Landmarks the levels use besides the joints.
+ANCHOR_LANDMARKS = ("armpit_left", "armpit_right", "crotch")
+
+
+def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, estimated,
+                stature, floor, sweep=None) -> MeasurementSet:
+    """Measure one body from the pipeline's stages.
+
+    Parameters
+    ----------
+    mesh : ((V, 3) float array, (F, 3) int array) or None
+        The input mesh's largest piece, internal frame, metres (None: a scan).
+    points, normals : (K, 3) float arrays
+        The cleaned cloud, internal frame.
+    spacing : float
+        Its working spacing (metres).
+    parts : (K,) int array or None
+    landmarks : dict of str -> Landmark
+    joints : dict of str -> (3,) array
+    estimated : dict
+        The run's estimated points (``joint:<name>`` for joints).
+    stature : float
+        Metres.
+    floor : float
+        Height of the sole plane (internal y).
+    sweep : SweepSurface or None
+        Its closed surface gives area and volume where the mesh is not closed.
+
+    Returns
+    -------
+    MeasurementSet
+    """
+    t = time.perf_counter()
+    pts = {k: np.asarray(v, float) for k, v in joints.items()}
+    conf = {k: (ESTIMATED_CONFIDENCE if f"joint:{k}" in estimated else 1.0) for k in pts}
+    for k in ANCHOR_LANDMARKS:
+        if k in landmarks:
+            pts[k] = np.asarray(landmarks[k].position, float)
+            conf[k] = (ESTIMATED_CONFIDENCE if k in estimated
+                       else float(landmarks[k].confidence))
+    closed = []
+    if mesh is not None:
+        v, tri = mesh
+        S = BodySurface(v, tri)
+        closed.append(("input mesh", v, tri))
+    else:
+        S = BodySurface(points, normals=normals, spacing=spacing, parts=parts)
+    if sweep is not None:
+        closed.append(("sweep surface", sweep.vertices, sweep.triangles))
+    top = floor + float(stature)
+    A = anchors_from_points(pts, floor, top, conf)
+    ms = measure_body(S, A, stature=stature, closed_surfaces=closed)
+    return MeasurementSet(values=ms.values, missing=ms.missing, surface=ms.surface,
+                          seconds=time.perf_counter() - t, floor=ms.floor)

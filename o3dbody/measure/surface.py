@@ -1,0 +1,292 @@
+"""The body surface a measurement is taken on: the exact input mesh, or the
+cleaned cloud's point slabs, behind one interface (sections split into
+connected pieces, each piece's points on the plane).
+
+Internal frame (X left, Y up, Z front), metres.
+
+Hull girths
+    A tape measure follows the convex hull of a section, not its concave
+    outline: :func:`hull_girth` is the hull perimeter of one piece's points.
+    On a mesh the points are the exact section; on a scan they are the
+    slab's points moved along their tangent planes onto the cutting plane
+    (:func:`o3dbody.geometry.sections.tilt_shift`), which removes the band
+    ``thickness * cot(angle)`` an oblique surface leaves in the slab.
+
+Noise bias
+    What remains is the scanner noise left after voxel averaging: the hull
+    runs over the outermost points, about ``c * sigma`` outside the true
+    contour, and the perimeter grows by ``2 pi c sigma``. The band's own
+    depth tells how much: :func:`band_depth` is the median distance of the
+    piece's points inside their hull (0 on an exact section, as the contour
+    lies on its hull where it is convex). The girth of a scan is
+    ``hull - 2 pi k band_depth`` with ``k`` = :data:`NOISE_K`, calibrated on
+    the development scans (``python -m tools.evaluate --measure-calibrate``)
+    and checked on held-out bodies (docs/measurements.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import ConvexHull
+
+from ..geometry.sections import loop_labels, plane_distances, section_basis, tilt_shift
+from ..tolerances import GAP_FACTOR, MIN_LOOP_POINTS, THICKNESS_FACTOR
+
+__all__ = ["NOISE_K", "Piece", "BodySurface", "mesh_pieces", "hull", "hull_girth", "band_depth"]
+
+#: Share of the band depth (median depth of a scan section's points inside
+#: their hull) by which the hull sits outside the true contour.
+NOISE_K = 1.0
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One connected piece of a section (a torso, an arm, a leg ...).
+
+    Attributes
+    ----------
+    points : (M, 3) float64 array
+        Its points on the cutting plane.
+    points2d : (M, 2) float64 array
+        The same in the plane's ``(u, v)``.
+    centre : (3,) float64 array
+        Mean of the points.
+    labels : (M,) int array or None
+        Part label per point (scans), None on a mesh.
+    """
+
+    points: np.ndarray
+    points2d: np.ndarray
+    centre: np.ndarray
+    labels: np.ndarray | None = None
+
+
+def mesh_pieces(vertices, triangles, dist, tol: float = 0.0):
+    """The exact section of a mesh by the plane ``dist = 0``, split into
+    connected pieces, unordered (a hull needs no order, and chaining each
+    loop costs more than the cut).
+
+    A vertex with ``dist >= -tol`` counts as on the positive side (the
+    symbolic perturbation of :func:`o3dbody.geometry.sections.mesh_section`):
+    every cut triangle gives one segment between two cut edges, and two
+    triangles sharing a cut edge share that point, which links the pieces.
+
+    Parameters
+    ----------
+    vertices : (V, 3) float array
+    triangles : (F, 3) int array
+        The candidates (triangles that may straddle the plane).
+    dist : (V,) float array
+        Signed distance of every vertex from the plane.
+    tol : float
+
+    Returns
+    -------
+    list of (M, 3) float64 arrays
+        Each piece's section points, largest first.
+    """
+    t = np.asarray(triangles, np.int64)
+    if len(t) == 0:
+        return []
+    neg = dist[t] < -tol
+    nneg = neg.sum(1)
+    cut = (nneg == 1) | (nneg == 2)
+    t, neg = t[cut], neg[cut]
+    if len(t) == 0:
+        return []
+    nxt = np.array([1, 2, 0])
+    crosses = neg != neg[:, nxt]                          # two edges per cut triangle
+    rows, e = np.nonzero(crosses)
+    ia, ib = t[rows, e], t[rows, nxt[e]]
+    lo, hi = np.minimum(ia, ib), np.maximum(ia, ib)
+    key = lo * len(vertices) + hi
+    uniq, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    a, b = lo[first], hi[first]
+    da, db = dist[a], dist[b]
+    w = da / (da - db)
+    pts = vertices[a] + w[:, None] * (vertices[b] - vertices[a])
+    seg = inv.reshape(-1, 2)
+    g = coo_matrix((np.ones(len(seg)), (seg[:, 0], seg[:, 1])), shape=(len(uniq), len(uniq)))
+    k, lab = connected_components(g, directed=False)
+    sizes = np.bincount(lab, minlength=k)
+    order = np.argsort(lab, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(sizes)])
+    return [pts[order[starts[c]:starts[c + 1]]] for c in np.argsort(-sizes, kind="stable")
+            if sizes[c] >= 3]
+
+
+def hull(points2d: np.ndarray):
+    """scipy ConvexHull of planar points or None (fewer than 4, degenerate)."""
+    if len(points2d) < 4:
+        return None
+    try:
+        return ConvexHull(points2d)
+    except Exception:  # collinear
+        return None
+
+
+def band_depth(points2d: np.ndarray, h=None) -> float:
+    """Median distance of planar points inside their convex hull (0 for
+    points on a convex curve; about the noise's outward reach on a noisy
+    band). NaN without a hull."""
+    h = hull(points2d) if h is None else h
+    if h is None:
+        return float("nan")
+    eq = h.equations                                  # (E, 3): n . x + c <= 0 inside
+    d = -(points2d @ eq[:, :2].T + eq[:, 2])          # distance to every edge's line
+    return float(np.median(d.min(axis=1)))
+
+
+def hull_girth(points2d: np.ndarray, noise_k: float = 0.0) -> tuple[float, float]:
+    """Hull perimeter of planar points, less ``2 pi noise_k band_depth``.
+
+    Returns
+    -------
+    girth, band : float
+        NaN for fewer than 4 points or a degenerate set.
+    """
+    h = hull(points2d)
+    if h is None:
+        return float("nan"), float("nan")
+    band = band_depth(points2d, h) if noise_k else 0.0
+    return float(h.area) - 2.0 * np.pi * noise_k * band, band
+
+
+class BodySurface:
+    """Sections of the body, exact (mesh) or from point slabs (scan).
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+        Mesh vertices, or the cleaned cloud (internal frame, metres).
+    triangles : (F, 3) int array, optional
+        Given: a mesh.
+    normals : (N, 3) float array, optional
+        The cloud's outward normals (tangent-plane shift of slab points).
+    spacing : float, optional
+        The cloud's working point spacing (slab thickness and link gap).
+    parts : (N,) int array, optional
+        Part label per cloud point (:data:`o3dbody.landmarks.PARTS`).
+    """
+
+    def __init__(self, points, triangles=None, normals=None, spacing: float | None = None,
+                 parts=None):
+        self.points = np.ascontiguousarray(points, dtype=np.float64)
+        self.triangles = None if triangles is None else np.ascontiguousarray(triangles, np.int64)
+        self.kind = "mesh" if self.triangles is not None else "points"
+        self.normals = None if normals is None else np.asarray(normals, float)
+        self.parts = None if parts is None else np.asarray(parts)
+        if self.kind == "points":
+            if spacing is None:
+                raise ValueError("a point surface needs its spacing")
+            self._cols = np.ascontiguousarray(self.points.T, dtype=np.float32)
+        self.spacing = None if spacing is None else float(spacing)
+        self.noise_k = 0.0 if self.kind == "mesh" else NOISE_K
+        self._stacks = {}
+        if self.kind == "mesh":
+            self.tol = 1e-9 * max(float(np.ptp(self.points, axis=0).max()), 1e-300)
+
+    def _stack(self, n: np.ndarray):
+        """Cached per normal: triangles (mesh) or points sorted by their
+        lowest distance along ``n``, their highest distances, the largest
+        span."""
+        key = tuple(np.round(n, 12))
+        if key not in self._stacks:
+            d = self.points @ n
+            if self.kind == "mesh":
+                dt = d[self.triangles]
+                lo, hi = dt.min(1), dt.max(1)
+                order = np.argsort(lo, kind="stable")
+                self._stacks[key] = (order, lo[order], hi,
+                                     float((hi - lo).max()) if len(lo) else 0.0, d)
+            else:
+                order = np.argsort(d, kind="stable")
+                self._stacks[key] = (order, d[order], None, 0.0, d)
+        return self._stacks[key]
+
+    # ------------------------------------------------------------------ regions
+    def region(self, lo, hi) -> "BodySurface":
+        """The part of the surface in the box ``lo <= p <= hi`` (a mesh keeps
+        the triangles with a corner in it): later sections are cheaper."""
+        lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+        inside = np.all((self.points >= lo) & (self.points <= hi), axis=1)
+        if self.kind == "mesh":
+            keep = inside[self.triangles].any(axis=1)
+            sub = BodySurface(self.points, self.triangles[keep])
+            sub.tol = self.tol
+            return sub
+        idx = np.flatnonzero(inside)
+        return BodySurface(self.points[idx], normals=None if self.normals is None
+                           else self.normals[idx], spacing=self.spacing,
+                           parts=None if self.parts is None else self.parts[idx])
+
+    # ---------------------------------------------------------------- sections
+    def section(self, origin, normal) -> list[Piece]:
+        """The connected pieces of the section by the plane through
+        ``origin`` with ``normal``, largest first."""
+        o = np.asarray(origin, float)
+        n, u, v = section_basis(normal)
+        if self.kind == "mesh":
+            return self.parallel(n, [float(o @ n)])[0]
+        d = plane_distances(self._cols, n) - np.float32(o @ n)
+        t = THICKNESS_FACTOR * self.spacing
+        sel = np.flatnonzero(np.abs(d) <= 0.5 * t)
+        return self._point_pieces(sel, o, n, u, v, t)
+
+    def horizontal(self, heights) -> list[list[Piece]]:
+        """Sections by the horizontal planes ``y = heights[i]``."""
+        return self.parallel([0.0, 1.0, 0.0], heights)
+
+    def parallel(self, normal, offsets) -> list[list[Piece]]:
+        """Sections by the planes ``x . n = offsets[i]``; one sort along the
+        normal serves them all (cached for later calls)."""
+        n, u, v = section_basis(normal)
+        cs = np.asarray(offsets, float).reshape(-1)
+        order, ds, hi, span, dv = self._stack(n)
+        basis = np.stack([u, v])
+        out = []
+        if self.kind == "mesh":
+            tol = 2 * self.tol
+            for c in cs:
+                a, b = np.searchsorted(ds, [c - span - tol, c + tol])
+                cand = order[a:b]
+                cand = cand[hi[cand] >= c - tol]
+                o = c * n
+                out.append([self._piece(p, (p - o) @ basis.T) for p in mesh_pieces(
+                    self.points, self.triangles[cand], dv - c, self.tol)])
+            return out
+        t = THICKNESS_FACTOR * self.spacing
+        for c in cs:
+            a, b = np.searchsorted(ds, [c - 0.5 * t, c + 0.5 * t])
+            out.append(self._point_pieces(order[a:b], c * n, n, u, v, t))
+        return out
+
+    def _piece(self, p3, p2, labels=None) -> Piece:
+        return Piece(points=p3, points2d=p2, centre=p3.mean(axis=0), labels=labels)
+
+    def _point_pieces(self, sel, o, n, u, v, t) -> list[Piece]:
+        if len(sel) < MIN_LOOP_POINTS:
+            return []
+        basis = np.stack([u, v])
+        rel = self.points[sel] - o
+        d = rel @ n
+        p2 = rel @ basis.T
+        if self.normals is not None:
+            p2 = p2 + tilt_shift(d, self.normals[sel], n, basis, t)
+        lab = loop_labels(p2, GAP_FACTOR * self.spacing, MIN_LOOP_POINTS)
+        out = []
+        for k in range(int(lab.max()) + 1 if len(lab) else 0):
+            m = lab == k
+            q2 = p2[m]
+            out.append(self._piece(o + q2 @ basis, q2,
+                                   None if self.parts is None else self.parts[sel[m]]))
+        return out
+
+    def top(self) -> float:
+        """Highest point's height."""
+        return float(self.points[:, 1].max()) if self.kind == "points" else float(
+            self.points[np.unique(self.triangles), 1].max())

@@ -1,0 +1,631 @@
+"""Taking the measurements of :mod:`o3dbody.measure.definitions` on a
+:class:`~o3dbody.measure.surface.BodySurface` at the levels its
+:class:`~o3dbody.measure.anchors.Anchors` give.
+
+The same functions take o3dbody's measurements (anchors from its landmarks
+and joints) and the truth's (anchors from the rig, on the ground-truth
+mesh), so the two differ only by where the levels are and by the surface.
+
+Levels in fractions of ``T`` (armpits above crotch) and ``h`` (head top
+above the neck joint). A maximum or minimum girth is searched over its
+interval: 7 planes, then twice the vertex of the parabola through the best
+and its neighbours.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..geometry.sections import mesh_section
+from .anchors import SIDES, Anchors
+from .surface import BodySurface, Piece, hull, hull_girth
+
+__all__ = ["Value", "take_all", "PARTS_OF"]
+
+#: Part labels (:data:`o3dbody.landmarks.PARTS`) a chain's scan points may have.
+PARTS_OF = {"head": (0, 1), "trunk": (0, 1, 4, 5, -1), "arm_left": (2,), "arm_right": (3,),
+            "leg_left": (4, 1, -1), "leg_right": (5, 1, -1)}
+
+#: Search planes: the grid, then parabola refinements.
+COARSE, REFINE = 7, 2
+
+
+@dataclass(frozen=True)
+class Value:
+    """One measurement taken (metres, or m^2 / m^3).
+
+    Attributes
+    ----------
+    value : float
+    confidence : float
+        The least confidence of the points its level depends on.
+    level : float or None
+        Height (internal y) of its section, when it has one.
+    extra : dict
+        Method details for body.json (band depth, section count ...).
+    """
+
+    value: float
+    confidence: float = 1.0
+    level: float | None = None
+    extra: dict = field(default_factory=dict)
+
+
+class Missing(Exception):
+    """A measurement cannot be taken; the message says why."""
+
+
+# ---------------------------------------------------------------- selection
+def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float | None = None):
+    """2-D points of the pieces whose nearest chain is one of ``chains``
+    (scan points whose part label belongs to none of them dropped); with
+    ``side_half`` (+1 left / -1 right) all pieces but the arms', cut at the
+    mid-sagittal plane to that side."""
+    keep = []
+    for pc in pieces:
+        ch = A.chain_of(pc.centre)
+        if side_half is not None:
+            if ch is None or ch.startswith("arm"):
+                continue
+            m = (pc.points[:, 0] - A.mid_x) * side_half > 0
+        else:
+            if ch not in chains:
+                continue
+            m = np.ones(len(pc.points), bool)
+        if pc.labels is not None:
+            ok = np.zeros(len(pc.points), bool)
+            for c in chains:
+                ok |= np.isin(pc.labels, PARTS_OF[c])
+            m &= ok
+        if m.any():
+            keep.append((pc.points2d[m], pc.points[m]))
+    if not keep:
+        return np.zeros((0, 2)), np.zeros((0, 3))
+    return np.concatenate([k[0] for k in keep]), np.concatenate([k[1] for k in keep])
+
+
+def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple) -> Piece | None:
+    """The piece nearest the limb's axis point (its labelled points only)."""
+    best, out = np.inf, None
+    for pc in pieces:
+        d = float(np.min(np.linalg.norm(pc.points - origin, axis=1)))
+        dc = float(np.linalg.norm(pc.centre - origin))
+        if min(d, dc) < best:
+            best, out = min(d, dc), pc
+    if out is not None and out.labels is not None:
+        m = np.isin(out.labels, parts)
+        if m.sum() < 8:
+            return None
+        out = Piece(out.points[m], out.points2d[m], out.points[m].mean(axis=0), out.labels[m])
+    return out
+
+
+# ---------------------------------------------------------------- searches
+def _search(f, lo: float, hi: float, mode: str, first=None):
+    """Best ``f(x)`` (max or min) for x in [lo, hi]: a grid of
+    :data:`COARSE`, then the vertex of the parabola through the best and its
+    neighbours, twice (the girth profile is smooth near its extremum).
+    ``f`` returns (girth, payload), NaN girth for none; ``first`` the
+    grid's values when they come cheaper in one go."""
+    sgn = 1.0 if mode == "max" else -1.0
+    xs = np.linspace(lo, hi, COARSE)
+    vals = first if first is not None else [f(x) for x in xs]
+    pts = [(float(x), g, pay) for x, (g, pay) in zip(xs, vals) if np.isfinite(g)]
+    if not pts:
+        return None
+    step = (hi - lo) / (COARSE - 1)
+    for _ in range(REFINE):
+        pts.sort(key=lambda q: q[0])
+        i = max(range(len(pts)), key=lambda j: sgn * pts[j][1])
+        if 0 < i < len(pts) - 1:
+            (x0, g0, _), (x1, g1, _), (x2, g2, _) = pts[i - 1], pts[i], pts[i + 1]
+            den = (x0 - x1) * (x0 - x2) * (x1 - x2)
+            a = (x2 * (g1 - g0) + x1 * (g0 - g2) + x0 * (g2 - g1)) / den if den else 0.0
+            b = (x2 * x2 * (g0 - g1) + x1 * x1 * (g2 - g0) + x0 * x0 * (g1 - g2)) / den \
+                if den else 0.0
+            x = -b / (2 * a) if sgn * a < 0 else x1
+            x = float(np.clip(x, x0, x2))
+        else:  # at an end: halfway to its neighbour
+            x = pts[i][0] + (0.5 * step if i == 0 else -0.5 * step)
+            x = float(np.clip(x, lo, hi))
+        if any(abs(x - q[0]) < 1e-9 for q in pts):
+            break
+        g, pay = f(x)
+        if np.isfinite(g):
+            pts.append((x, g, pay))
+    best = max(pts, key=lambda q: sgn * q[1])
+    return best[1], best[0], best[2]
+
+
+def _hsearch(S: BodySurface, A: Anchors, lo: float, hi: float, mode: str, chains: tuple,
+             side_half: float | None = None):
+    """Max / min horizontal hull girth of the selected pieces over heights."""
+    def girth(pcs):
+        p2, p3 = _points_of(pcs, A, chains, side_half)
+        g, band = hull_girth(p2, S.noise_k)
+        return g, (p2, p3, band)
+
+    first = [girth(pcs) for pcs in S.horizontal(np.linspace(lo, hi, COARSE))]
+    return _search(lambda y: girth(S.horizontal([y])[0]), lo, hi, mode, first)
+
+
+def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: float,
+                 mode: str | None, parts: tuple, normal: np.ndarray | None = None):
+    """Hull girth perpendicular to the segment a -> b at fractions [f0, f1]
+    of it (``mode`` None: at f0 alone); the piece nearest the axis."""
+    d = b - a
+    L = float(np.linalg.norm(d))
+    if L < 1e-6:
+        return None
+    n = d / L if normal is None else np.asarray(normal, float)
+    pad = 0.12 + 0.25 * L
+    ends = [a + f0 * d, a + f1 * d]
+    sub = S.region(np.minimum(*ends) - pad, np.maximum(*ends) + pad)
+
+    def girth(f, pcs):
+        o = a + f * d
+        pc = _nearest_piece(pcs, o, parts)
+        if pc is None:
+            return float("nan"), None
+        g, band = hull_girth(pc.points2d, S.noise_k)
+        return g, (pc.points2d, pc.points, band, o)
+
+    def at(f):
+        return girth(f, sub.parallel(n, [float((a + f * d) @ n)])[0])
+
+    if mode is None:
+        g, pay = at(f0)
+        return None if not np.isfinite(g) else (g, f0, pay)
+    fs = np.linspace(f0, f1, COARSE)
+    first = [girth(f, pcs) for f, pcs in zip(fs, sub.parallel(n, (a + fs[:, None] * d) @ n))]
+    return _search(at, f0, f1, mode, first)
+
+
+# ---------------------------------------------------------------- helpers
+def _extent(p3: np.ndarray, axis: int, band: float, k: float) -> float:
+    return float(np.ptp(p3[:, axis])) - 2.0 * k * (band if np.isfinite(band) else 0.0)
+
+
+def _crossings(p2: np.ndarray, ycol: int, c: float) -> np.ndarray:
+    """Where an ordered closed polyline crosses ``p[:, ycol] = c``."""
+    q = np.roll(p2, -1, axis=0)
+    s0, s1 = p2[:, ycol] - c, q[:, ycol] - c
+    m = s0 * s1 < 0
+    t = s0[m] / (s0[m] - s1[m])
+    return p2[m] + t[:, None] * (q[m] - p2[m])
+
+
+def _chain_length(P: np.ndarray, start: int, end: int, via: int, h) -> float:
+    """Length of the hull boundary from vertex ``start`` to ``end`` (indices
+    into P, hull vertices) along the arc that passes ``via``."""
+    vs = list(h.vertices)
+    i, j, k = vs.index(start), vs.index(end), vs.index(via)
+    n = len(vs)
+
+    def arc(i0, i1):
+        idx = [vs[(i0 + s) % n] for s in range(((i1 - i0) % n) + 1)]
+        return idx
+
+    a1 = arc(i, j)
+    idx = a1 if via in a1 else arc(j, i)
+    pts = P[idx]
+    return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+
+
+def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float):
+    """The mid-sagittal section's main piece as (z, y) points, plus its
+    crossings of ``ylo``/``yhi`` when ordered (a mesh)."""
+    # 0.1 mm off the crotch's X: a symmetric model has a row of vertices on
+    # its mid-line, which would cut its section into many pieces
+    x = A.mid_x + 1e-4
+    if S.kind == "mesh":
+        # ordered loops of the whole mesh (a box's cut would close them with
+        # straight edges): their crossings of the end levels are exact
+        pcs = [Piece(lp.points3d, lp.points2d, lp.points3d.mean(axis=0)) for lp in
+               mesh_section(S.points, S.triangles, [x, 0.0, 0.0], [1.0, 0.0, 0.0],
+                            tol=S.tol).loops]
+    else:
+        sub = S.region([x - 0.05, ylo - 0.05, -2.0], [x + 0.05, yhi + 0.05, 2.0])
+        pcs = sub.section([x, 0.0, 0.0], [1.0, 0.0, 0.0])
+    # every piece but the arms': a scan that did not see the perineum or the
+    # cleavage leaves the section in several pieces, which the hull bridges
+    keep, ordered = [], []
+    for pc in pcs:
+        ch = A.chain_of(pc.centre)
+        if ch is None or ch.startswith("arm"):
+            continue
+        m = (pc.points[:, 1] >= ylo) & (pc.points[:, 1] <= yhi)
+        if pc.labels is not None:
+            m &= ~np.isin(pc.labels, (2, 3))
+        zy = pc.points[:, [2, 1]]
+        keep.append(zy[m])
+        if S.kind == "mesh":
+            keep.extend(_crossings(zy, 1, c) for c in (ylo, yhi))
+    inside = np.concatenate(keep) if keep else np.zeros((0, 2))
+    if len(inside) < 8:
+        raise Missing("the mid-sagittal section holds too few points")
+    return inside
+
+
+def _profile_length(S: BodySurface, A: Anchors, ylo: float, yhi: float, side: float) -> float:
+    """Taut path down the front (side +1) or back (-1) of the mid-sagittal
+    section between two heights."""
+    P = _sagittal(S, A, ylo, yhi)
+    h = hull(P)
+    if h is None:
+        raise Missing("degenerate mid-sagittal section")
+    V = h.vertices
+    eps = 1e-6 if S.kind == "mesh" else S.spacing
+    top = V[P[V, 1] >= P[V, 1].max() - eps]
+    bot = V[P[V, 1] <= P[V, 1].min() + eps]
+    start = int(top[np.argmax(side * P[top, 0])])
+    end = int(bot[np.argmax(side * P[bot, 0])])
+    via = int(V[np.argmax(side * P[V, 0])])
+    return _chain_length(P, start, end, via, h)
+
+
+def _crotch_length(S: BodySurface, A: Anchors, yw: float) -> float:
+    """Taut path from the front at the waist under the crotch to the back."""
+    P = _sagittal(S, A, A.floor, yw)
+    h = hull(P)
+    if h is None:
+        raise Missing("degenerate mid-sagittal section")
+    V = h.vertices
+    eps = 1e-6 if S.kind == "mesh" else S.spacing
+    top = V[P[V, 1] >= P[V, 1].max() - eps]
+    front = int(top[np.argmax(P[top, 0])])
+    back = int(top[np.argmin(P[top, 0])])
+    low = int(V[np.argmin(P[V, 1])])
+    if front == back:
+        raise Missing("the mid-sagittal section has no front and back at the waist")
+    return _chain_length(P, front, back, low, h)
+
+
+def _acromion(S: BodySurface, A: Anchors, side: str) -> np.ndarray:
+    """Highest surface point on the vertical through the shoulder joint."""
+    s = A.p(f"shoulder_{side}")
+    top = A.top
+    sub = S.region([s[0] - 0.03, s[1] - 0.02, s[2] - 0.2], [s[0] + 0.03, top, s[2] + 0.2])
+    pcs = sub.section(s, [1.0, 0.0, 0.0])
+    r = 0.012
+    best = None
+    for pc in pcs:  # of the pieces' tops, the lowest: the shoulder's, not the head's
+        m = (np.abs(pc.points[:, 2] - s[2]) < r) & (pc.points[:, 1] > s[1])
+        if pc.labels is not None:
+            m &= ~np.isin(pc.labels, (0,))
+        if m.any():
+            q = pc.points[m]
+            cand = q[np.argmax(q[:, 1])]
+            if best is None or cand[1] < best[1]:
+                best = cand
+    if best is None:
+        raise Missing(f"no surface above the {side} shoulder joint")
+    return np.array([s[0], best[1], s[2]])
+
+
+# ---------------------------------------------------------------- all
+def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
+             closed_surfaces=()) -> tuple[dict, dict]:
+    """Every measurement of the table that this body allows.
+
+    Parameters
+    ----------
+    S : BodySurface
+    A : Anchors
+    stature : float, optional
+        The run's stature (default head top minus floor).
+    closed_surfaces : sequence of (label, vertices (V, 3), triangles (F, 3))
+        Closed surfaces for area and volume, the preferred first.
+
+    Returns
+    -------
+    values : dict of str -> Value
+    missing : dict of str -> str
+        Reason per measurement not taken.
+    """
+    from .definitions import DEFINITIONS
+    from .volume import area_volume, is_closed
+
+    V: dict[str, Value] = {}
+    miss: dict[str, str] = {}
+    k = S.noise_k
+
+    def need(*names):
+        lost = [n for n in names if n not in A.points]
+        if lost:
+            raise Missing("needs " + ", ".join(n.replace("_", " ") for n in lost)
+                          + ", which was not found")
+
+    def run(name, fn):
+        try:
+            out = fn()
+        except Missing as exc:
+            miss[name] = str(exc)
+            return None
+        if out is None:
+            miss[name] = "its section holds too few points"
+            return None
+        if isinstance(out, dict):
+            V.update(out)
+        else:
+            V[name] = out
+        return out
+
+    def band_of(p2):
+        return {"band_mm": round(1000 * hull_girth(p2, 1.0)[1], 2)} if S.kind == "points" else {}
+
+    fl = A.floor
+    V["stature"] = Value(float(stature if stature is not None else A.top - fl), 1.0, A.top)
+
+    def height(name, joint):
+        def f():
+            need(joint)
+            y = float(A.p(joint)[1])
+            return Value(y - fl, A.conf(joint), y)
+        run(name, f)
+
+    height("cervicale_height", "neck")
+    height("crotch_height", "crotch")
+    acro = {}
+    for side, _ in SIDES:
+        def f(side=side):
+            need(f"shoulder_{side}")
+            p = _acromion(S, A, side)
+            acro[side] = p
+            return Value(float(p[1] - fl), A.conf(f"shoulder_{side}"), float(p[1]))
+        run(f"acromion_height_{side}", f)
+
+    # ---------------- trunk, horizontal
+    trunk = {}
+
+    def trunk_at(kind):
+        need("armpit_left", "armpit_right", "crotch")
+        T = A.trunk_span
+        if not T > 0:
+            raise Missing("the armpits are not above the crotch")
+        c = A.conf("armpit_left", "armpit_right", "crotch")
+        ay, cy = A.armpit_y, A.crotch_y
+        if kind == "chest":
+            y = ay - 0.04 * T
+            p2, p3 = _points_of(S.horizontal([y])[0], A, ("trunk",))
+            g, band = hull_girth(p2, k)
+            best = None if not np.isfinite(g) else (g, y, (p2, p3, band))
+        elif kind == "bust":
+            best = _hsearch(S, A, ay - 0.35 * T, ay - 0.04 * T, "max", ("trunk",))
+        elif kind == "waist":
+            best = _hsearch(S, A, cy + 0.45 * T, cy + 0.80 * T, "min", ("trunk",))
+        else:
+            best = _hsearch(S, A, cy + 0.02 * T, cy + 0.40 * T, "max",
+                            ("trunk", "leg_left", "leg_right"))
+        if best is None:
+            raise Missing(f"no torso section at the {kind} level")
+        g, y, (p2, p3, band) = best
+        trunk[kind] = (y, p3, band)
+        return Value(g, c, y, band_of(p2))
+
+    for kind, gname in (("chest", "chest_girth"), ("bust", "bust_girth"),
+                        ("waist", "waist_girth"), ("hip", "hip_girth")):
+        run(gname, lambda kind=kind: trunk_at(kind))
+    for kind in ("chest", "bust", "waist", "hip"):
+        hname = f"{kind}_height"
+        if kind in trunk:
+            V[hname] = Value(trunk[kind][0] - fl, V[f"{kind}_girth"].confidence, trunk[kind][0])
+        else:
+            miss[hname] = miss.get(f"{kind}_girth", "no section")
+    for kind in ("chest", "waist", "hip"):
+        for what, axis in (("breadth", 0), ("depth", 2)):
+            nm = f"{kind}_{what}"
+            if kind in trunk:
+                y, p3, band = trunk[kind]
+                V[nm] = Value(_extent(p3, axis, band, k), V[f"{kind}_girth"].confidence, y)
+            else:
+                miss[nm] = miss.get(f"{kind}_girth", "no section")
+
+    def underbust():
+        if "bust" not in trunk or "waist" not in trunk:
+            raise Missing("needs the bust and waist levels")
+        yb, yw = trunk["bust"][0], trunk["waist"][0]
+        ys = np.linspace(yw, yb, 9)
+        fronts = []
+        secs = S.horizontal(ys)
+        for pcs in secs:
+            _, p3 = _points_of(pcs, A, ("trunk",))
+            fronts.append(float(p3[:, 2].max()) if len(p3) else np.nan)
+        fz = np.asarray(fronts)
+        if not np.isfinite(fz).all():
+            raise Missing("the torso's front is not seen between bust and waist")
+        # depth behind the chord from the bust's front to the waist's front
+        chord = fz[0] + (fz[-1] - fz[0]) * (ys - ys[0]) / (ys[-1] - ys[0])
+        i = int(np.argmax(chord - fz))
+        p2, p3 = _points_of(secs[i], A, ("trunk",))
+        g, band = hull_girth(p2, k)
+        if not np.isfinite(g):
+            return None
+        return Value(g, V["bust_girth"].confidence, float(ys[i]), band_of(p2))
+
+    run("underbust_girth", underbust)
+
+    # ---------------- head and neck
+    def head_neck(kind):
+        need("neck", "head_top")
+        ny = float(A.p("neck")[1])
+        h = A.top - ny
+        c = A.conf("neck")
+        if kind == "head":
+            best = _hsearch(S, A, ny + 0.45 * h, A.top - 0.12 * h, "max", ("head",))
+        elif kind == "neck":
+            best = _hsearch(S, A, ny + 0.08 * h, ny + 0.30 * h, "min", ("head", "trunk"))
+        else:
+            y = ny + 0.03 * h
+            p2, _ = _points_of(S.horizontal([y])[0], A, ("head", "trunk"))
+            g, band = hull_girth(p2, k)
+            best = None if not np.isfinite(g) else (g, y, (p2, None, band))
+        if best is None:
+            return None
+        return Value(best[0], c, best[1], band_of(best[2][0]))
+
+    for kind in ("head", "neck", "neck_base"):
+        run(f"{kind}_girth", lambda kind=kind: head_neck(kind))
+
+    # ---------------- legs
+    for side, sgn in SIDES:
+        leg_parts = (4 if side == "left" else 5, 1, -1)
+
+        def thigh(side=side, sgn=sgn):
+            need("armpit_left", "armpit_right", "crotch")
+            T = A.trunk_span
+            best = _hsearch(S, A, A.crotch_y - 0.12 * T, A.crotch_y - 0.02 * T, "max",
+                            (f"leg_{side}", "trunk"), side_half=sgn)
+            if best is None:
+                return None
+            return Value(best[0], A.conf("crotch"), best[1], band_of(best[2][0]))
+
+        run(f"thigh_girth_{side}", thigh)
+
+        def mid_thigh(side=side):
+            need("crotch", f"hip_{side}", f"knee_{side}")
+            hp, kn = A.p(f"hip_{side}"), A.p(f"knee_{side}")
+            y = 0.5 * (A.crotch_y + kn[1])
+            f = (hp[1] - y) / max(hp[1] - kn[1], 1e-6)
+            best = _limb_search(S, hp, kn, f, f, None, leg_parts)
+            if best is None:
+                return None
+            return Value(best[0], A.conf("crotch", f"hip_{side}", f"knee_{side}"), y,
+                         band_of(best[2][0]))
+
+        run(f"mid_thigh_girth_{side}", mid_thigh)
+
+        def knee(side=side):
+            need(f"hip_{side}", f"knee_{side}", f"ankle_{side}")
+            hp, kn, an = A.p(f"hip_{side}"), A.p(f"knee_{side}"), A.p(f"ankle_{side}")
+            n = (kn - hp) / np.linalg.norm(kn - hp) + (an - kn) / np.linalg.norm(an - kn)
+            best = _limb_search(S, kn, an, 0.0, 0.0, None, leg_parts, n / np.linalg.norm(n))
+            if best is None:
+                return None
+            return Value(best[0], A.conf(f"knee_{side}"), float(kn[1]), band_of(best[2][0]))
+
+        run(f"knee_girth_{side}", knee)
+        height(f"knee_height_{side}", f"knee_{side}")
+
+        def shank(kind, side=side):
+            need(f"knee_{side}", f"ankle_{side}")
+            kn, an = A.p(f"knee_{side}"), A.p(f"ankle_{side}")
+            f0, f1, mode = (0.15, 0.55, "max") if kind == "calf" else (0.70, 0.95, "min")
+            best = _limb_search(S, kn, an, f0, f1, mode, leg_parts)
+            if best is None:
+                return None
+            g, f, pay = best
+            c = A.conf(f"knee_{side}", f"ankle_{side}")
+            out = {f"{kind}_girth_{side}": Value(g, c, float(pay[1][:, 1].mean()),
+                                                 band_of(pay[0]))}
+            if kind == "ankle":
+                y = float(pay[1][:, 1].mean())
+                out[f"ankle_height_{side}"] = Value(y - fl, c, y)
+            return out
+
+        run(f"calf_girth_{side}", lambda side=side: shank("calf", side))
+        if run(f"ankle_girth_{side}", lambda side=side: shank("ankle", side)) is None:
+            miss[f"ankle_height_{side}"] = miss[f"ankle_girth_{side}"]
+
+    # ---------------- arms
+    for side, _ in SIDES:
+        arm_parts = (2 if side == "left" else 3,)
+
+        def upper(side=side):
+            need(f"shoulder_{side}", f"elbow_{side}")
+            if side not in acro:
+                raise Missing(f"needs the {side} acromion")
+            sh, el = A.p(f"shoulder_{side}"), A.p(f"elbow_{side}")
+            mid = 0.5 * (acro[side] + el)
+            d = el - sh
+            n = d / np.linalg.norm(d)
+            f = float((mid - sh) @ n) / float(np.linalg.norm(d))
+            best = _limb_search(S, sh, el, f, f, None, arm_parts)
+            if best is None:
+                return None
+            return Value(best[0], A.conf(f"shoulder_{side}", f"elbow_{side}"),
+                         float(mid[1]), band_of(best[2][0]))
+
+        run(f"upper_arm_girth_{side}", upper)
+
+        def elbow(side=side):
+            need(f"shoulder_{side}", f"elbow_{side}", f"wrist_{side}")
+            sh, el, wr = A.p(f"shoulder_{side}"), A.p(f"elbow_{side}"), A.p(f"wrist_{side}")
+            n = (el - sh) / np.linalg.norm(el - sh) + (wr - el) / np.linalg.norm(wr - el)
+            best = _limb_search(S, el, wr, 0.0, 0.0, None, arm_parts, n / np.linalg.norm(n))
+            if best is None:
+                return None
+            return Value(best[0], A.conf(f"elbow_{side}"), float(el[1]), band_of(best[2][0]))
+
+        run(f"elbow_girth_{side}", elbow)
+
+        def forearm(kind, side=side):
+            need(f"elbow_{side}", f"wrist_{side}")
+            el, wr = A.p(f"elbow_{side}"), A.p(f"wrist_{side}")
+            f0, f1, mode = (0.10, 0.50, "max") if kind == "forearm" else (0.80, 1.0, "min")
+            best = _limb_search(S, el, wr, f0, f1, mode, arm_parts)
+            if best is None:
+                return None
+            return Value(best[0], A.conf(f"elbow_{side}", f"wrist_{side}"),
+                         float(best[2][3][1]), band_of(best[2][0]))
+
+        run(f"forearm_girth_{side}", lambda side=side: forearm("forearm", side))
+        run(f"wrist_girth_{side}", lambda side=side: forearm("wrist", side))
+
+        def lengths(side=side):
+            need(f"shoulder_{side}", f"elbow_{side}", f"wrist_{side}")
+            if side not in acro:
+                raise Missing(f"needs the {side} acromion")
+            el, wr = A.p(f"elbow_{side}"), A.p(f"wrist_{side}")
+            up = float(np.linalg.norm(el - acro[side]))
+            c = A.conf(f"shoulder_{side}", f"elbow_{side}", f"wrist_{side}")
+            return {f"upper_arm_length_{side}": Value(up, c),
+                    f"arm_length_{side}": Value(up + float(np.linalg.norm(wr - el)), c)}
+
+        if run(f"arm_length_{side}", lengths) is None:
+            miss[f"upper_arm_length_{side}"] = miss.pop(f"arm_length_{side}")
+            miss[f"arm_length_{side}"] = miss[f"upper_arm_length_{side}"]
+
+    if "left" in acro and "right" in acro:
+        V["shoulder_breadth"] = Value(float(np.linalg.norm(acro["left"] - acro["right"])),
+                                      A.conf("shoulder_left", "shoulder_right"))
+    else:
+        miss["shoulder_breadth"] = "needs both acromion points"
+
+    # ---------------- surface paths
+    def paths(name):
+        if "waist" not in trunk:
+            raise Missing("needs the waist level")
+        yw = trunk["waist"][0]
+        c = V["waist_girth"].confidence
+        if name == "total_crotch_length":
+            return Value(_crotch_length(S, A, yw), min(c, A.conf("crotch")))
+        need("neck")
+        yn = float(A.p("neck")[1])
+        side = 1.0 if name.startswith("front") else -1.0
+        return Value(_profile_length(S, A, yw, yn, side), min(c, A.conf("neck")))
+
+    for name in ("back_neck_to_waist_length", "front_neck_to_waist_length",
+                 "total_crotch_length"):
+        run(name, lambda name=name: paths(name))
+
+    # ---------------- whole body
+    for label, verts, tris in closed_surfaces:
+        if tris is None or not is_closed(tris):
+            continue
+        area, vol = area_volume(verts, tris)
+        if vol <= 0:
+            continue
+        V["body_surface_area"] = Value(area, 1.0, None, {"surface": label})
+        V["body_volume"] = Value(vol, 1.0, None, {"surface": label})
+        break
+    else:
+        for nm in ("body_surface_area", "body_volume"):
+            miss[nm] = "no closed surface (the sweep was not built and the input is not closed)"
+
+    # the table's order
+    V = {n: V[n] for n in DEFINITIONS if n in V}
+    miss = {n: miss[n] for n in DEFINITIONS if n in miss and n not in V}
+    return V, miss

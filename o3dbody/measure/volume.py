@@ -1,0 +1,47 @@
+"""Whole-body surface area and volume of a closed triangle surface.
+
+    A = sum_f |(b - a) x (c - a)| / 2
+    V = sum_f a . (b x c) / 6        (divergence theorem, outward winding)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["is_closed", "area_volume"]
+
+
+def is_closed(triangles: np.ndarray) -> bool:
+    """Every edge shared by exactly two triangles (a closed 2-manifold's
+    edges; orientation is not checked)."""
+    t = np.asarray(triangles, np.int64)
+    if len(t) == 0:
+        return False
+    e = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(e[:, 0] * (int(t.max()) + 1) + e[:, 1], return_counts=True)
+    return bool(np.all(counts == 2))
+
+
+def area_volume(vertices: np.ndarray, triangles: np.ndarray) -> tuple[float, float]:
+    """Surface area and enclosed volume (positive for outward winding).
+
+    Parameters
+    ----------
+    vertices : (V, 3) float array
+    triangles : (F, 3) int array
+
+    Returns
+    -------
+    area, volume : float
+        In the vertices' unit squared and cubed.
+    """
+    v = np.asarray(vertices, float)
+    t = np.asarray(triangles, np.int64)
+    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    # about the centroid: smaller terms, less cancellation
+    o = v[np.unique(t)].mean(axis=0)
+    a, b, c = a - o, b - o, c - o
+    cr = np.cross(b - a, c - a)
+    area = 0.5 * float(np.linalg.norm(cr, axis=1).sum())
+    vol = float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0
+    return area, vol

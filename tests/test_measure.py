@@ -1,0 +1,179 @@
+"""Body measurements (o3dbody.measure): hull girths, area and volume on
+exact geometry; one bundled body against its truth by the same definitions
+at the rig's levels; body.json, measurements.csv and ``o3dbody measure``."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+
+import numpy as np
+import pytest
+
+from o3dbody.measure import DEFINITIONS, NAMES, BodySurface, anchors_from_points, measure_body
+from o3dbody.measure.surface import NOISE_K, band_depth, hull_girth, mesh_pieces
+from o3dbody.measure.table import COLUMNS
+from o3dbody.measure.volume import area_volume, is_closed
+
+from .conftest import DATA
+
+
+def _cylinder(r=0.1, h=0.4, n=96, rings=9, x0=0.0):
+    """A closed cylinder along Y (outward winding)."""
+    a = 2 * np.pi * np.arange(n) / n
+    ys = np.linspace(0.0, h, rings)
+    v = [[x0 + r * np.cos(t), y, r * np.sin(t)] for y in ys for t in a]
+    v += [[x0, 0.0, 0.0], [x0, h, 0.0]]
+    v = np.array(v)
+    tri = []
+    for i in range(rings - 1):
+        for j in range(n):
+            p, q = i * n + j, i * n + (j + 1) % n
+            tri += [[p, p + n, q], [q, p + n, q + n]]
+    b, t = len(v) - 2, len(v) - 1
+    for j in range(n):
+        tri.append([b, j, (j + 1) % n])
+        top = (rings - 1) * n
+        tri.append([t, top + (j + 1) % n, top + j])
+    return v, np.array(tri)
+
+
+def test_hull_girth_of_an_exact_section_is_the_polygon_perimeter():
+    v, t = _cylinder()
+    S = BodySurface(v, t)
+    pieces = S.horizontal([0.13])[0]
+    assert len(pieces) == 1
+    g, _ = hull_girth(pieces[0].points2d)
+    n = 96
+    assert g == pytest.approx(2 * n * 0.1 * math.sin(math.pi / n), rel=1e-9)
+
+
+def test_mesh_pieces_split_two_bodies():
+    v1, t1 = _cylinder(x0=-0.3)
+    v2, t2 = _cylinder(r=0.05, x0=0.3)
+    v = np.vstack([v1, v2])
+    t = np.vstack([t1, t2 + len(v1)])
+    pcs = mesh_pieces(v, t, v[:, 1] - 0.2)
+    assert len(pcs) == 2
+    assert [round(float(np.ptp(p[:, 0])), 3) for p in pcs] == [0.2, 0.1]
+
+
+def test_noise_correction_recovers_a_noisy_circle():
+    rng = np.random.default_rng(3)
+    a = rng.uniform(0, 2 * np.pi, 600)
+    r = 0.15 + rng.normal(0, 0.0015, len(a))   # 1.5 mm radial noise
+    p = np.c_[r * np.cos(a), r * np.sin(a)]
+    raw, band = hull_girth(p)
+    corr, band = hull_girth(p, NOISE_K)
+    true = 2 * np.pi * 0.15
+    assert raw - true > 5e-3                   # the hull runs over the outermost points
+    assert abs(corr - true) < 0.4 * (raw - true)
+    assert band > 0
+    assert band_depth(np.c_[np.cos(a), np.sin(a)]) < 1e-9
+
+
+def test_area_and_volume_of_a_closed_cylinder():
+    v, t = _cylinder(n=256)
+    assert is_closed(t) and not is_closed(t[:-1])
+    area, vol = area_volume(v, t)
+    assert vol == pytest.approx(np.pi * 0.01 * 0.4, rel=1e-3)
+    assert area == pytest.approx(2 * np.pi * 0.1 * 0.4 + 2 * np.pi * 0.01, rel=1e-3)
+
+
+def test_the_table_is_data_with_a_clause_and_a_method_per_measurement():
+    assert len(set(NAMES)) == len(NAMES) > 50
+    for d in DEFINITIONS.values():
+        assert d.clause and d.wording and d.rule and d.iso
+        assert d.method in ("section", "surface path", "skeleton", "surface")
+    for base in ("thigh_girth", "arm_length", "knee_height"):
+        assert f"{base}_left" in NAMES and f"{base}_right" in NAMES
+    assert COLUMNS[:4] == ("input", "exit_code", "message", "units")
+
+
+@pytest.fixture(scope="module")
+def f_avg():
+    """f_avg as o3dbody runs it and its truth by the same definitions."""
+    import o3dbody
+    from o3dbody.testing.evaluate import truth_measurements
+    from tools.makehuman import load_body
+
+    v, t, truth = load_body(DATA / "bodies" / "f_avg.ply")
+    return o3dbody.process(DATA / "bodies" / "f_avg.ply"), truth_measurements(v, t, truth), (
+        v, t, truth)
+
+
+def test_a_mesh_body_against_its_truth(f_avg):
+    from o3dbody.testing.evaluate import compare_measurements, measure_target
+
+    result, truth_mm, _ = f_avg
+    doc = result.to_json()
+    err = compare_measurements(doc, truth_mm)
+    assert len(err) > 50 and all(e is not None for e in err.values())
+    # the issue's allowances, per measurement, on this body (lengths along
+    # the skeleton depend on o3dbody's joints, which are not that close)
+    for k in ("chest_girth", "waist_girth", "hip_girth", "thigh_girth_left", "neck_girth",
+              "wrist_girth_left", "ankle_girth_right", "knee_girth_left", "upper_arm_girth_left",
+              "calf_girth_right", "crotch_height", "waist_height", "total_crotch_length",
+              "back_neck_to_waist_length", "waist_breadth", "hip_depth"):
+        _, target = measure_target(k)
+        assert abs(err[k]) <= target, (k, err[k])
+    assert abs(err["body_volume"]) < 0.1       # percent: the same closed mesh
+
+
+def test_body_json_keeps_the_contract_and_details_each_measurement(f_avg):
+    from o3dbody.io.schema import validate
+
+    result, _, _ = f_avg
+    doc = result.to_json()
+    validate(doc)
+    m, det = doc["measurements"], doc["measurement_details"]
+    assert all(isinstance(x, float) for x in m.values())
+    assert set(det) == set(m)
+    w = det["waist_girth"]
+    assert w["value"] == m["waist_girth"] and w["units"] == "m"
+    assert w["method"] == "section" and w["definition"]["clause"]
+    assert det["body_volume"]["units"] == "m^3"
+    assert 0.5 < m["waist_girth"] / m["hip_girth"] < 0.9
+
+
+def test_a_missing_landmark_leaves_its_measurements_missing(f_avg):
+    _, _, (v, t, truth) = f_avg
+    pts = {**truth["joints"], **truth["landmarks"]}
+    del pts["knee_left"]
+    y = v[np.unique(t), 1]
+    ms = measure_body(BodySurface(v, t), anchors_from_points(pts, y.min(), y.max()))
+    for k in ("knee_girth_left", "knee_height_left", "mid_thigh_girth_left", "calf_girth_left"):
+        assert k not in ms.values
+        assert "knee left" in ms.missing[k]
+    assert "knee_girth_right" in ms.values
+
+
+def test_bundle_writes_measurements_csv(f_avg, tmp_path):
+    from o3dbody.io.bundle import write_bundle
+
+    result, _, _ = f_avg
+    write_bundle(result, tmp_path)
+    doc = json.loads((tmp_path / "body.json").read_text())
+    assert doc["files"]["measurements"] == "measurements.csv"
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "measurements.csv").read_text())))
+    assert len(rows) == 1 and tuple(rows[0]) == COLUMNS
+    assert float(rows[0]["hip_girth"]) == doc["measurements"]["hip_girth"]
+
+
+def test_measure_cli_rows_for_good_and_bad_inputs(tmp_path, capsys):
+    from o3dbody.cli import main
+
+    d = tmp_path / "in"
+    d.mkdir()
+    (d / "broken.ply").write_text("not a ply\n")
+    (d / "f_avg.ply").write_bytes((DATA / "bodies" / "f_avg.ply").read_bytes())
+    out = tmp_path / "m.csv"
+    code = main(["measure", str(d), str(tmp_path / "absent.obj"), "--csv", str(out)])
+    assert code == 3
+    rows = list(csv.DictReader(io.StringIO(out.read_text())))
+    assert [r["exit_code"] for r in rows] == ["3", "0", "3"]
+    assert rows[0]["waist_girth"] == "" and rows[0]["message"]
+    assert 0.5 < float(rows[1]["waist_girth"]) < 1.0 and rows[1]["units"] == "m"
+    assert "2 of 3 inputs failed" in capsys.readouterr().err
