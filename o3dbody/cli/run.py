@@ -10,9 +10,11 @@ from .options import add_frame_options, add_resolution
 def add_parser(sub) -> None:
     p = sub.add_parser("run", help="feature points, skeleton and sweep surface of one body",
                        description="Run the pipeline on a human mesh or raw scan.")
-    p.add_argument("input", metavar="INPUT",
-                   help="mesh (PLY OBJ STL OFF glTF GLB) or point cloud (PLY PCD XYZ XYZN PTS)")
-    p.add_argument("--out", metavar="DIR", help="output folder (default ./<input stem>.o3dbody/)")
+    p.add_argument("input", metavar="INPUT", nargs="+",
+                   help="mesh (PLY OBJ STL OFF glTF GLB) or point cloud (PLY PCD XYZ XYZN PTS); "
+                        "several run one after the other in this process (docs/batch.md)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default ./<input stem>.o3dbody/); "
+                                               "with several inputs DIR/<stem>/ each")
     add_frame_options(p)
     add_resolution(p)
     p.add_argument("--strict", action="store_true",
@@ -24,10 +26,14 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
+    if len(args.input) > 1:
+        from .batch import run_several
+
+        return run_several(args)
     from ..io.bundle import prepare_output, write_bundle
     from ..pipeline import process
 
-    src = Path(args.input)
+    src = Path(args.input[0])
     out = Path(args.out) if args.out else Path.cwd() / f"{src.stem}.o3dbody"
     # Before the pipeline: an unwritable target fails in a second, not after
     # the whole run, and a stale body.json goes now, so that a run that
