@@ -163,11 +163,11 @@ def pose_folder(src, out, angles, method: str = "sections") -> tuple[Path, dict]
         raise InputError("nothing to pose: give at least one --set JOINT[.MOTION]=DEGREES")
     if src.resolve() == out.resolve():
         raise OutputError(f"--out '{out}' is the folder being posed; choose another --out folder")
-    prepare_output(out)
     b = read_bundle(src)
     t0 = time.perf_counter()
     rig = rig_from_bundle(b)
     t1 = time.perf_counter()
+    prepare_output(out)
     pose = pose_rig(rig, ang, method)
     t2 = time.perf_counter()
     tree = cKDTree(rig.vertices)

@@ -117,12 +117,13 @@ class Skin:
             Non-negative, summing to 1 (the first slot takes the rounding).
         """
         V = len(self.a)
-        two = self.w > 0
+        w32 = self.w.astype(np.float32)
+        two = (w32 > 0) & (w32 < 1)
         joints = np.zeros((V, 4), np.int64)
-        joints[:, 0] = self.a
+        joints[:, 0] = np.where(w32 >= 1, self.b, self.a)
         joints[two, 1] = self.b[two]
         wt = np.zeros((V, 4), np.float32)
-        wt[:, 1] = np.where(two, self.w, 0.0).astype(np.float32)
+        wt[:, 1] = np.where(two, w32, 0.0)
         wt[:, 0] = np.float32(1.0) - wt[:, 1]
         return joints.astype(np.uint8), wt
 
@@ -251,7 +252,8 @@ def skin_weights(vertices: np.ndarray, layout: SweepLayout, joints: dict,
         ids = [i for st, m in cap["rings"] for i in range(st, st + m)] + [cap["pole"]]
         base = cap["base"]
         va[ids], vb[ids], vw[ids] = sa[base], sb[base], sw[base]
-    # w = 0 or 1 leaves one influence
+    # w = 0 or 1 (to a millionth) leaves one influence
+    vw = np.where(vw < 1e-6, 0.0, np.where(vw > 1.0 - 1e-6, 1.0, vw))
     one = vw >= 1.0
     va[one], vw[one] = vb[one], 0.0
     vb[vw <= 0] = va[vw <= 0]
