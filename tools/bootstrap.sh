@@ -42,4 +42,10 @@ if ! { "$VENV/bin/python" -m pip install --upgrade pip &&
   exit 1
 fi
 "$VENV/bin/python" -c 'import open3d, o3dbody' 
+# The Khronos glTF validator the tests run on body.glb (npm gltf-validator,
+# pinned in tools/package-lock.json); without node the tests skip it.
+if command -v npm >/dev/null && [ ! -d tools/node_modules/gltf-validator ]; then
+  npm ci --prefix tools --no-audit --no-fund >>"$log" 2>&1 \
+    || echo "o3dbody setup: 'npm ci --prefix tools' failed (glTF validator; log in $log)" >&2
+fi
 touch "$VENV/.o3dbody-installed"
