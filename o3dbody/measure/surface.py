@@ -174,7 +174,7 @@ class BodySurface:
     """
 
     def __init__(self, points, triangles=None, normals=None, spacing: float | None = None,
-                 parts=None):
+                 parts=None, tol: float | None = None):
         self.points = np.ascontiguousarray(points, dtype=np.float64)
         self.triangles = None if triangles is None else np.ascontiguousarray(triangles, np.int64)
         self.kind = "mesh" if self.triangles is not None else "points"
@@ -187,8 +187,9 @@ class BodySurface:
         self.spacing = None if spacing is None else float(spacing)
         self.noise_k = 0.0 if self.kind == "mesh" else NOISE_K
         self._stacks = {}
-        if self.kind == "mesh":
-            self.tol = 1e-9 * max(float(np.ptp(self.points, axis=0).max()), 1e-300)
+        if self.kind == "mesh":  # on-plane tolerance, as mesh_section's
+            self.tol = (1e-9 * max(float(np.ptp(self.points, axis=0).max()), 1e-300)
+                        if tol is None else float(tol))
 
     def _stack(self, n: np.ndarray):
         """Cached per normal: triangles (mesh) or points sorted by their
@@ -213,12 +214,13 @@ class BodySurface:
         """The part of the surface in the box ``lo <= p <= hi`` (a mesh keeps
         the triangles with a corner in it): later sections are cheaper."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-        inside = np.all((self.points >= lo) & (self.points <= hi), axis=1)
+        p = self.points
+        inside = ((p[:, 0] >= lo[0]) & (p[:, 0] <= hi[0]) & (p[:, 1] >= lo[1])
+                  & (p[:, 1] <= hi[1]) & (p[:, 2] >= lo[2]) & (p[:, 2] <= hi[2]))
         if self.kind == "mesh":
-            keep = inside[self.triangles].any(axis=1)
-            sub = BodySurface(self.points, self.triangles[keep])
-            sub.tol = self.tol
-            return sub
+            t = self.triangles
+            keep = inside[t[:, 0]] | inside[t[:, 1]] | inside[t[:, 2]]
+            return BodySurface(self.points, t[keep], tol=self.tol)
         idx = np.flatnonzero(inside)
         return BodySurface(self.points[idx], normals=None if self.normals is None
                            else self.normals[idx], spacing=self.spacing,

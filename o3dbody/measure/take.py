@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..geometry.sections import mesh_section
+from ..geometry.sections import mesh_section, section_basis
 from .anchors import SIDES, Anchors
 from .surface import BodySurface, Piece, hull, hull_girth
 
@@ -28,8 +28,17 @@ __all__ = ["Value", "take_all", "PARTS_OF"]
 PARTS_OF = {"head": (0, 1), "trunk": (0, 1, 4, 5, -1), "arm_left": (2,), "arm_right": (3,),
             "leg_left": (4, 1, -1), "leg_right": (5, 1, -1)}
 
-#: Search planes: the grid, then parabola refinements.
+#: Search planes: the grid, then parabola refinements (trunk; limbs, whose
+#: girth profiles are shorter and smoother).
 COARSE, REFINE = 7, 2
+LIMB_COARSE, LIMB_REFINE = 5, 1
+
+#: Share of directions about its axis a limb section must cover.
+MIN_COVERAGE = 0.875
+
+#: Least depth (m) of the front profile's dip under the bust for an
+#: under-bust girth: a flatter chest has none (bust and under-bust agree).
+UNDERBUST_FOLD = 0.004
 
 
 @dataclass(frozen=True)
@@ -102,21 +111,33 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple) -> Pie
     return out
 
 
+def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray) -> float:
+    """Share of 16 directions about the axis point ``o`` (in the plane of
+    normal ``n``) that a limb section's points cover: a scan that saw only
+    one side of a wrist has a short hull, a false minimum."""
+    _, u, v = section_basis(n)
+    q = p3 - o
+    ang = np.arctan2(q @ v, q @ u)
+    bins = (np.floor(ang / (np.pi / 8)).astype(np.int64) + 16) % 16
+    return len(np.unique(bins)) / 16.0
+
+
 # ---------------------------------------------------------------- searches
-def _search(f, lo: float, hi: float, mode: str, first=None):
+def _search(f, lo: float, hi: float, mode: str, first=None, coarse: int = COARSE,
+            refine: int = REFINE):
     """Best ``f(x)`` (max or min) for x in [lo, hi]: a grid of
     :data:`COARSE`, then the vertex of the parabola through the best and its
     neighbours, twice (the girth profile is smooth near its extremum).
     ``f`` returns (girth, payload), NaN girth for none; ``first`` the
     grid's values when they come cheaper in one go."""
     sgn = 1.0 if mode == "max" else -1.0
-    xs = np.linspace(lo, hi, COARSE)
+    xs = np.linspace(lo, hi, coarse)
     vals = first if first is not None else [f(x) for x in xs]
     pts = [(float(x), g, pay) for x, (g, pay) in zip(xs, vals) if np.isfinite(g)]
     if not pts:
         return None
-    step = (hi - lo) / (COARSE - 1)
-    for _ in range(REFINE):
+    step = (hi - lo) / (coarse - 1)
+    for _ in range(refine):
         pts.sort(key=lambda q: q[0])
         i = max(range(len(pts)), key=lambda j: sgn * pts[j][1])
         if 0 < i < len(pts) - 1:
@@ -140,15 +161,24 @@ def _search(f, lo: float, hi: float, mode: str, first=None):
 
 
 def _hsearch(S: BodySurface, A: Anchors, lo: float, hi: float, mode: str, chains: tuple,
-             side_half: float | None = None):
-    """Max / min horizontal hull girth of the selected pieces over heights."""
+             side_half: float | None = None, cache: dict | None = None):
+    """Max / min horizontal hull girth of the selected pieces over heights
+    (``cache``: height -> pieces, shared by searches over the same planes)."""
+    cache = {} if cache is None else cache
+
+    def pieces(ys):
+        new = [y for y in ys if y not in cache]
+        for y, pcs in zip(new, S.horizontal(new)):
+            cache[y] = pcs
+        return [cache[y] for y in ys]
+
     def girth(pcs):
         p2, p3 = _points_of(pcs, A, chains, side_half)
         g, band = hull_girth(p2, S.noise_k)
         return g, (p2, p3, band)
 
-    first = [girth(pcs) for pcs in S.horizontal(np.linspace(lo, hi, COARSE))]
-    return _search(lambda y: girth(S.horizontal([y])[0]), lo, hi, mode, first)
+    first = [girth(pcs) for pcs in pieces([float(y) for y in np.linspace(lo, hi, COARSE)])]
+    return _search(lambda y: girth(pieces([float(y)])[0]), lo, hi, mode, first)
 
 
 def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: float,
@@ -164,10 +194,15 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
     ends = [a + f0 * d, a + f1 * d]
     sub = S.region(np.minimum(*ends) - pad, np.maximum(*ends) + pad)
 
+    partial = []
+
     def girth(f, pcs):
         o = a + f * d
         pc = _nearest_piece(pcs, o, parts)
         if pc is None:
+            return float("nan"), None
+        if _coverage(pc.points, o, n) < MIN_COVERAGE:
+            partial.append(f)
             return float("nan"), None
         g, band = hull_girth(pc.points2d, S.noise_k)
         return g, (pc.points2d, pc.points, band, o)
@@ -177,10 +212,15 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
 
     if mode is None:
         g, pay = at(f0)
-        return None if not np.isfinite(g) else (g, f0, pay)
-    fs = np.linspace(f0, f1, COARSE)
-    first = [girth(f, pcs) for f, pcs in zip(fs, sub.parallel(n, (a + fs[:, None] * d) @ n))]
-    return _search(at, f0, f1, mode, first)
+        best = None if not np.isfinite(g) else (g, f0, pay)
+    else:
+        fs = np.linspace(f0, f1, LIMB_COARSE)
+        first = [girth(f, pcs) for f, pcs in zip(fs, sub.parallel(n, (a + fs[:, None] * d) @ n))]
+        best = _search(at, f0, f1, mode, first, LIMB_COARSE, LIMB_REFINE)
+    if best is None and partial:
+        raise Missing("the scan did not see all around the limb there "
+                      f"(less than {MIN_COVERAGE:.0%} of the directions about its axis)")
+    return best
 
 
 # ---------------------------------------------------------------- helpers
@@ -439,6 +479,10 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         # depth behind the chord from the bust's front to the waist's front
         chord = fz[0] + (fz[-1] - fz[0]) * (ys - ys[0]) / (ys[-1] - ys[0])
         i = int(np.argmax(chord - fz))
+        if chord[i] - fz[i] < UNDERBUST_FOLD:
+            raise Missing(f"no fold under the bust (the front profile lies within "
+                          f"{1000 * UNDERBUST_FOLD:.0f} mm of the bust-to-waist line): "
+                          "under-bust and bust do not differ")
         p2, p3 = _points_of(secs[i], A, ("trunk",))
         g, band = hull_girth(p2, k)
         if not np.isfinite(g):
@@ -456,12 +500,22 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         if kind == "head":
             best = _hsearch(S, A, ny + 0.45 * h, A.top - 0.12 * h, "max", ("head",))
         elif kind == "neck":
-            best = _hsearch(S, A, ny + 0.08 * h, ny + 0.30 * h, "min", ("head", "trunk"))
+            # wide enough to hold the whole neck whatever the neck joint's
+            # error: the shoulders below and the jaw above are wider
+            best = _hsearch(S, A, ny + 0.02 * h, ny + 0.50 * h, "min", ("head",))
         else:
+            # the neck's piece, and of a piece the shoulders join (raised
+            # arms lift them), the points within 1.5 neck radii of its axis
+            if "neck_girth" not in V:
+                raise Missing("needs the neck girth")
             y = ny + 0.03 * h
-            p2, _ = _points_of(S.horizontal([y])[0], A, ("head", "trunk"))
-            g, band = hull_girth(p2, k)
-            best = None if not np.isfinite(g) else (g, y, (p2, None, band))
+            p2, p3 = _points_of(S.horizontal([y])[0], A, ("head", "trunk"))
+            nk, top = A.p("neck"), A.p("head_top")
+            axis = nk + (top - nk) * (y - nk[1]) / max(top[1] - nk[1], 1e-6)
+            r = 1.5 * V["neck_girth"].value / (2 * np.pi)
+            m = np.hypot(p3[:, 0] - axis[0], p3[:, 2] - axis[2]) < r
+            g, band = hull_girth(p2[m], k)
+            best = None if not np.isfinite(g) else (g, y, (p2[m], None, band))
         if best is None:
             return None
         return Value(best[0], c, best[1], band_of(best[2][0]))
@@ -470,14 +524,15 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         run(f"{kind}_girth", lambda kind=kind: head_neck(kind))
 
     # ---------------- legs
+    thigh_cache: dict = {}      # both thighs from the same sections
     for side, sgn in SIDES:
         leg_parts = (4 if side == "left" else 5, 1, -1)
 
         def thigh(side=side, sgn=sgn):
             need("armpit_left", "armpit_right", "crotch")
             T = A.trunk_span
-            best = _hsearch(S, A, A.crotch_y - 0.12 * T, A.crotch_y - 0.02 * T, "max",
-                            (f"leg_{side}", "trunk"), side_half=sgn)
+            best = _hsearch(S, A, A.crotch_y - 0.15 * T, A.crotch_y - 0.04 * T, "max",
+                            (f"leg_{side}", "trunk"), side_half=sgn, cache=thigh_cache)
             if best is None:
                 return None
             return Value(best[0], A.conf("crotch"), best[1], band_of(best[2][0]))

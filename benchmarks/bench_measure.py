@@ -1,0 +1,219 @@
+#!/usr/bin/env python
+"""Body measurements against truth: per measurement median / p90 / max error,
+scan-versus-mesh agreement, posed bodies, and the measurement stage's time.
+
+    python -m benchmarks.bench_measure [--set cal|held|all] [--bodies NAMES]
+        [--variants mesh,mm,m,mm_nofloor,m_nofloor] [--jobs 2] [--seed0 S]
+        [--json OUT] [--markdown] [--from-json IN]
+
+Truth: each bundled body's measurements by o3dbody's own definitions taken
+on its ground-truth mesh at the rig's levels
+(:func:`o3dbody.testing.evaluate.truth_measurements`). Runs per body: the
+mesh itself, and raw scans simulated from it (``o3dbody.testing.simulate``:
+a booth with a floor in mm and in m, and without a floor in mm and in m,
+one seed each). Printed:
+
+- per measurement, median / p90 / max |error| (mm; % for area and volume)
+  against truth, for the mesh runs and the scan runs, with the issue's
+  target (heights and small girths 4 mm, large girths 9 mm, lengths 5 mm
+  median, p90 twice that), calibration bodies and held-out bodies apart;
+- |scan - mesh| per measurement (the same body as mesh and as scan);
+- the noise correction's fit on the calibration bodies' scans: the ``k`` of
+  ``girth = hull - 2 pi k band`` that zeroes their mean girth difference
+  from the mesh (``o3dbody.measure.surface.NOISE_K`` is set from it; the
+  held-out bodies never enter the fit);
+- posed bodies (arms 20-70 degrees, legs apart): trunk girths minus those of
+  the same body at rest, o3dbody and truth;
+- seconds of the measurement stage per run (``timings.measure``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+#: Bodies whose scans calibrate the noise correction; all others are held out.
+CAL = ("f_avg", "m_avg", "f_heavy", "m_muscular", "c_boy_9y",
+       "f_avg_abd20_elb3_booth", "f_heavy_thighs_abd30_elb6_booth", "m_muscular_abd15_elb8_remesh")
+VARIANTS = ("mesh", "mm", "m", "mm_nofloor", "m_nofloor")
+TRUNK = ("chest_girth", "bust_girth", "underbust_girth", "waist_girth", "hip_girth")
+
+
+def bodies(which: str) -> list[str]:
+    from tools.makehuman import list_bodies
+
+    allb = list_bodies()
+    return {"cal": [b for b in allb if b in CAL], "held": [b for b in allb if b not in CAL],
+            "all": allb}[which]
+
+
+def run_case(body: str, variant: str, seed: int) -> dict:
+    import o3dbody
+    from o3dbody.testing import evaluate as ev
+    from o3dbody.testing.simulate import random_config, simulate_scan
+    from tools.makehuman import load_body
+
+    v, t, truth = load_body(body)
+    rec = {"body": body, "variant": variant, "seed": seed}
+    if variant == "mesh":
+        rec["truth"] = ev.truth_measurements(v, t, truth)
+        source = (v, t)
+    else:
+        units = variant.split("_")[0]
+        cfg = random_config(seed, units=units, floor="nofloor" not in variant)
+        source = o3dbody.io.read.geometry_from_arrays(simulate_scan(v, t, cfg).points)
+    t0 = time.perf_counter()
+    try:
+        r = o3dbody.process(source)
+    except o3dbody.O3dBodyError as exc:
+        rec["error"] = f"{type(exc).__name__} (exit {exc.exit_code}): {exc}"
+        return rec
+    rec["seconds"] = time.perf_counter() - t0
+    doc = r.to_json()
+    mm = ev.MM_PER_UNIT[doc["units"]]
+    from o3dbody.measure.definitions import DEFINITIONS
+
+    rec["values"] = {k: float(x) * mm ** DEFINITIONS[k].power
+                     for k, x in doc["measurements"].items()}
+    rec["band_mm"] = {k: d["band_mm"] for k, d in doc["measurement_details"].items()
+                      if "band_mm" in d}
+    rec["missing"] = {k[len("measurement:"):]: s for k, s in doc["missing"].items()
+                      if k.startswith("measurement:")}
+    rec["measure_s"] = doc["timings"].get("measure")
+    return rec
+
+
+def _err(vals: dict, ref: dict) -> dict:
+    from o3dbody.measure.definitions import DEFINITIONS
+
+    out = {}
+    for k, t in ref.items():
+        if k not in vals:
+            out[k] = None
+        elif DEFINITIONS[k].power > 1:
+            out[k] = 100.0 * (vals[k] - t) / t
+        else:
+            out[k] = vals[k] - t
+    return out
+
+
+def analyse(recs: list[dict]) -> dict:
+    """Errors against truth, scan - mesh, the noise fit, posed deltas."""
+    from o3dbody.testing import evaluate as ev
+
+    truth = {r["body"]: r["truth"] for r in recs if "truth" in r}
+    mesh = {r["body"]: r["values"] for r in recs if r["variant"] == "mesh" and "values" in r}
+    ok = [r for r in recs if "values" in r and r["body"] in truth]
+    out = {"errors": [f"{r['body']} {r['variant']}: {r['error']}" for r in recs if "error" in r]}
+    for split, keep in (("cal", lambda b: b in CAL), ("held", lambda b: b not in CAL)):
+        mrec = [_err(r["values"], truth[r["body"]]) for r in ok
+                if r["variant"] == "mesh" and keep(r["body"])]
+        srec = [_err(r["values"], truth[r["body"]]) for r in ok
+                if r["variant"] != "mesh" and keep(r["body"])]
+        drec = [_err(r["values"], mesh[r["body"]]) for r in ok
+                if r["variant"] != "mesh" and keep(r["body"]) and r["body"] in mesh]
+        out[split] = {"mesh": ev.summarize_measurements(mrec),
+                      "scan": ev.summarize_measurements(srec),
+                      "scan-mesh": ev.summarize_measurements(drec),
+                      "runs": {"mesh": len(mrec), "scan": len(srec)}}
+    # noise fit: scan girth - mesh girth = -2 pi (k - k0) band  (k0: the run's)
+    from o3dbody.measure.surface import NOISE_K
+
+    num = den = 0.0
+    for r in ok:
+        if r["variant"] == "mesh" or r["body"] not in CAL or r["body"] not in mesh:
+            continue
+        for k, b in r["band_mm"].items():
+            if k in mesh[r["body"]] and k in r["values"]:
+                e = r["values"][k] - mesh[r["body"]][k]
+                x = 2 * np.pi * b
+                num += e * x
+                den += x * x
+    out["noise_fit"] = {"k_used": NOISE_K, "k_fit": NOISE_K + (num / den if den else 0.0)}
+    # posed bodies against their rest body
+    from tools.makehuman import load_body
+
+    posed = []
+    for b in sorted(truth):
+        rest = (load_body(b)[2].get("pose") or {}).get("rest_body")
+        if rest and rest in truth and b in mesh and rest in mesh:
+            row = {"body": b, "rest": rest}
+            for k in TRUNK:
+                if k in mesh[b] and k in mesh[rest]:
+                    row[k] = (mesh[b][k] - mesh[rest][k], truth[b][k] - truth[rest][k])
+            posed.append(row)
+    out["posed"] = posed
+    secs = [r["measure_s"] for r in ok if r.get("measure_s") is not None]
+    out["measure_s"] = {v: ev.describe([r["measure_s"] for r in ok if r["variant"] == v])
+                        for v in VARIANTS}
+    out["measure_s"]["all"] = ev.describe(secs)
+    return out
+
+
+def report(a: dict, markdown: bool = False) -> str:
+    from o3dbody.testing.evaluate import format_measurement_table
+
+    lines = []
+    for split, title in (("cal", "calibration bodies"), ("held", "held-out bodies")):
+        s = a[split]
+        lines.append(f"\n## {title}: {s['runs']['mesh']} mesh runs, {s['runs']['scan']} scan runs"
+                     " (|error| mm, area/volume %)\n")
+        lines.append(format_measurement_table({"mesh vs truth": s["mesh"],
+                                               "scan vs truth": s["scan"],
+                                               "|scan - mesh|": s["scan-mesh"]},
+                                              markdown=markdown))
+    nf = a["noise_fit"]
+    lines.append(f"\nnoise correction: k used {nf['k_used']:.3f}, least-squares fit on the "
+                 f"calibration scans {nf['k_fit']:.3f}")
+    lines.append("\nposed bodies: trunk girth minus the rest body's, mm (o3dbody / truth)")
+    for row in a["posed"]:
+        cells = [f"{k.replace('_girth', '')} {row[k][0]:+.1f}/{row[k][1]:+.1f}"
+                 for k in TRUNK if k in row]
+        lines.append(f"  {row['body']:32s} " + "  ".join(cells))
+    lines.append("\nmeasurement stage seconds (median / p90 / max):")
+    for v, s in a["measure_s"].items():
+        if s["count"]:
+            lines.append(f"  {v:12s} {s['median']:.3f} / {s['p90']:.3f} / {s['max']:.3f} "
+                         f"(n {s['count']})")
+    if a["errors"]:
+        lines.append(f"\nfailed runs ({len(a['errors'])}):")
+        lines += [f"  {e[:200]}" for e in a["errors"]]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--set", default="all", choices=("cal", "held", "all"))
+    ap.add_argument("--bodies", help="comma-separated names (instead of --set)")
+    ap.add_argument("--variants", default=",".join(VARIANTS))
+    ap.add_argument("--seed0", type=int, default=300)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--json", help="write the records and the analysis here")
+    ap.add_argument("--from-json", help="re-analyse the records of an earlier --json")
+    ap.add_argument("--markdown", action="store_true")
+    a = ap.parse_args(argv)
+    if a.from_json:
+        recs = json.load(open(a.from_json))["records"]
+    else:
+        names = a.bodies.split(",") if a.bodies else bodies(a.set)
+        variants = a.variants.split(",")
+        if "mesh" not in variants:
+            variants = ["mesh"] + variants      # truth and the scan-mesh reference
+        cases = [(b, v, a.seed0 + i) for i, b in enumerate(names) for v in variants]
+        with ProcessPoolExecutor(max_workers=a.jobs) as ex:
+            recs = list(ex.map(run_case, *zip(*cases)))
+    an = analyse(recs)
+    print(report(an, a.markdown))
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump({"records": recs, "analysis": an}, f, indent=1, default=float)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
