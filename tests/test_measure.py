@@ -177,3 +177,27 @@ def test_measure_cli_rows_for_good_and_bad_inputs(tmp_path, capsys):
     assert rows[0]["waist_girth"] == "" and rows[0]["message"]
     assert 0.5 < float(rows[1]["waist_girth"]) < 1.0 and rows[1]["units"] == "m"
     assert "2 of 3 inputs failed" in capsys.readouterr().err
+
+
+def test_a_raw_scan_agrees_with_its_mesh(f_avg):
+    """The same body as a raw booth scan (mm, floor): point-slab girths with
+    the noise correction against the exact mesh sections."""
+    import o3dbody
+    from o3dbody.testing.evaluate import measure_target
+    from o3dbody.testing.simulate import random_config, simulate_scan
+
+    result, _, (v, t, _) = f_avg
+    sc = simulate_scan(v, t, random_config(1, units="mm", floor=True))
+    r = o3dbody.process(o3dbody.io.read.geometry_from_arrays(sc.points))
+    doc = r.to_json()
+    assert doc["units"] == "mm" and doc["measurement_details"]["waist_girth"]["surface"].startswith(
+        "point slabs")
+    mesh = result.measurement_set.values
+    scan = r.measurement_set.values
+    for k in ("chest_girth", "waist_girth", "hip_girth", "knee_girth_left", "calf_girth_right",
+              "ankle_girth_left", "upper_arm_girth_right", "elbow_girth_left", "waist_breadth"):
+        _, target = measure_target(k)
+        assert abs(scan[k].value - mesh[k].value) * 1000 <= target, (k, scan[k].value,
+                                                                     mesh[k].value)
+        if k.endswith("_girth") or "_girth_" in k:
+            assert doc["measurement_details"][k]["band_mm"] > 0

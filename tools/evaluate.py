@@ -16,6 +16,12 @@ next to them) the pipeline runs
 * with ``--mesh-frames``, also on the mesh moved into each scan's frame and
   units (``scan.transform_points``), scored against the same truth.
 
+Each run's body measurements are scored against the body's measurements by
+the same definitions on the truth mesh at the rig's levels
+(:func:`o3dbody.testing.evaluate.truth_measurements`): a table per input
+kind of median / p90 / max |error| per measurement, with the targets
+(docs/measurements.md).
+
 Every run is scored by :func:`o3dbody.testing.evaluate.compare`; the runs are
 summarised (:func:`o3dbody.testing.evaluate.summarize`) and printed as a table
 (:func:`o3dbody.testing.evaluate.format_table`, ``--markdown`` for Markdown).
@@ -287,6 +293,9 @@ def evaluate(args, log=lambda msg: None) -> dict:
     try:
         for name, ply, truth_path in bodies:
             v, t, truth = load_body(ply, truth_path)
+            # measurement truth: o3dbody's definitions on the truth mesh at
+            # the rig's levels (lengths, so any scan frame compares to it)
+            truth_mm = ev.truth_measurements(v, t, truth)
             n_cases = (0 if args.no_mesh else 1) + args.scans * (2 if args.mesh_frames else 1)
             done = 0
 
@@ -294,6 +303,8 @@ def evaluate(args, log=lambda msg: None) -> dict:
                 nonlocal done
                 run = runner(source, args.resolution)
                 rec = _record(name, kind, case, run, tr, extra)
+                rec["measurement_errors"] = (ev.compare_measurements(run["body_json"], truth_mm)
+                                             if run["body_json"] else {})
                 records.append(rec)
                 done += 1
                 log(_progress(name, case, done, n_cases, rec))
@@ -315,6 +326,10 @@ def evaluate(args, log=lambda msg: None) -> dict:
         runner.close()
 
     summary = ev.summarize(records, tolerance_mm=args.tolerance)
+    summary["measurements"] = {
+        kind: ev.summarize_measurements([r["measurement_errors"] for r in records
+                                         if r["kind"] == kind and r["measurement_errors"]])
+        for kind in dict.fromkeys(r["kind"] for r in records)}
     settings = {"bodies": [b[0] for b in bodies], "scans": args.scans, "seed": args.seed,
                 "mesh": not args.no_mesh, "mesh_frames": args.mesh_frames,
                 "camera": list(args.camera) if args.camera else None,
@@ -346,6 +361,10 @@ def main(argv=None) -> int:
     try:
         doc = evaluate(args, log)
         text = ev.format_table(doc["summary"], markdown=args.markdown)
+        if any(doc["summary"]["measurements"].values()):
+            text += ("\nMeasurements against truth (|error| mm; area and volume %)\n\n"
+                     + ev.format_measurement_table(doc["summary"]["measurements"],
+                                                   markdown=args.markdown) + "\n")
         if args.json is not None:
             tmp = args.json.with_name(args.json.name + ".tmp")
             tmp.write_text(json.dumps(_json_safe(doc), indent=1))

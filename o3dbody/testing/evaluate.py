@@ -646,8 +646,12 @@ def truth_measurements(vertices: np.ndarray, triangles: np.ndarray,
     from ..measure.definitions import DEFINITIONS
 
     scale = MM_PER_UNIT[truth.get("units", "m")]
-    pts = {k: np.asarray(v, float) for k, v in truth["joints"].items()}
-    pts.update({k: np.asarray(v, float) for k, v in truth["landmarks"].items()})
+    pts = {}
+    for section in ("joints", "landmarks"):
+        for k, v in (truth.get(section) or {}).items():
+            p = _position(v)
+            if p is not None:
+                pts[k] = p
     used = np.unique(np.asarray(triangles))
     y = np.asarray(vertices, float)[used, 1]
     A = anchors_from_points(pts, float(y.min()), float(y.max()))
