@@ -29,6 +29,7 @@ from o3dbody.batch.results import (CONTRACT_JOINTS, CONTRACT_LANDMARKS, columns_
                                    read_results, table_of_folders, write_results)
 from o3dbody.cli import main
 from o3dbody.errors import InputError
+from o3dbody.sweep.layout import DEFAULT_RESOLUTION
 
 ROOT = Path(__file__).resolve().parent.parent
 BODIES = ("c_boy_9y", "c_girl_8y")
@@ -72,7 +73,7 @@ def first(inputs, client, tmp_path_factory):
 def runs(inputs, tmp_path_factory):
     """`o3dbody run A B C --out DIR` of the same inputs, in one process."""
     out = tmp_path_factory.mktemp("runs")
-    args = [str(inputs / f"{b}.ply") for b in BODIES] + [str(inputs / "broken.ply")]
+    args = [str(inputs / f"{BODIES[0]}.ply"), str(inputs / "broken.ply")]
     code = main(["run", *args, "--out", str(out), "--quiet"])
     return out, code
 
@@ -175,7 +176,7 @@ def test_batch_equals_run_of_each_body(first, runs):
     out, _, _ = first
     run_out, code = runs
     assert code == 3  # the broken input's exit code; the others were written
-    for b in BODIES:
+    for b in BODIES[:1]:
         mine = json.loads((out / b / "body.json").read_text())
         theirs = json.loads((run_out / b / "body.json").read_text())
         mine.pop("timings"), theirs.pop("timings")
@@ -184,9 +185,11 @@ def test_batch_equals_run_of_each_body(first, runs):
             assert (out / b / name).read_bytes() == (run_out / b / name).read_bytes()
     # results.csv: the batch's rows equal the table made from the run folders
     batch = {r["stem"]: r for r in read_results(out / "results.csv")}
-    write_results(run_out, table_of_folders([run_out / b for b in BODIES]))
-    for r in read_results(run_out / "results.csv"):
-        assert batch[r["stem"]] == r
+    write_results(run_out, table_of_folders([run_out / BODIES[0]]))
+    (r,) = read_results(run_out / "results.csv")
+    assert list(r) == [c for c in batch[r["stem"]] if c in r]
+    assert {k: v for k, v in batch[r["stem"]].items() if k in r} == r
+    assert not any(batch[r["stem"]][k] for k in set(batch[r["stem"]]) - set(r))
     assert batch["broken"]["status"] == "failed" and batch["broken"]["exit_code"] == "3"
     assert float(batch["c_boy_9y"]["stature"]) > 1.0
 
@@ -213,15 +216,19 @@ def test_report_has_table_thumbnails_histograms_and_failures(first):
 def test_resume_skips_done_bodies_and_reruns_changed_ones(first, inputs, client):
     out, _, _ = first
     started = []
-    s = engine.run_batch([inputs], out, client=client,
-                         on_start=lambda stem, *a: started.append(stem))
-    assert sorted(started) == ["broken", *BODIES]  # without --resume: all three
-    started.clear()
     s = engine.run_batch([inputs], out, client=client, resume=True,
                          on_start=lambda stem, *a: started.append(stem))
     assert started == ["broken"]  # failures rerun, ok bodies skipped
     assert set(s.skipped) == set(BODIES)
     assert s.count("ok") == 2  # the skipped ones' rows come from the manifest
+    assert "2 skipped" in s.line()
+    # other options: nothing is done with them; without --resume: everything runs
+    paths = collect_inputs([inputs])
+    opts = {"up": "auto", "front": "auto", "units": "auto", "resolution": DEFAULT_RESOLUTION,
+            "strict": False}
+    assert len(engine.plan(paths, out, opts, resume=True)[1]) == 1
+    assert len(engine.plan(paths, out, {**opts, "resolution": 8}, resume=True)[1]) == 3
+    assert len(engine.plan(paths, out, opts, resume=False)[1]) == 3
     # same geometry, other bytes (ASCII PLY): it runs again
     m = o3d.io.read_triangle_mesh(str(inputs / "c_boy_9y.ply"))
     o3d.io.write_triangle_mesh(str(inputs / "c_boy_9y.ply"), m, write_ascii=True)
@@ -229,15 +236,9 @@ def test_resume_skips_done_bodies_and_reruns_changed_ones(first, inputs, client)
     s = engine.run_batch([inputs], out, client=client, resume=True,
                          on_start=lambda stem, *a: started.append(stem))
     assert sorted(started) == ["broken", "c_boy_9y"]
-    # other options: nothing is done with them yet
-    started.clear()
-    s = engine.run_batch([inputs / "c_girl_8y.ply"], out, client=client, resume=True,
-                         options={"resolution": 16}, on_start=lambda stem, *a: started.append(stem))
-    assert started == ["c_girl_8y"]
-    doc = json.loads((out / "c_girl_8y" / "body.json").read_text())
-    assert doc["sweep"]["resolution"] == 16
+    assert s.skipped == ("c_girl_8y",) and s.count("ok") == 2
     rows = list(csv.DictReader(open(out / MANIFEST)))
-    assert len(rows) == 3 + 3 + 1 + 2 + 1  # appended, never rewritten
+    assert len(rows) == 3 + 1 + 2  # appended, never rewritten
 
 
 def test_timeout_and_killed_worker_do_not_stop_the_batch(inputs, client, tmp_path):

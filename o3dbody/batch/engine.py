@@ -255,8 +255,6 @@ def run_batch(inputs, out, *, options: dict | None = None, jobs: int | None = No
     all_jobs, todo, _ = plan(paths, out, options, resume)
     skipped = tuple(j.stem for j in all_jobs if j not in todo)
     key = options_key(options)
-    if progress is not None:
-        progress.start(len(all_jobs), len(skipped))
     own_cluster = own_client = None
     try:
         if todo or report:
@@ -269,6 +267,8 @@ def run_batch(inputs, out, *, options: dict | None = None, jobs: int | None = No
                     own_cluster = local_cluster(jobs or default_jobs(), memory_limit)
                     own_client = client = Client(own_cluster)
             client.register_plugin(WorkerSetup())
+        if progress is not None:  # once the workers are up: a fair rate and ETA
+            progress.start(len(all_jobs), len(skipped))
         if todo:
             _run_jobs(client, todo, out, options, key, transfer, report, timeout,
                       progress, on_start)

@@ -4,6 +4,7 @@ of scripted runs stay clean; the caller decides (``--quiet``)."""
 
 from __future__ import annotations
 
+import os
 import sys
 
 __all__ = ["show_progress", "BatchBar", "StageLine", "STAGE_TEXT"]
@@ -36,15 +37,23 @@ class BatchBar:
         from tqdm import tqdm
 
         self.skipped = skipped
+        # A terminal that reports no size (a fresh pty, `script`) would get
+        # a bar of width 0, that is none.
+        try:
+            cols, rows = os.get_terminal_size(self.stream.fileno())
+        except (AttributeError, OSError, ValueError):
+            cols = rows = 0
+        sized = cols > 0 and rows > 0
         self.bar = tqdm(total=total - skipped, file=self.stream, unit="body", desc="o3dbody batch",
-                        dynamic_ncols=True, smoothing=0.1)
+                        dynamic_ncols=sized, ncols=None if sized else 100,
+                        nrows=None if sized else 24, smoothing=0.1)
         self._postfix()
 
-    def _postfix(self) -> None:
+    def _postfix(self, refresh: bool = True) -> None:
         parts = {"ok": self.ok, "failed": self.bad}
         if self.skipped:
             parts["skipped"] = self.skipped
-        self.bar.set_postfix(parts, refresh=True)
+        self.bar.set_postfix(parts, refresh=refresh)
 
     def update(self, row) -> None:
         if row.status == "ok":
@@ -52,8 +61,8 @@ class BatchBar:
         else:
             self.bad += 1
         if self.bar is not None:
+            self._postfix(refresh=False)
             self.bar.update(1)
-            self._postfix()
 
     def close(self) -> None:
         if self.bar is not None:

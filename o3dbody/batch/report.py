@@ -1,6 +1,7 @@
 """``DIR/report/index.html``: a static page a person opens in a browser.
 
-- a table of the bodies, sortable by any column (a click on its header):
+- a table of the bodies, sortable by any column (a click on its header;
+  ``index.html#sort=stature,desc`` opens it sorted):
   front and side thumbnails, status, stature and the key measurements (mm),
   run time and peak memory, the confidence flags (points missing or
   estimated, the lowest landmark confidence);
@@ -134,7 +135,7 @@ _STYLE = """
 body{font:14px system-ui,sans-serif;margin:1.5em;color:#222}
 h1{font-size:1.4em} h2{font-size:1.15em;margin-top:1.6em}
 table{border-collapse:collapse} th,td{border:1px solid #ccc;padding:3px 6px;text-align:right}
-th{background:#eef;cursor:pointer;position:sticky;top:0} th.sorted{background:#cce}
+th{background:#eef;cursor:pointer;position:sticky;top:0;max-width:7em;font-size:12px} th.sorted{background:#cce}
 td.l,th.l{text-align:left} tr.failed td{background:#fee} tr.timeout td,tr.died td{background:#fec}
 img.t{height:130px;display:block} .plots img{margin:4px;border:1px solid #ddd}
 .flag{color:#b00;font-weight:bold} td.msg{min-width:22em;max-width:36em;font-size:12px} .small{color:#666;font-size:12px}
@@ -159,6 +160,13 @@ document.querySelectorAll('table.sortable').forEach(function(t){
     });
   });
 });
+// index.html#sort=NAME[,desc]: open sorted by the column whose header starts with NAME
+(function(){
+  var m=/^#sort=([^,]+)(,desc)?$/.exec(decodeURIComponent(location.hash)); if(!m) return;
+  var th=Array.from(document.querySelectorAll('#bodies th')).find(function(h){
+    return h.textContent.indexOf(m[1].replace(/_/g,' '))===0});
+  if(th){th.click(); if(m[2]) th.click();}
+})();
 """
 
 
@@ -218,7 +226,8 @@ def write_report(out, rows) -> Path:
          f"<p class='small'>{html.escape(str(out))} &middot; lengths in mm &middot; click a "
          "column's header to sort by it</p>"]
     head = (["front", "side", "body", "status", "exit"]
-            + [f"{k} ({_unit_of(k)[0]})" if _unit_of(k)[0] else k for k in keys]
+            + [(f"{k} ({_unit_of(k)[0]})" if _unit_of(k)[0] else k).replace("_", " ")
+               for k in keys]
             + ["seconds", "peak MB", "missing", "estimated", "min conf.", "message"])
     h.append("<h2>Bodies</h2><table class='sortable' id='bodies'><thead><tr>")
     h += [f"<th class='{'l' if c in ('body', 'status', 'message') else ''}'>"
