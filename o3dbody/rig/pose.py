@@ -242,10 +242,13 @@ def pose_points(points: np.ndarray, a: np.ndarray, b: np.ndarray, w: np.ndarray,
         return (1.0 - w)[:, None] * pa + w[:, None] * pb
     if method != "sections":
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    rv = Rotation.from_matrix(local[b]).as_rotvec() * w[:, None]
-    Rw = Rotation.from_rotvec(rv).as_matrix()
-    h = joints[b]
-    Y = np.einsum("pij,pj->pi", Rw, X - h) + h
+    Y = X.copy()
+    part = w > 0                      # only blended points turn by a fraction
+    if part.any():
+        rv = Rotation.from_matrix(local).as_rotvec()[b[part]] * w[part, None]
+        Rw = Rotation.from_rotvec(rv).as_matrix()
+        h = joints[b[part]]
+        Y[part] = np.einsum("pij,pj->pi", Rw, X[part] - h) + h
     return np.einsum("pij,pj->pi", R[a], Y) + t[a]
 
 
