@@ -164,7 +164,9 @@ def pca(vertices: np.ndarray, k: int | None = None):
     modes : (k, V, 3)
         Unit-norm modes (as 3 V vectors), by decreasing variance.
     sigma : (k,)
-        Standard deviation of the bodies along each mode (metres).
+        Standard deviation of the bodies' scores along each mode (metres, as
+        a norm over all 3 V coordinates: the RMS displacement of a vertex at
+        one sigma is ``sigma / sqrt(V)``).
     scores : (B, k)
         Each body's coordinates: ``body = mean + sum_j scores[b, j] modes[j]``
         over all modes.
