@@ -3,25 +3,29 @@
 scan-versus-mesh agreement, posed bodies, and the measurement stage's time.
 
     python -m benchmarks.bench_measure [--set cal|held|all] [--bodies NAMES]
-        [--variants mesh,mm,m,mm_nofloor,m_nofloor] [--jobs 2] [--seed0 S]
-        [--json OUT] [--markdown] [--from-json IN]
+        [--variants mm,m,mm_nofloor,m_nofloor] [--per-body 2] [--jobs 2]
+        [--seed0 S] [--json OUT] [--markdown] [--from-json IN]
 
 Truth: each bundled body's measurements by o3dbody's own definitions taken
 on its ground-truth mesh at the rig's levels
 (:func:`o3dbody.testing.evaluate.truth_measurements`). Runs per body: the
 mesh itself, and raw scans simulated from it (``o3dbody.testing.simulate``:
-a booth with a floor in mm and in m, and without a floor in mm and in m,
-one seed each). Printed:
+a booth with a floor in mm and in m, and without a floor in mm and in m;
+``--per-body`` of these per body, rotating so that every variant is run
+about equally often). Printed:
 
 - per measurement, median / p90 / max |error| (mm; % for area and volume)
   against truth, for the mesh runs and the scan runs, with the issue's
   target (heights and small girths 4 mm, large girths 9 mm, lengths 5 mm
   median, p90 twice that), calibration bodies and held-out bodies apart;
 - |scan - mesh| per measurement (the same body as mesh and as scan);
-- the noise correction's fit on the calibration bodies' scans: the ``k`` of
-  ``girth = hull - 2 pi k band`` that zeroes their mean girth difference
-  from the mesh (``o3dbody.measure.surface.NOISE_K`` is set from it; the
-  held-out bodies never enter the fit);
+- the noise correction's fit: first the calibration bodies (``CAL``) are
+  scanned (variants mm and m_nofloor, their own seeds) with no correction,
+  and ``k`` of ``girth = hull - 2 pi k band`` is fitted by least squares to
+  their girths' differences from the mesh; then every body's table scans
+  (``--per-body`` variants each, rotating, other seeds) run with that
+  ``k``. The held-out bodies never enter the fit
+  (``o3dbody.measure.surface.NOISE_K`` ships the fitted value);
 - posed bodies (arms 20-70 degrees, legs apart): trunk girths minus those of
   the same body at rest, o3dbody and truth;
 - seconds of the measurement stage per run (``timings.measure``).
@@ -52,14 +56,17 @@ def bodies(which: str) -> list[str]:
             "all": allb}[which]
 
 
-def run_case(body: str, variant: str, seed: int) -> dict:
+def run_case(body: str, variant: str, seed: int, noise_k: float | None = None) -> dict:
     import o3dbody
+    import o3dbody.measure.surface as msurf
     from o3dbody.testing import evaluate as ev
     from o3dbody.testing.simulate import random_config, simulate_scan
     from tools.makehuman import load_body
 
+    if noise_k is not None:  # the fit's k, for this run's scans
+        msurf.NOISE_K = float(noise_k)
     v, t, truth = load_body(body)
-    rec = {"body": body, "variant": variant, "seed": seed}
+    rec = {"body": body, "variant": variant, "seed": seed, "noise_k": msurf.NOISE_K}
     if variant == "mesh":
         rec["truth"] = ev.truth_measurements(v, t, truth)
         source = (v, t)
@@ -102,13 +109,36 @@ def _err(vals: dict, ref: dict) -> dict:
     return out
 
 
+def noise_fit(recs: list[dict]) -> dict:
+    """Least-squares ``k`` on the calibration bodies' fit scans (``fit``
+    records): scan girth - mesh girth = -2 pi (k - k_run) band."""
+    from o3dbody.measure.definitions import DEFINITIONS
+
+    mesh = {r["body"]: r["values"] for r in recs if r["variant"] == "mesh" and "values" in r}
+    num = den = 0.0
+    ks, n = set(), 0
+    for r in recs:
+        if not r.get("fit") or "values" not in r or r["body"] not in mesh:
+            continue
+        ks.add(r["noise_k"])
+        for k, b in r["band_mm"].items():
+            if DEFINITIONS[k].kind == "girth" and k in mesh[r["body"]] and k in r["values"]:
+                e = r["values"][k] - mesh[r["body"]][k]
+                x = 2 * np.pi * b
+                num += e * x
+                den += x * x
+                n += 1
+    k_run = ks.pop() if len(ks) == 1 else float("nan")
+    return {"k_run": k_run, "k_fit": k_run + (num / den if den else 0.0), "girths": n}
+
+
 def analyse(recs: list[dict]) -> dict:
     """Errors against truth, scan - mesh, the noise fit, posed deltas."""
     from o3dbody.testing import evaluate as ev
 
     truth = {r["body"]: r["truth"] for r in recs if "truth" in r}
     mesh = {r["body"]: r["values"] for r in recs if r["variant"] == "mesh" and "values" in r}
-    ok = [r for r in recs if "values" in r and r["body"] in truth]
+    ok = [r for r in recs if "values" in r and r["body"] in truth and not r.get("fit")]
     out = {"errors": [f"{r['body']} {r['variant']}: {r['error']}" for r in recs if "error" in r]}
     for split, keep in (("cal", lambda b: b in CAL), ("held", lambda b: b not in CAL)):
         mrec = [_err(r["values"], truth[r["body"]]) for r in ok
@@ -121,20 +151,7 @@ def analyse(recs: list[dict]) -> dict:
                       "scan": ev.summarize_measurements(srec),
                       "scan-mesh": ev.summarize_measurements(drec),
                       "runs": {"mesh": len(mrec), "scan": len(srec)}}
-    # noise fit: scan girth - mesh girth = -2 pi (k - k0) band  (k0: the run's)
-    from o3dbody.measure.surface import NOISE_K
-
-    num = den = 0.0
-    for r in ok:
-        if r["variant"] == "mesh" or r["body"] not in CAL or r["body"] not in mesh:
-            continue
-        for k, b in r["band_mm"].items():
-            if k in mesh[r["body"]] and k in r["values"]:
-                e = r["values"][k] - mesh[r["body"]][k]
-                x = 2 * np.pi * b
-                num += e * x
-                den += x * x
-    out["noise_fit"] = {"k_used": NOISE_K, "k_fit": NOISE_K + (num / den if den else 0.0)}
+    out["noise_fit"] = noise_fit(recs)
     # posed bodies against their rest body
     from tools.makehuman import load_body
 
@@ -168,8 +185,9 @@ def report(a: dict, markdown: bool = False) -> str:
                                                "|scan - mesh|": s["scan-mesh"]},
                                               markdown=markdown))
     nf = a["noise_fit"]
-    lines.append(f"\nnoise correction: k used {nf['k_used']:.3f}, least-squares fit on the "
-                 f"calibration scans {nf['k_fit']:.3f}")
+    lines.append(f"\nnoise correction: fitted on the calibration bodies' fit scans "
+                 f"(run with k = {nf['k_run']:.3f}, {nf['girths']} girths): k = {nf['k_fit']:.3f};"
+                 f" the tables' scans ran with k = {a.get('k_tables', float('nan')):.3f}")
     lines.append("\nposed bodies: trunk girth minus the rest body's, mm (o3dbody / truth)")
     for row in a["posed"]:
         cells = [f"{k.replace('_girth', '')} {row[k][0]:+.1f}/{row[k][1]:+.1f}"
@@ -193,6 +211,8 @@ def main(argv=None) -> int:
     ap.add_argument("--variants", default=",".join(VARIANTS))
     ap.add_argument("--seed0", type=int, default=300)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--per-body", type=int, default=2,
+                    help="scan variants per body in the tables, rotating over the bodies")
     ap.add_argument("--json", help="write the records and the analysis here")
     ap.add_argument("--from-json", help="re-analyse the records of an earlier --json")
     ap.add_argument("--markdown", action="store_true")
@@ -201,13 +221,32 @@ def main(argv=None) -> int:
         recs = json.load(open(a.from_json))["records"]
     else:
         names = a.bodies.split(",") if a.bodies else bodies(a.set)
-        variants = a.variants.split(",")
-        if "mesh" not in variants:
-            variants = ["mesh"] + variants      # truth and the scan-mesh reference
-        cases = [(b, v, a.seed0 + i) for i, b in enumerate(names) for v in variants]
+        scans = [v for v in a.variants.split(",") if v != "mesh"]
+        # 1. fit: the calibration bodies' mesh runs and scans (variants
+        #    mm and m_nofloor, seeds apart from the tables'), k = 0
+        fit_scans = [v for v in ("mm", "m_nofloor") if v in scans] or scans[:1]
+        cal = [b for b in names if b in CAL]
+        cases = [(b, "mesh", 0, None) for b in names]
+        cases += [(b, v, a.seed0 + 1000 + i, 0.0) for i, b in enumerate(cal) for v in fit_scans]
         with ProcessPoolExecutor(max_workers=a.jobs) as ex:
             recs = list(ex.map(run_case, *zip(*cases)))
+        for r in recs:
+            r["fit"] = r["variant"] != "mesh"
+        k = noise_fit(recs)["k_fit"] if cal else None
+        if a.json:
+            with open(a.json + ".fit", "w") as f:
+                json.dump({"records": recs, "k_fit": k}, f, default=float)
+        # 2. the tables: every body's scans with the fitted k (held-out
+        #    bodies never entered the fit); --per-body variants each
+        k = None if k is None or not np.isfinite(k) else round(k, 3)
+        cases = [(b, v, a.seed0 + i, k) for i, b in enumerate(names)
+                 for j, v in enumerate(scans) if a.per_body >= len(scans)
+                 or (j - i) % len(scans) < a.per_body]
+        with ProcessPoolExecutor(max_workers=a.jobs) as ex:
+            recs += list(ex.map(run_case, *zip(*cases)))
     an = analyse(recs)
+    ks = {r["noise_k"] for r in recs if not r.get("fit") and r["variant"] != "mesh"}
+    an["k_tables"] = ks.pop() if len(ks) == 1 else float("nan")
     print(report(an, a.markdown))
     if a.json:
         with open(a.json, "w") as f:

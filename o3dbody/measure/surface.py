@@ -227,17 +227,23 @@ class BodySurface:
                            parts=None if self.parts is None else self.parts[idx])
 
     # ---------------------------------------------------------------- sections
-    def section(self, origin, normal) -> list[Piece]:
+    def section(self, origin, normal, grazing: float | None = None) -> list[Piece]:
         """The connected pieces of the section by the plane through
-        ``origin`` with ``normal``, largest first."""
+        ``origin`` with ``normal``, largest first. ``grazing``: on a scan,
+        drop slab points whose normal makes a cosine above this with the
+        plane's (a surface almost parallel to the plane, such as the inner
+        thighs next to a mid-sagittal plane, fills the slab with points
+        that are not on the contour)."""
         o = np.asarray(origin, float)
         n, u, v = section_basis(normal)
         if self.kind == "mesh":
             return self.parallel(n, [float(o @ n)])[0]
         d = plane_distances(self._cols, n) - np.float32(o @ n)
         t = THICKNESS_FACTOR * self.spacing
-        sel = np.flatnonzero(np.abs(d) <= 0.5 * t)
-        return self._point_pieces(sel, o, n, u, v, t)
+        m = np.abs(d) <= 0.5 * t
+        if grazing is not None and self.normals is not None:
+            m &= np.abs(self.normals @ n) <= grazing
+        return self._point_pieces(np.flatnonzero(m), o, n, u, v, t)
 
     def horizontal(self, heights) -> list[list[Piece]]:
         """Sections by the horizontal planes ``y = heights[i]``."""

@@ -36,6 +36,10 @@ LIMB_COARSE, LIMB_REFINE = 5, 1
 #: Share of directions about its axis a limb section must cover.
 MIN_COVERAGE = 0.875
 
+#: Scan points whose normal is this close to the mid-sagittal plane's
+#: (|cos|) are not on its contour: the inner thighs beside the crotch.
+GRAZING = 0.7
+
 #: Least depth (m) of the front profile's dip under the bust for an
 #: under-bust girth: a flatter chest has none (bust and under-bust agree).
 UNDERBUST_FOLD = 0.004
@@ -251,7 +255,28 @@ def _chain_length(P: np.ndarray, start: int, end: int, via: int, h) -> float:
     a1 = arc(i, j)
     idx = a1 if via in a1 else arc(j, i)
     pts = P[idx]
-    return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+    return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()), _turning(pts)
+
+
+def _turning(pts: np.ndarray) -> float:
+    """Total turning angle (radians) of an open convex polyline: a path
+    offset outward by ``b`` is ``b`` times this longer."""
+    e = np.diff(pts, axis=0)
+    e = e[np.linalg.norm(e, axis=1) > 0]
+    if len(e) < 2:
+        return 0.0
+    a = np.arctan2(e[:, 1], e[:, 0])
+    return float(np.abs(np.angle(np.exp(1j * np.diff(a)))).sum())
+
+
+def _taut(S: BodySurface, P: np.ndarray, h, length: float, turn: float) -> float:
+    """A hull path's length less its noise bias on a scan (the band, as for
+    girths, times the path's turning angle)."""
+    if S.noise_k == 0.0:
+        return length
+    from .surface import band_depth
+
+    return length - S.noise_k * band_depth(P, h) * turn
 
 
 def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float):
@@ -268,7 +293,7 @@ def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float):
                             tol=S.tol).loops]
     else:
         sub = S.region([x - 0.05, ylo - 0.05, -2.0], [x + 0.05, yhi + 0.05, 2.0])
-        pcs = sub.section([x, 0.0, 0.0], [1.0, 0.0, 0.0])
+        pcs = sub.section([x, 0.0, 0.0], [1.0, 0.0, 0.0], grazing=GRAZING)
     # every piece but the arms': a scan that did not see the perineum or the
     # cleavage leaves the section in several pieces, which the hull bridges
     keep, ordered = [], []
@@ -303,7 +328,7 @@ def _profile_length(S: BodySurface, A: Anchors, ylo: float, yhi: float, side: fl
     start = int(top[np.argmax(side * P[top, 0])])
     end = int(bot[np.argmax(side * P[bot, 0])])
     via = int(V[np.argmax(side * P[V, 0])])
-    return _chain_length(P, start, end, via, h)
+    return _taut(S, P, h, *_chain_length(P, start, end, via, h))
 
 
 def _crotch_length(S: BodySurface, A: Anchors, yw: float) -> float:
@@ -320,7 +345,7 @@ def _crotch_length(S: BodySurface, A: Anchors, yw: float) -> float:
     low = int(V[np.argmin(P[V, 1])])
     if front == back:
         raise Missing("the mid-sagittal section has no front and back at the waist")
-    return _chain_length(P, front, back, low, h)
+    return _taut(S, P, h, *_chain_length(P, front, back, low, h))
 
 
 def _acromion(S: BodySurface, A: Anchors, side: str) -> np.ndarray:
