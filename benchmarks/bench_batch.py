@@ -4,8 +4,8 @@
     python -m benchmarks.bench_batch [--n 40] [--jobs 2] [--work DIR] [--json OUT]
 
 1. simulates ``--n`` raw booth scans (``o3dbody.testing.simulate``, variant
-   ``booth``, bodies of data/bodies in turn, seeds 1000 + i; about 230-300 k
-   points each) and writes them as binary PLY (float64 xyz, as a scanner
+   ``booth``, the adult bodies of data/bodies in turn, seeds 1000 + i; about
+   250 k points each) and writes them as binary PLY (float64 xyz, as a scanner
    export);
 2. times the import alone (``python -c "import o3dbody, open3d"``);
 3. runs ``o3dbody run SCAN --out seq/<stem>`` once per scan, one process
@@ -42,7 +42,7 @@ def simulate(n: int, folder: Path) -> list[Path]:
     from o3dbody.testing.simulate import simulate_scan, variant_config, write_scan
     from tools.makehuman import list_bodies, load_body
 
-    names = list_bodies()
+    names = [b for b in list_bodies() if not b.startswith("c_")]  # adults: 230-300 k points
     folder.mkdir(parents=True, exist_ok=True)
     paths, counts, cache = [], [], {}
     for i in range(n):
@@ -60,13 +60,18 @@ def simulate(n: int, folder: Path) -> list[Path]:
     return paths
 
 
+CPU = {}
+
+
 def timed(cmd: list[str]) -> tuple[float, float, int]:
-    """(wall seconds, peak RSS MB of the process, exit code) of a command."""
+    """(wall seconds, peak RSS MB of its largest process, exit code) of a
+    command; its CPU seconds (its processes' user + system) in CPU[cmd]."""
     t0 = time.perf_counter()
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     _, status, usage = os.wait4(p.pid, 0)
     wall = time.perf_counter() - t0
     p.returncode = os.waitstatus_to_exitcode(status)
+    CPU[tuple(cmd)] = usage.ru_utime + usage.ru_stime
     return wall, usage.ru_maxrss / 1024.0, p.returncode
 
 
@@ -131,37 +136,45 @@ def main(argv=None) -> int:
         print(f"import o3dbody + open3d: {fig['import_s']:.2f} s (median of 3)", flush=True)
 
         seq = work / "seq"
-        walls, peaks, codes = [], [], {}
+        walls, peaks, codes, cpus = [], [], {}, []
         for p, stem in zip(paths, stems):
-            w, m, c = timed([py, "-m", "o3dbody", "run", str(p), "--out", str(seq / stem),
-                             "--quiet"])
+            cmd = [py, "-m", "o3dbody", "run", str(p), "--out", str(seq / stem), "--quiet"]
+            w, m, c = timed(cmd)
+            cpus.append(CPU[tuple(cmd)])
             walls.append(w)
             peaks.append(m)
             codes[stem] = c
         fig.update(seq_sum_s=sum(walls), seq_mean_s=statistics.mean(walls),
+                   seq_cpu_sum_s=sum(cpus), seq_cpu_mean_s=statistics.mean(cpus),
                    seq_peak_mb=max(peaks), seq_failed=sum(c != 0 for c in codes.values()))
         print(f"sequential run: {a.n} processes, sum {sum(walls):.1f} s, "
-              f"{statistics.mean(walls):.2f} s per body, peak {max(peaks):.0f} MB, "
+              f"{statistics.mean(walls):.2f} s per body (CPU {statistics.mean(cpus):.2f} s), "
+              f"peak {max(peaks):.0f} MB, "
               f"{fig['seq_failed']} failed", flush=True)
 
         for jobs in dict.fromkeys((a.jobs, 1)):
             out = work / f"batch{jobs}"
-            w, m, c = timed([py, "-m", "o3dbody", "batch", str(work / "scans"), "--out",
-                             str(out), "--jobs", str(jobs), "--quiet"])
+            cmd = [py, "-m", "o3dbody", "batch", str(work / "scans"), "--out", str(out),
+                   "--jobs", str(jobs), "--quiet"]
+            w, m, c = timed(cmd)
             rows = read_manifest(out / "manifest.csv")
             secs = [r.seconds for r in rows if r.status == "ok"]
+            cpu_body = [r.cpu_seconds for r in rows if r.status == "ok"]
             by_worker = {}
             for r in rows:
                 by_worker.setdefault(r.worker, []).append(r.peak_mb)
             fig[f"batch{jobs}"] = {
                 "wall_s": w, "exit": c, "tree_peak_mb": m,
                 "body_mean_s": statistics.mean(secs) if secs else None,
+                "body_cpu_mean_s": statistics.mean(cpu_body) if cpu_body else None,
+                "command_cpu_s": CPU[tuple(cmd)],
                 "body_sum_s": sum(r.seconds for r in rows),
                 "worker_peak_mb": {k: max(v) for k, v in by_worker.items()},
                 "failed": sum(r.status != "ok" for r in rows)}
             f = fig[f"batch{jobs}"]
-            print(f"batch --jobs {jobs}: {w:.1f} s wall, {f['body_mean_s']:.2f} s per body on a "
-                  f"worker, peak per worker "
+            print(f"batch --jobs {jobs}: {w:.1f} s wall (CPU {f['command_cpu_s']:.1f} s), "
+                  f"{f['body_mean_s']:.2f} s per body on a worker (CPU "
+                  f"{f['body_cpu_mean_s']:.2f} s), peak per worker "
                   f"{', '.join(f'{v:.0f}' for v in f['worker_peak_mb'].values())} MB, "
                   f"largest process of the command {m:.0f} MB, {f['failed']} failed", flush=True)
 
@@ -176,13 +189,16 @@ def main(argv=None) -> int:
         fig["load_after"] = load()
 
         t_body = fig["batch1"]["body_mean_s"]
+        c_body = fig["batch1"]["body_cpu_mean_s"]
         est = 10_000 * t_body / 32
         fig["estimate_10k_32_h"] = est / 3600
         print()
         print(f"batch --jobs {a.jobs} / sum of sequential runs: {fig['ratio']:.3f} "
-              f"(target <= 0.45)")
+              f"(target <= 0.45); CPU: {b['command_cpu_s']:.1f} s / {fig['seq_cpu_sum_s']:.1f} s "
+              f"= {b['command_cpu_s'] / fig['seq_cpu_sum_s']:.3f}")
         print(f"per body: {fig['seq_mean_s']:.2f} s as its own process (import included), "
-              f"{t_body:.2f} s on a warm worker (--jobs 1), import alone {fig['import_s']:.2f} s")
+              f"{t_body:.2f} s on a warm worker (--jobs 1), import alone {fig['import_s']:.2f} s; "
+              f"CPU {fig['seq_cpu_mean_s']:.2f} s vs {c_body:.2f} s")
         if "speedup_1_to_jobs" in fig:
             print(f"1 -> {a.jobs} workers: {fig['batch1']['wall_s']:.1f} s -> {b['wall_s']:.1f} s "
                   f"(x{fig['speedup_1_to_jobs']:.2f})")

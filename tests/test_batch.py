@@ -107,7 +107,8 @@ def test_inputs_from_folders_globs_and_files(inputs, tmp_path):
 def test_manifest_survives_a_torn_last_line(tmp_path):
     path = tmp_path / MANIFEST
     row = Row(input="/a b/x.ply", sha256="ab" * 32, stem="x", status="failed", exit_code=5,
-              message="two\nlines, \"quoted\"", seconds=1.23456, peak_mb=321.0, version="0.1.0",
+              message="two\nlines, \"quoted\"", seconds=1.23456, cpu_seconds=1.0, peak_mb=321.0,
+              version="0.1.0",
               options=options_key({"up": "auto", "resolution": 32}))
     append_row(path, row)
     append_row(path, row)
@@ -160,7 +161,7 @@ def test_batch_writes_each_body_and_one_row_each(first, inputs):
     for b in BODIES:
         r = rows[b]
         assert (r.status, r.exit_code, r.attempts) == ("ok", 0, 1), r
-        assert 0 < r.seconds < 60 and 100 < r.peak_mb < 2000
+        assert 0 < r.seconds < 60 and 0 < r.cpu_seconds < 60 and 100 < r.peak_mb < 2000
         assert r.input == str((inputs / f"{b}.ply").resolve())
         doc = json.loads((out / b / "body.json").read_text())
         for name in doc["files"].values():

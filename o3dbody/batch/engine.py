@@ -297,7 +297,8 @@ def _latest_for(jobs, out: Path, key: str) -> list[Row]:
         r = done.get((j.stem, j.sha256, key))
         rows.append(r if r is not None else Row(
             input=str(j.path), sha256=j.sha256, stem=j.stem, status="failed", exit_code=1,
-            message="no result recorded", seconds=0.0, peak_mb=0.0, version="", options=key))
+            message="no result recorded", seconds=0.0, cpu_seconds=0.0, peak_mb=0.0, version="",
+            options=key))
     return rows
 
 
@@ -320,7 +321,8 @@ def _write_table(out: Path, jobs, rows) -> list[Path]:
 def _record(out: Path, job: Job, key: str, res: dict, w: _Watch, progress) -> Row:
     row = Row(input=str(job.path), sha256=job.sha256, stem=job.stem, status=res["status"],
               exit_code=int(res["exit_code"]), message=res.get("message", ""),
-              seconds=float(res.get("seconds", 0.0)), peak_mb=float(res.get("peak_mb", 0.0)),
+              seconds=float(res.get("seconds", 0.0)),
+              cpu_seconds=float(res.get("cpu_seconds", 0.0)), peak_mb=float(res.get("peak_mb", 0.0)),
               version=res.get("version", ""), options=key, attempts=max(1, w.attempts),
               worker=res.get("worker") or w.worker, finished=_now())
     append_row(out / MANIFEST, row)

@@ -48,6 +48,9 @@ class Row:
         One line ('' when ok).
     seconds : float
         Wall time of the body on its worker (for a timeout: the time waited).
+    cpu_seconds : float
+        CPU time (user + system) of the worker process while it ran the
+        body: what the body costs when the machine is shared.
     peak_mb : float
         The worker's peak resident memory while it ran this body (MB, 2**20
         bytes; 0 when not measured).
@@ -70,6 +73,7 @@ class Row:
     exit_code: int
     message: str
     seconds: float
+    cpu_seconds: float
     peak_mb: float
     version: str
     options: str
@@ -141,7 +145,8 @@ def read_manifest(path) -> list[Row]:
             rows.append(Row(
                 input=rec["input"], sha256=rec["sha256"], stem=rec["stem"],
                 status=rec["status"], exit_code=int(rec["exit_code"]), message=rec["message"],
-                seconds=float(rec["seconds"]), peak_mb=float(rec["peak_mb"]),
+                seconds=float(rec["seconds"]), cpu_seconds=float(rec.get("cpu_seconds") or 0),
+                peak_mb=float(rec["peak_mb"]),
                 version=rec["version"], options=rec["options"],
                 attempts=int(rec.get("attempts") or 1), worker=rec.get("worker") or "",
                 finished=rec.get("finished") or ""))

@@ -143,7 +143,7 @@ def run_body(task: BodyTask) -> dict:
     -------
     dict
         ``status`` ('ok' or 'failed'), ``exit_code``, ``message``,
-        ``seconds``, ``peak_mb``, ``version``, ``worker``, ``doc`` (body.json
+        ``seconds``, ``cpu_seconds``, ``peak_mb``, ``version``, ``worker``, ``doc`` (body.json
         or None), ``files`` (name -> bytes with ``task.data``, else None),
         ``thumbs`` (view -> PNG bytes), ``thumb_error``.
     """
@@ -153,7 +153,7 @@ def run_body(task: BodyTask) -> dict:
 
     address = _announce(task)
     reset_peak()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     tmp = None
     out = {"status": "ok", "exit_code": 0, "message": "", "doc": None, "files": None,
            "thumbs": {}, "thumb_error": "", "version": __version__, "worker": address}
@@ -174,6 +174,7 @@ def run_body(task: BodyTask) -> dict:
         if task.data is not None:
             out["files"] = {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
         out["seconds_body"] = time.perf_counter() - t0
+        out["cpu_body"] = time.process_time() - c0
         if task.thumbs:
             out["thumbs"], out["thumb_error"] = _thumbs_or_error(folder)
     except Exception as exc:  # noqa: BLE001 - every body's trouble is its row
@@ -182,6 +183,7 @@ def run_body(task: BodyTask) -> dict:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
     out["seconds"] = out.pop("seconds_body", time.perf_counter() - t0)
+    out["cpu_seconds"] = out.pop("cpu_body", time.process_time() - c0)
     out["peak_mb"] = round(peak_mb(), 1)
     return out
 
