@@ -257,8 +257,11 @@ def process(source, *, up: str | None = None, front: str | None = None,
         Axis overrides (None or 'auto' detects).
     units : {'m', 'cm', 'mm'} or None
         Units override (None or 'auto' detects).
-    resolution : int
-        Vertices per sweep section (multiple of 4, 8..256).
+    resolution : int or sequence of int
+        Vertices per sweep section (multiple of 4, 8..256). Several
+        (``(8, 16, 32)``): one sweep per resolution in ``sweeps``, sharing
+        everything up to the skeleton (and the wire frame where the section
+        densities agree); the first is ``sweep``.
     density : float, optional
         Sections per region relative to the base plan; default
         ``resolution / 16`` (sections about as far apart as their vertices).
@@ -285,8 +288,38 @@ def process(source, *, up: str | None = None, front: str | None = None,
         anything the sweep needs.
     """
     with one_blas_thread():
-        return _process(source, up=up, front=front, units=units, resolution=resolution,
-                        density=density, seed=seed, strict=strict)
+        several = _resolutions(resolution)
+        r = _process(source, up=up, front=front, units=units, resolution=several[0],
+                     density=density, seed=seed, strict=strict)
+        return _more_sweeps(r, several, density) if len(several) > 1 else r
+
+
+def _resolutions(resolution) -> tuple:
+    """``resolution`` (an int or a sequence of them) as a tuple of distinct
+    valid resolutions, in the order given."""
+    if isinstance(resolution, (list, tuple)):
+        if not resolution:
+            raise ValueError("resolution: give at least one")
+        return tuple(dict.fromkeys(check_resolution(n) for n in resolution))
+    return (check_resolution(resolution),)
+
+
+def _more_sweeps(r: BodyResult, resolutions: tuple, density) -> BodyResult:
+    """A result with one sweep per resolution (``BodyResult.sweeps``): the
+    first is the run's own, the others reuse everything up to the skeleton
+    (:func:`sweep_at`) and one wire frame per section density."""
+    if r.sweep is None:
+        return r
+    t = time.perf_counter()
+    frames = {float(r.wireframe.density): r.wireframe}
+    sweeps = {r.sweep.resolution: (r.wireframe, r.sweep)}
+    for n in resolutions[1:]:
+        d = default_density(n) if density is None else float(density)
+        if d not in frames:
+            frames[d] = sweep_at(r, n, d)[0]
+        sweeps[n] = (frames[d], build_sweep(frames[d], n))
+    r.timings["sweeps"] = time.perf_counter() - t
+    return replace(r, sweeps=sweeps)
 
 
 def _process(source, *, up, front, units, resolution, density, seed, strict) -> BodyResult:

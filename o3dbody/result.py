@@ -65,6 +65,11 @@ class BodyResult:
         (body.json's ``measurement_details``).
     extra : dict
         More top-level body.json keys.
+    sweeps : dict of int -> (WireFrame, SweepSurface)
+        A run asked for several resolutions: every one's wire frame and
+        sweep by resolution, the first's being ``wireframe`` and ``sweep``
+        (files ``sweep_<N>.ply``, body.json's ``sweep.resolutions``); empty
+        otherwise.
     """
 
     input: str | None
@@ -90,6 +95,7 @@ class BodyResult:
     sweep: object = None
     measurement_set: object = None
     extra: dict = field(default_factory=dict)
+    sweeps: dict = field(default_factory=dict)
 
     def _pos(self, p) -> list[float]:
         q = self.frame.to_input(np.asarray(p, float))
@@ -130,5 +136,9 @@ class BodyResult:
                 f.length_to_input(1.0), f.units)
         if self.sweep is not None:
             doc["sweep"] = self.sweep.to_json(self.files.get("sweep", "sweep.ply"))
+            if self.sweeps:
+                doc["sweep"]["resolutions"] = [
+                    sw.to_json(self.files.get(f"sweep_{n}", f"sweep_{n}.ply"))
+                    for n, (_, sw) in self.sweeps.items()]
         doc.update(self.extra)
         return doc

@@ -63,23 +63,33 @@ def add_frame_options(p, note: str = "") -> None:
                    help=f"{note}input units (default auto, from the body's size)")
 
 
-def resolution(text: str) -> int:
-    """argparse type of --resolution."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--resolution must be an integer, got {text!r}") from None
-    try:
-        return check_resolution(n)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"--{exc}") from None
+def resolution(text: str):
+    """argparse type of --resolution: ``N`` (an int) or ``N,M,...`` (a tuple
+    of distinct ints: one sweep per resolution, the first the main one)."""
+    items = [t.strip() for t in text.split(",")]
+    out = []
+    for t in items:
+        try:
+            n = int(t)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"--resolution must be an integer or a comma-separated list of them, "
+                f"got {text!r}") from None
+        try:
+            out.append(check_resolution(n))
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"--{exc}") from None
+    if len(out) != len(set(out)):
+        raise argparse.ArgumentTypeError(f"--resolution lists a value twice: {text!r}")
+    return out[0] if len(out) == 1 else tuple(out)
 
 
 def add_resolution(p) -> None:
-    """--resolution N."""
+    """--resolution N or N,M,..."""
     p.add_argument("--resolution", type=resolution, default=DEFAULT_RESOLUTION, metavar="N",
                    help="vertices per sweep section, a multiple of 4 in 8..256 "
-                        f"(default {DEFAULT_RESOLUTION})")
+                        f"(default {DEFAULT_RESOLUTION}); several, comma-separated "
+                        "(8,16,32), write one sweep_<N>.ply each, sweep.ply being the first")
 
 
 def image_size(text: str) -> int:

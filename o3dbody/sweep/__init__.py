@@ -9,11 +9,13 @@ and section density.
 - :mod:`.quality`: triangle quality.
 """
 
-from .build import SweepSurface, build_sweep
+from .build import (SweepShapes, SweepSurface, build_sweep, from_section_frame, sweep_shapes,
+                    to_section_frame)
 from .layout import (DEFAULT_RESOLUTION, SweepLayout, check_resolution, merge_loops, sweep_layout,
                      sweep_topology)
 from .quality import min_angles
 from .sample import sample_section
 
-__all__ = ["DEFAULT_RESOLUTION", "SweepSurface", "SweepLayout", "sweep_layout", "sweep_topology",
-           "build_sweep", "sample_section", "check_resolution", "min_angles", "merge_loops"]
+__all__ = ["DEFAULT_RESOLUTION", "SweepSurface", "SweepShapes", "sweep_shapes",
+           "to_section_frame", "from_section_frame", "SweepLayout", "sweep_layout",
+           "sweep_topology", "build_sweep", "sample_section", "check_resolution", "min_angles", "merge_loops"]

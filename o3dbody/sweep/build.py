@@ -5,18 +5,20 @@ tangential relaxation)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
 
 from ..errors import FeatureError
 from ..geometry.vectors import unit_rows
-from ..wireframe.model import PLAIN_AXES, WireFrame
+from ..wireframe.model import PLAIN_AXES, WireFrame, WireSection, from_section_frame, \
+    to_section_frame
 from .layout import DEFAULT_RESOLUTION, SweepLayout, check_resolution, seam_count, sweep_layout
 from .sample import sample_plain, sample_section
 
-__all__ = ["SweepSurface", "build_sweep", "relax_operators", "RELAX_ITERATIONS", "RELAX_STEP",
+__all__ = ["SweepSurface", "SweepShapes", "build_sweep", "sweep_shapes", "to_section_frame",
+           "from_section_frame", "relax_operators", "RELAX_ITERATIONS", "RELAX_STEP",
            "RELAX_REACH"]
 
 @dataclass(frozen=True)
@@ -51,6 +53,139 @@ class SweepSurface:
         return {"file": file, "resolution": int(self.resolution),
                 "sections": int(self.n_sections), "vertices": int(len(self.vertices)),
                 "triangles": int(len(self.triangles))}
+
+
+@dataclass(frozen=True)
+class SweepShapes:
+    """The vertices of a sweep that lie off its sections (caps, crotch point
+    and seam), in parameters of the sections they hang on: parametric caps.
+
+    :func:`build_sweep` given these places those vertices from the (edited,
+    morphed) wire frame instead of casting rays at body points, so a cap
+    moves, turns and scales with its base section, the last section of its
+    part.
+
+    Attributes
+    ----------
+    resolution : int
+    density : float
+    caps : dict of str -> (M, 3) float64
+        Per cap, its ring vertices then its pole (layout order) in its base
+        section's frame (:func:`to_section_frame`).
+    crotch : (3,) float64
+        The crotch point in the torso's first section's frame.
+    seam : (2, ks) float64
+        The crotch seam's offsets from its chords (towards the surface),
+        over the chord's length; back half first.
+    reference : dict
+        ``sections`` (index -> WireSection) and ``vertices`` (V, 3) the
+        shapes were taken from: a base section that is still bit-identical
+        keeps those vertices exactly. Empty for interpolated shapes.
+    """
+
+    resolution: int
+    density: float
+    caps: dict
+    crotch: np.ndarray
+    seam: np.ndarray
+    reference: dict = field(default_factory=dict)
+
+
+def _cap_ids(info: dict) -> np.ndarray:
+    """A cap's ring vertex ids, then its pole."""
+    return np.concatenate([np.arange(a, a + m) for a, m in info["rings"]] + [[info["pole"]]])
+
+
+def _seam_chords(wf: WireFrame, lay: SweepLayout, V: np.ndarray):
+    """The crotch seam's two chords: per half (back, front) the first seam
+    vertex id, the chord, its points before the push-out (ks, 3) and the
+    push-out direction (in the mid-sagittal plane)."""
+    N = lay.resolution
+    k4 = N // 4
+    ks = seam_count(N)
+    a = lay.ring_start[wf.parts["torso"][0]]
+    C = V[lay.crotch]
+    out = []
+    for end, first in ((V[a + k4], lay.crotch + 1), (V[a + 3 * k4], lay.crotch + 1 + ks)):
+        ch = end - C
+        f = np.arange(1, ks + 1) / (ks + 1)
+        P = C + f[:, None] * ch
+        d = np.array([0.0, -ch[2], ch[1]])                  # perpendicular in the YZ plane
+        d = d if d[1] < 0 else -d
+        d = d / max(np.linalg.norm(d), 1e-12)
+        out.append((first, ch, P, d))
+    return out
+
+
+def sweep_shapes(wf: WireFrame, sweep: "SweepSurface") -> SweepShapes:
+    """The parametric caps and crotch of a sweep built on ``wf``.
+
+    Parameters
+    ----------
+    wf : WireFrame
+    sweep : SweepSurface
+        Built on ``wf`` (same density; any resolution).
+
+    Returns
+    -------
+    SweepShapes
+    """
+    lay = sweep_layout(sweep.resolution, float(wf.density))
+    V = np.asarray(sweep.vertices, float)
+    if len(V) != lay.n_vertices:
+        raise ValueError(f"sweep has {len(V)} vertices, the layout expects {lay.n_vertices}")
+    caps = {name: to_section_frame(wf.sections[info["base"]], V[_cap_ids(info)])
+            for name, info in lay.caps.items()}
+    t0 = wf.parts["torso"][0]
+    seam = []
+    for first, ch, P, d in _seam_chords(wf, lay, V):
+        ks = len(P)
+        seam.append(((V[first:first + ks] - P) @ d) / max(float(np.linalg.norm(ch)), 1e-12))
+    ref = {"sections": {i: wf.sections[i] for i in
+                        [info["base"] for info in lay.caps.values()] + [t0]},
+           "vertices": V.copy()}
+    return SweepShapes(resolution=lay.resolution, density=float(wf.density), caps=caps,
+                       crotch=to_section_frame(wf.sections[t0], V[lay.crotch])[0],
+                       seam=np.array(seam), reference=ref)
+
+
+def _same_section(a: WireSection, b: WireSection | None) -> bool:
+    return b is not None and all(np.array_equal(getattr(a, k), getattr(b, k))
+                                 for k in ("centre", "u", "v", "normal", "radius", "axes"))
+
+
+def _place_shapes(wf: WireFrame, lay: SweepLayout, V: np.ndarray, shapes: SweepShapes) -> None:
+    """Crotch point, seam and caps from parametric shapes (in place); what
+    hangs on a section that is bit-identical to the shapes' reference keeps
+    its reference vertices exactly."""
+    ref = shapes.reference.get("sections", {})
+    RV = shapes.reference.get("vertices")
+    N = lay.resolution
+    t0 = wf.parts["torso"][0]
+    legs = [lay.ring_start[wf.parts[f"leg_{s}"][0]] for s in ("left", "right")]
+    a = lay.ring_start[t0]
+    rings = np.concatenate([np.arange(b, b + N) for b in [a] + legs])
+    if RV is not None and _same_section(wf.sections[t0], ref.get(t0)) \
+            and np.array_equal(V[rings], RV[rings]):
+        V[lay.crotch] = RV[lay.crotch]
+    else:
+        V[lay.crotch] = _crotch_point(wf, lay, V, from_section_frame(wf.sections[t0],
+                                                                     shapes.crotch)[0])
+    ks = seam_count(N)
+    for (first, ch, P, d), off in zip(_seam_chords(wf, lay, V), shapes.seam):
+        ids = np.arange(first, first + ks)
+        if RV is not None and np.array_equal(V[lay.crotch], RV[lay.crotch]) and \
+                np.array_equal(V[rings], RV[rings]):
+            V[ids] = RV[ids]
+        else:
+            V[ids] = P + (off * float(np.linalg.norm(ch)))[:, None] * d
+    for name, info in lay.caps.items():
+        ids = _cap_ids(info)
+        base = wf.sections[info["base"]]
+        if RV is not None and _same_section(base, ref.get(info["base"])):
+            V[ids] = RV[ids]
+        else:
+            V[ids] = from_section_frame(base, shapes.caps[name])
 
 
 def _ray_band(dirs: np.ndarray, q: np.ndarray, rho_ref: np.ndarray, sp: float,
@@ -197,7 +332,8 @@ def _cap_vertices_long(wf: WireFrame, name: str, lay: SweepLayout, V: np.ndarray
     V[info["pole"]] = tip
 
 
-def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSurface:
+def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION,
+                shapes: SweepShapes | None = None) -> SweepSurface:
     """The sweep surface over a wire frame.
 
     Parameters
@@ -206,6 +342,11 @@ def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSur
         From :func:`o3dbody.wireframe.build_wireframe` (or edited).
     resolution : int
         Vertices per section (multiple of 4, 8 ... 256).
+    shapes : SweepShapes, optional
+        Parametric caps and crotch (:func:`sweep_shapes` of a sweep at this
+        resolution and density): the vertices off the sections follow their
+        sections instead of being cast onto the wire frame's body points
+        (edits, morphs).
 
     Returns
     -------
@@ -215,6 +356,10 @@ def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSur
     if lay.n_sections != len(wf.sections):
         raise ValueError(f"wire frame has {len(wf.sections)} sections, the layout for density "
                          f"{wf.density} expects {lay.n_sections}")
+    if shapes is not None and (shapes.resolution != lay.resolution
+                               or float(shapes.density) != float(wf.density)):
+        raise ValueError(f"shapes are for resolution {shapes.resolution}, density "
+                         f"{shapes.density}; the sweep is {lay.resolution}, {wf.density}")
     N = lay.resolution
     V = np.zeros((lay.n_vertices, 3))
     plain = [i for i, s in enumerate(wf.sections) if not s.split
@@ -232,12 +377,15 @@ def build_sweep(wf: WireFrame, resolution: int = DEFAULT_RESOLUTION) -> SweepSur
         a = lay.ring_start[i]
         V[a:a + N] = ring
         V[a + N:a + N + len(ends)] = ends
-    V[lay.crotch] = _crotch_point(wf, lay, V)
-    _seam_points(wf, lay, V)
-    for name in lay.caps:
-        _cap_vertices(wf, name, lay, V)
-    if np.isfinite(V).all():
-        _relax_caps(wf, lay, V)
+    if shapes is not None:
+        _place_shapes(wf, lay, V, shapes)
+    else:
+        V[lay.crotch] = _crotch_point(wf, lay, V)
+        _seam_points(wf, lay, V)
+        for name in lay.caps:
+            _cap_vertices(wf, name, lay, V)
+        if np.isfinite(V).all():
+            _relax_caps(wf, lay, V)
     if not np.isfinite(V).all():
         bad = sorted({wf.sections[i].part if i >= 0 else "a cap"
                       for i in lay.vertex_section[~np.isfinite(V).all(axis=1)]})
@@ -385,21 +533,10 @@ def _seam_points(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
     section's back and front turning points, on the chords, pushed out to
     the surface in the mid-sagittal plane (kept on the chord where the scan
     saw nothing)."""
-    N = lay.resolution
-    k4 = N // 4
-    ks = seam_count(N)
-    a = lay.ring_start[wf.parts["torso"][0]]
-    C = V[lay.crotch]
+    ks = seam_count(lay.resolution)
     band = np.asarray(wf.points.get("crotch_band", np.zeros((0, 3))))
     sp = wf.spacing
-    for side, end, first in ((-1, V[a + k4], lay.crotch + 1),
-                             (1, V[a + 3 * k4], lay.crotch + 1 + ks)):
-        ch = end - C
-        f = np.arange(1, ks + 1) / (ks + 1)
-        P = C + f[:, None] * ch
-        d = np.array([0.0, -ch[2], ch[1]])                  # perpendicular in the YZ plane
-        d = d if d[1] < 0 else -d
-        d = d / max(np.linalg.norm(d), 1e-12)
+    for first, ch, P, d in _seam_chords(wf, lay, V):
         if len(band):
             for j in range(ks):
                 q = band - P[j]
@@ -412,14 +549,17 @@ def _seam_points(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> None:
         V[first:first + ks] = P
 
 
-def _crotch_point(wf: WireFrame, lay: SweepLayout, V: np.ndarray) -> np.ndarray:
-    """The extra vertex of the crotch section: the crotch point, kept between
-    the trunk's bottom ring and the thighs' top rings."""
+def _crotch_point(wf: WireFrame, lay: SweepLayout, V: np.ndarray, point=None) -> np.ndarray:
+    """The extra vertex of the crotch section: the crotch point (``point``,
+    default the wire frame's), kept between the trunk's bottom ring and the
+    thighs' top rings."""
     N = lay.resolution
     k4 = N // 4
     a = lay.ring_start[wf.parts["torso"][0]]
     back, front = V[a + k4], V[a + 3 * k4]
-    p = np.asarray(wf.points.get("crotch", 0.5 * (back + front)), float).copy()
+    if point is None:
+        point = wf.points.get("crotch", 0.5 * (back + front))
+    p = np.asarray(point, float).copy()
     ybot = min(back[1], front[1])
     legs = [lay.ring_start[wf.parts[f"leg_{s}"][0]] for s in ("left", "right")]
     ytop = max(V[b:b + N, 1].max() for b in legs)

@@ -44,12 +44,13 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import FeatureError
-from ..geometry.vectors import X, Y, Z, cross3, matrix_to_rotvec, plane_basis, rotvec_to_matrix, \
+from ..geometry.vectors import X, Y, Z, cross3, plane_basis, rotvec_to_matrix, \
     slerp_dirs, unit
 from ..landmarks.model import SIDES
 from ..tolerances import HINGE_DEPTH, HINGE_REACH, INSTEP_REACH, SECTION_REACH
 from .contours import Clip, PartCloud, cut_band, cut_contour, plain_contours, radial_profiles
-from .model import ANGLES, PART_LABEL, PLAIN_AXES, Region, WireFrame, WireSection, contour_points
+from .model import (ANGLES, PART_LABEL, PLAIN_AXES, Region, WireFrame, WireSection, contour_points,
+                    fit_region)
 from .plan import BASE_INTERVALS, count_sections, section_plan
 
 __all__ = ["build_wireframe"]
@@ -613,29 +614,6 @@ class _Builder:
                     members = np.array([s0] + list(range(a, s1 + 1)))
                 else:
                     members = np.arange(s0, s1 + 1)
-                out.append(_make_region(part, self.sections, members))
+                out.append(fit_region(part, self.sections, members))
         return out
 
-
-def _make_region(part, sections, members) -> Region:
-    """Equation (1) and the residuals of one region's sections (see :class:`Region`)."""
-    k = len(members)
-    t = np.linspace(0.0, 1.0, k)
-    Ss, Se = sections[members[0]], sections[members[-1]]
-    Fs, Fe = Ss.frame, Se.frame
-    secs = [sections[i] for i in members]
-    F = np.stack([s.frame for s in secs])                       # (k, 3, 3)
-    C = np.stack([s.centre for s in secs])
-    rl = matrix_to_rotvec(Fs.T @ Fe)                 # the slerp's rotation, once per region
-    # slerp(Fs, Fe, t) per member (scalar trigonometry, as slerp_frame)
-    Fi = np.stack([Fs @ rotvec_to_matrix(tj * rl) for tj in t])
-    FiT = Fi.transpose(0, 2, 1)
-    ci = (1 - t)[:, None] * Ss.centre + t[:, None] * Se.centre
-    rres = np.stack([s.radius for s in secs]) - ((1 - t)[:, None] * Ss.radius
-                                                 + t[:, None] * Se.radius)
-    ares = np.stack([s.axes for s in secs]) - ((1 - t)[:, None, None] * Ss.axes
-                                               + t[:, None, None] * Se.axes)
-    return Region(part=part, start=int(members[0]), end=int(members[-1]),
-                  members=np.asarray(members), t=t, R=F @ Fs.T, d=C - Ss.centre,
-                  frame_residual=FiT @ F, centre_residual=(FiT @ (C - ci)[:, :, None])[:, :, 0],
-                  radius_residual=rres, axes_residual=ares)

@@ -31,8 +31,9 @@ from ..geometry.vectors import slerp_frame
 from ..landmarks.model import PARTS
 
 __all__ = ["ANGLES", "THETA", "COS", "SIN", "PLAIN_AXES", "PART_NAMES", "PART_LABEL",
-           "WireSection", "Region", "WireFrame", "contour_points", "region_frames",
-           "apply_edit", "wireframe_lines"]
+           "WireSection", "Region", "WireFrame", "contour_points", "to_section_frame",
+           "from_section_frame", "region_frames", "fit_region", "follow_caps", "apply_edit",
+           "wireframe_lines"]
 
 #: Radial samples per contour (a multiple of 4: the quadrant axes are samples).
 ANGLES = 128
@@ -213,6 +214,47 @@ def contour_points(s: WireSection, theta=None) -> np.ndarray:
     return s.centre + (r * c)[:, None] * s.u + (r * sn)[:, None] * s.v
 
 
+def _radius_at(s: WireSection, theta) -> np.ndarray:
+    """A section's contour radius at angles ``theta`` (K,) (periodic linear
+    interpolation of its :data:`ANGLES` samples)."""
+    th = np.mod(np.asarray(theta, float), 2 * np.pi)
+    return np.interp(th, np.r_[THETA, 2 * np.pi], np.r_[s.radius, s.radius[0]])
+
+
+def to_section_frame(s: WireSection, points) -> np.ndarray:
+    """Points in a section's parametric frame.
+
+    Parameters
+    ----------
+    s : WireSection
+    points : (P, 3) float array
+        Internal frame, metres.
+
+    Returns
+    -------
+    (P, 3) float64
+        ``(x / r, y / r, h / rbar)``: ``x, y, h`` the point's coordinates
+        along ``u, v, normal`` from the section's centre, ``r`` the contour's
+        radius in the point's direction, ``rbar`` its mean radius. These
+        follow the section when it moves, turns or changes its contour
+        (:func:`from_section_frame`); a uniform scale of the contour scales
+        the points about the centre by the same factor.
+    """
+    q = (np.asarray(points, float).reshape(-1, 3) - s.centre) @ s.frame
+    r = _radius_at(s, np.arctan2(q[:, 1], q[:, 0]))
+    rbar = float(np.mean(s.radius))
+    return np.column_stack([q[:, 0] / r, q[:, 1] / r, q[:, 2] / rbar])
+
+
+def from_section_frame(s: WireSection, local) -> np.ndarray:
+    """Inverse of :func:`to_section_frame`: (P, 3) parametric coordinates in
+    section ``s`` -> (P, 3) internal points."""
+    L = np.asarray(local, float).reshape(-1, 3)
+    r = _radius_at(s, np.arctan2(L[:, 1], L[:, 0]))
+    q = np.column_stack([L[:, 0] * r, L[:, 1] * r, L[:, 2] * float(np.mean(s.radius))])
+    return s.centre + q @ s.frame.T
+
+
 def region_frames(region: Region, Ss: WireSection, Se: WireSection) -> list[dict]:
     """Rebuild a region's sections from its two key sections and the stored
     residuals.
@@ -234,9 +276,88 @@ def region_frames(region: Region, Ss: WireSection, Se: WireSection) -> list[dict
     return out
 
 
+def fit_region(part: str, sections, members) -> Region:
+    """Equation (1) and the residuals of one region's sections (see
+    :class:`Region`).
+
+    Parameters
+    ----------
+    part : str
+    sections : sequence of WireSection
+        The whole wire frame's sections.
+    members : (K,) int array
+        The region's section indices, ``Ss`` first, ``Se`` last.
+    """
+    from ..geometry.vectors import matrix_to_rotvec, rotvec_to_matrix
+
+    k = len(members)
+    t = np.linspace(0.0, 1.0, k)
+    Ss, Se = sections[members[0]], sections[members[-1]]
+    Fs, Fe = Ss.frame, Se.frame
+    secs = [sections[i] for i in members]
+    F = np.array([(s.u, s.v, s.normal) for s in secs]).transpose(0, 2, 1)   # (k, 3, 3) frames
+    C = np.stack([s.centre for s in secs])
+    rl = matrix_to_rotvec(Fs.T @ Fe)                 # the slerp's rotation, once per region
+    # slerp(Fs, Fe, t) per member, as slerp_frame (one batched call)
+    Fi = Fs @ rotvec_to_matrix(t[:, None] * rl)
+    FiT = Fi.transpose(0, 2, 1)
+    ci = (1 - t)[:, None] * Ss.centre + t[:, None] * Se.centre
+    rres = np.stack([s.radius for s in secs]) - ((1 - t)[:, None] * Ss.radius
+                                                 + t[:, None] * Se.radius)
+    ares = np.stack([s.axes for s in secs]) - ((1 - t)[:, None, None] * Ss.axes
+                                               + t[:, None, None] * Se.axes)
+    return Region(part=part, start=int(members[0]), end=int(members[-1]),
+                  members=np.asarray(members), t=t, R=F @ Fs.T, d=C - Ss.centre,
+                  frame_residual=FiT @ F, centre_residual=(FiT @ (C - ci)[:, :, None])[:, :, 0],
+                  radius_residual=rres, axes_residual=ares)
+
+
+def _follow(S: WireSection, new: WireSection, points) -> np.ndarray:
+    """Points hanging on section ``S`` (P, 3), where they go when ``S``
+    becomes ``new``: the same coordinates in its parametric frame."""
+    P = np.asarray(points, float).reshape(-1, 3)
+    if not len(P):
+        return P.copy()
+    return from_section_frame(new, to_section_frame(S, P))
+
+
+def follow_caps(wf: WireFrame, index: int, S: WireSection, new: WireSection):
+    """The caps' data and fixed points (``tip:<cap>``, the crotch point and
+    band) of the caps based on section ``index`` (and the crotch, on the
+    torso's first section), moved with it from ``S`` to ``new``."""
+    caps, points = dict(wf.caps), dict(wf.points)
+    rot = new.frame @ S.frame.T
+    k = float(np.mean(new.radius)) / float(np.mean(S.radius))
+    for name, cap in wf.caps.items():
+        if cap["base"] != index:
+            continue
+        c = dict(cap)
+        for key in ("tip", "centre"):
+            c[key] = _follow(S, new, cap[key])[0]
+        c["points"] = _follow(S, new, cap["points"])
+        c["axis"] = rot @ np.asarray(cap["axis"], float)
+        c["depth"], c["radius"] = cap["depth"] * k, cap["radius"] * k
+        if cap.get("floor") is not None:
+            c["floor"] = float(_follow(S, new, [S.centre[0], cap["floor"], S.centre[2]])[0, 1])
+        if cap.get("clip") is not None:
+            cp, cn = cap["clip"]
+            c["clip"] = (_follow(S, new, cp)[0], rot @ np.asarray(cn, float))
+        caps[name] = c
+        if f"tip:{name}" in points:
+            points[f"tip:{name}"] = c["tip"]
+    if index == wf.parts["torso"][0]:
+        for key in ("crotch", "crotch_band"):
+            if key in points:
+                q = _follow(S, new, points[key])
+                points[key] = q[0] if np.ndim(wf.points[key]) == 1 else q
+    return caps, points
+
+
 def apply_edit(wf: WireFrame, section_index: int, transform=None, *, radius_scale=None) -> WireFrame:
     """Move, rotate or reshape one key section; the assistant sections of its
-    regions follow through equation (1), other regions stay put.
+    regions follow through equation (1), other regions stay put, and so do
+    the caps and the crotch hanging on it (their data keep their coordinates
+    in its parametric frame, :func:`to_section_frame`).
 
     Parameters
     ----------
@@ -253,7 +374,8 @@ def apply_edit(wf: WireFrame, section_index: int, transform=None, *, radius_scal
     -------
     WireFrame
         A new wire frame; the regions' residuals are kept, so editing back
-        restores the original.
+        restores the original. Every section outside the edited section's
+        regions is the same object as before.
     """
     S = wf.sections[section_index]
     if not S.key:
@@ -274,6 +396,8 @@ def apply_edit(wf: WireFrame, section_index: int, transform=None, *, radius_scal
     radius = S.radius * sc
     if radius_scale is not None:
         radius = radius * np.asarray(radius_scale, float)
+    if not (np.isfinite(radius).all() and (radius > 0).all()):
+        raise ValueError("the edited contour's radius must stay finite and positive")
     new = replace(S, centre=centre, origin=origin, u=F[:, 0], v=F[:, 1], normal=F[:, 2],
                   radius=radius)
     secs = list(wf.sections)
@@ -292,7 +416,8 @@ def apply_edit(wf: WireFrame, section_index: int, transform=None, *, radius_scal
             secs[i] = replace(old, centre=o["centre"], u=Fi[:, 0], v=Fi[:, 1], normal=Fi[:, 2],
                               radius=o["radius"], axes=o["axes"],
                               origin=o["centre"] + Fi @ (old.frame.T @ shift))
-    return replace(wf, sections=tuple(secs))
+    caps, points = follow_caps(wf, section_index, S, new)
+    return replace(wf, sections=tuple(secs), caps=caps, points=points)
 
 
 def wireframe_lines(wf: WireFrame, samples: int = 32) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,244 @@
+"""Section edits (paper section 4, fig. 15): scale, move or turn a key
+section; equation (1) carries the change through the assistant sections of
+its two regions (:func:`o3dbody.wireframe.apply_edit`), the caps and the
+crotch hanging on it follow in its parametric frame
+(:class:`o3dbody.sweep.SweepShapes`), everything else stays bit-identical.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..errors import InputError
+from ..geometry.vectors import rotvec_to_matrix
+from ..sweep import build_sweep
+from ..wireframe import WireFrame, apply_edit
+from ..wireframe.model import from_section_frame, to_section_frame
+from .structure import BodyStructure
+
+__all__ = ["Edit", "AXES", "key_sections", "resolve_section", "edit_matrix", "edit_wireframe",
+           "edit_structure", "edit_region"]
+
+#: Axes a section turns about: its principal axis ``u`` (Dp), ``v``, or its normal.
+AXES = ("u", "v", "n")
+
+#: The joints and landmarks that sit on a key section (they follow its edit):
+#: ``label -> names`` (``{side}`` for the limbs' side).
+ON_SECTION = {
+    "torso": {"pelvis": ("pelvis",), "waist": ("waist",), "chest": ("chest",),
+              "neck": ("neck",)},
+    "arm": {"elbow": ("elbow_{side}",), "wrist": ("wrist_{side}",)},
+    "leg": {"knee": ("knee_{side}",), "ankle": ("ankle_{side}",)},
+}
+#: Points on a cap, following its base section: ``part -> names``.
+ON_CAP = {"head": ("head_top", "calvaria"), "arm": ("hand_tip_{side}", "finger_tip_{side}"),
+          "foot": ("toe_{side}", "toe_tip_{side}")}
+
+
+@dataclass(frozen=True)
+class Edit:
+    """One key section's edit, internal frame.
+
+    Attributes
+    ----------
+    section : str
+        ``part:label`` (``torso:waist``), a unique label (``waist``) or
+        ``label_side`` (``elbow_left``): see :func:`resolve_section`.
+    scale : float
+        Multiplies the contour's radius (its girth) about its centre.
+    offset : (3,) float64
+        Moves the section, metres (internal frame: X left, Y up, Z front).
+    rotate : float
+        Turns the section about its centre, degrees, about ``axis``.
+    axis : {'u', 'v', 'n'}
+        The section's principal axis ``u`` (Dp), its ``v`` or its normal.
+    """
+
+    section: str
+    scale: float = 1.0
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    rotate: float = 0.0
+    axis: str = "u"
+
+    @classmethod
+    def from_input(cls, frame, section: str, scale: float = 1.0, offset=None,
+                   rotate: float = 0.0, axis: str = "u") -> "Edit":
+        """An edit whose offset is in the input's frame and units."""
+        off = np.zeros(3) if offset is None else \
+            frame.rotation @ np.asarray(offset, float) * frame.scale
+        return cls(section=section, scale=float(scale), offset=off, rotate=float(rotate),
+                   axis=axis)
+
+    def to_json(self, frame=None) -> dict:
+        off = self.offset if frame is None else \
+            np.asarray(self.offset, float) @ frame.rotation / frame.scale
+        return {"section": self.section, "scale": float(self.scale),
+                "offset": [round(float(x), 6) + 0.0 for x in off], "rotate": float(self.rotate),
+                "axis": self.axis}
+
+
+def key_sections(wf: WireFrame) -> list[str]:
+    """Names (``part:label``) of the wire frame's key sections."""
+    return [f"{s.part}:{s.label}" for s in wf.sections if s.key and s.label]
+
+
+def resolve_section(wf: WireFrame, name: str) -> int:
+    """Index of the key section a name means.
+
+    Parameters
+    ----------
+    wf : WireFrame
+    name : str
+        ``part:label`` (``arm_left:elbow``), a label that names one key
+        section (``waist``), or ``label_side`` (``elbow_left``, ``knee_right``).
+
+    Raises
+    ------
+    InputError
+        No key section, or several, have that name.
+    """
+    keys = key_sections(wf)
+    if name in keys:
+        return wf.index(name)
+    hits = [k for k in keys if k.split(":")[1] == name]
+    for side in ("left", "right"):
+        if name.endswith("_" + side):
+            lab = name[:-len(side) - 1]
+            hits += [k for k in keys if k.split(":")[1] == lab and k.split(":")[0].endswith(side)]
+    hits = list(dict.fromkeys(hits))
+    if len(hits) == 1:
+        return wf.index(hits[0])
+    if hits:
+        raise InputError(f"section '{name}' is ambiguous: say one of {', '.join(hits)}")
+    raise InputError(f"no key section '{name}'; key sections: {', '.join(keys)}")
+
+
+def edit_matrix(centre, frame, e: Edit) -> np.ndarray:
+    """(4, 4) rigid motion of an edit: the turn about the section's centre,
+    then the offset."""
+    if e.axis not in AXES:
+        raise InputError(f"rotation axis must be one of {' '.join(AXES)}, got {e.axis!r}")
+    ax = np.asarray(frame, float)[:, AXES.index(e.axis)]
+    R = rotvec_to_matrix(ax * np.radians(float(e.rotate)))
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = np.asarray(centre, float) - R @ np.asarray(centre, float) + \
+        np.asarray(e.offset, float)
+    return T
+
+
+def _check(e: Edit) -> None:
+    if not (np.isfinite(e.scale) and 0.2 <= e.scale <= 5.0):
+        raise InputError(f"--scale must be in 0.2 .. 5, got {e.scale}")
+    off = np.asarray(e.offset, float)
+    if off.shape != (3,) or not np.isfinite(off).all():
+        raise InputError("--offset takes three finite numbers X Y Z")
+    if not (np.isfinite(e.rotate) and abs(e.rotate) <= 90):
+        raise InputError(f"--rotate must be within -90 .. 90 degrees, got {e.rotate}")
+
+
+def edit_region(wf: WireFrame, index: int) -> np.ndarray:
+    """Indices of the sections an edit of key section ``index`` changes:
+    the members of the regions it bounds."""
+    return np.unique(np.concatenate([r.members for r in wf.regions
+                                     if index in (r.start, r.end)] + [[index]]))
+
+
+def edit_wireframe(wf: WireFrame, edits) -> WireFrame:
+    """Apply edits in order (each through :func:`o3dbody.wireframe.apply_edit`).
+
+    Parameters
+    ----------
+    wf : WireFrame
+    edits : sequence of Edit
+
+    Returns
+    -------
+    WireFrame
+    """
+    for e in edits:
+        _check(e)
+        i = resolve_section(wf, e.section)
+        S = wf.sections[i]
+        T = None
+        if e.rotate or np.any(e.offset):
+            T = edit_matrix(S.centre, S.frame, e)
+        wf = apply_edit(wf, i, T, radius_scale=None if e.scale == 1.0 else float(e.scale))
+    return wf
+
+
+def _names(table: dict, part: str, label: str | None) -> tuple:
+    kind, _, side = part.partition("_")
+    names = table.get(kind, {})
+    if label is not None:
+        names = names.get(label, ())
+    return tuple(n.format(side=side) for n in names)
+
+
+def _follow_points(points: dict, old: WireFrame, new: WireFrame) -> dict:
+    """Joints or landmarks that sit on an edited key section (or its cap)
+    moved with it, in its parametric frame; the others unchanged."""
+    out = dict(points)
+    for i, (a, b) in enumerate(zip(old.sections, new.sections)):
+        if a is b or not a.key:
+            continue
+        names = list(_names(ON_SECTION, a.part, a.label))
+        if i == a_last(old, a.part) and a.part.split("_")[0] in ON_CAP:
+            names += list(_names(ON_CAP, a.part, None))
+        for n in names:
+            if n in out and out[n] is not None:
+                out[n] = from_section_frame(b, to_section_frame(a, out[n]))[0]
+    return out
+
+
+def a_last(wf: WireFrame, part: str) -> int:
+    """The last section of a part (its cap's base)."""
+    return wf.parts[part][1]
+
+
+def edit_structure(st: BodyStructure, edits) -> BodyStructure:
+    """A body's structure with its key sections edited.
+
+    Every wire frame of the structure (one per section density) gets the
+    edits; every sweep is rebuilt on its edited wire frame with its
+    parametric caps and crotch (:func:`o3dbody.sweep.build_sweep` with
+    ``shapes``), so the vertices of every section outside the edited
+    regions, and of every cap whose base was not edited, are bit-identical.
+    Joints and landmarks on an edited key section (``elbow_left`` on
+    ``arm_left:elbow`` ...) or its cap move with it.
+
+    Parameters
+    ----------
+    st : BodyStructure
+    edits : sequence of Edit
+
+    Returns
+    -------
+    BodyStructure
+        ``doc['timings']['edit']`` holds the seconds taken.
+
+    Raises
+    ------
+    InputError
+        An edit names no key section or has an out-of-range value.
+    """
+    edits = list(edits)
+    if not edits:
+        raise InputError("no edit given: say --section NAME and --scale, --offset or --rotate")
+    t = time.perf_counter()
+    wfs = {d: edit_wireframe(wf, edits) for d, wf in st.wireframes.items()}
+    sweeps, shapes = {}, {}
+    for n in st.resolutions:
+        d = float(st.wireframe_of(n).density)
+        sweeps[n] = build_sweep(wfs[d], n, shapes=st.shapes_of(n))
+    main = float(st.wireframe_of(st.primary).density)
+    old, new = st.wireframes[main], wfs[main]
+    joints = _follow_points(st.joints, old, new)
+    landmarks = _follow_points(st.landmarks, old, new)
+    doc = dict(st.doc)
+    doc["timings"] = {"edit": time.perf_counter() - t}
+    return replace(st, wireframes=wfs, sweeps=sweeps, shapes=shapes, joints=joints,
+                   landmarks=landmarks, doc=doc)
