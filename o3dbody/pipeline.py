@@ -246,7 +246,8 @@ def one_blas_thread():
 
 def process(source, *, up: str | None = None, front: str | None = None,
             units: str | None = None, resolution: int = DEFAULT_RESOLUTION,
-            density: float | None = None, seed: int = 0, strict: bool = False) -> BodyResult:
+            density: float | None = None, seed: int = 0, strict: bool = False,
+            progress=None) -> BodyResult:
     """Run the pipeline on one body.
 
     Parameters
@@ -274,6 +275,9 @@ def process(source, *, up: str | None = None, front: str | None = None,
         ``estimated``) and, where even that leaves the sweep unbuildable (a
         partial scan), the result has no wire frame or sweep (``missing``
         says why).
+    progress : callable, optional
+        ``progress(stage)`` as each stage starts ('intake', 'features',
+        'wireframe', 'sweep', 'measure'): the command line's stage display.
 
     Returns
     -------
@@ -290,7 +294,7 @@ def process(source, *, up: str | None = None, front: str | None = None,
     with one_blas_thread():
         several = _resolutions(resolution)
         r = _process(source, up=up, front=front, units=units, resolution=several[0],
-                     density=density, seed=seed, strict=strict)
+                     density=density, seed=seed, strict=strict, progress=progress)
         return _more_sweeps(r, several, density) if len(several) > 1 else r
 
 
@@ -322,18 +326,22 @@ def _more_sweeps(r: BodyResult, resolutions: tuple, density) -> BodyResult:
     return replace(r, sweeps=sweeps)
 
 
-def _process(source, *, up, front, units, resolution, density, seed, strict) -> BodyResult:
+def _process(source, *, up, front, units, resolution, density, seed, strict,
+             progress=None) -> BodyResult:
+    note = progress or (lambda stage: None)
     up = None if up in (None, "auto") else up
     front = None if front in (None, "auto") else front
     units = None if units in (None, "auto") else units
     resolution = check_resolution(resolution)
     density = default_density(resolution) if density is None else float(density)
+    note("intake")
     it = intake(source, up=up, front=front, units=units, seed=seed)
     geom, clean, frame, internal, normals = it.geom, it.clean, it.frame, it.points, it.normals
     timings = dict(it.timings)
 
     t = time.perf_counter()
     spacing = clean.link * frame.scale
+    note("features")
     found, joint_set = find_points(internal, normals, spacing, strict=strict,
                                    feet_in_view=it.feet_in_view)
     timings["features"] = time.perf_counter() - t
@@ -346,10 +354,12 @@ def _process(source, *, up, front, units, resolution, density, seed, strict) -> 
     wf = sweep = None
     try:
         t = time.perf_counter()
+        note("wireframe")
         wf = build_wireframe(internal, normals, found.landmarks, found.parts, skel.joints,
                              spacing, density=density)
         timings["wireframe"] = time.perf_counter() - t
         t = time.perf_counter()
+        note("sweep")
         sweep = build_sweep(wf, resolution)
         timings["sweep"] = time.perf_counter() - t
     except FeatureError as exc:
@@ -366,6 +376,7 @@ def _process(source, *, up, front, units, resolution, density, seed, strict) -> 
             "the feet are out of view: from the armpits' height, "
             f"{ARMPIT_HEIGHT} of the stature above the floor")
     t = time.perf_counter()
+    note("measure")
     mset = _measure(it, found, skel, estimated, sweep, measurements["stature"], spacing)
     measurements = {**measurements, **{k: v.value for k, v in mset.values.items()
                                        if k != "stature"}}

@@ -274,3 +274,43 @@ def test_timeout_and_killed_worker_do_not_stop_the_batch(inputs, client, tmp_pat
     assert "1 timeout, 1 died" in s.line()
     client.wait_for_workers(2, timeout=60)
     assert len(client.scheduler_info()["workers"]) == 2
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    for argv, code, text in [
+            (["batch", tmp_path / "nope.ply", "--out", tmp_path / "o"], 3, "does not exist"),
+            (["batch", tmp_path, "--out", tmp_path / "o", "--memory-limit", "lots"], 2,
+             "--memory-limit")]:
+        if code == 2:  # usage: argparse's exit
+            with pytest.raises(SystemExit) as exc:
+                main([str(a) for a in argv])
+            assert exc.value.code == 2
+        else:
+            assert main([str(a) for a in argv]) == code
+        err = capsys.readouterr().err
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert len(lines) == 1 and text in lines[0] and "Traceback" not in err, err
+    with pytest.raises(InputError, match="cannot reach the Dask scheduler"):
+        engine.run_batch([ROOT / "data" / "demo"], tmp_path / "o", scheduler="tcp://127.0.0.1:9",
+                         connect_timeout=1)
+
+
+def test_run_shows_its_stage_on_a_terminal_line():
+    """process(progress=...) names each stage as it starts; StageLine
+    rewrites one terminal line with it and wipes it at the end."""
+    import io
+
+    from o3dbody import process
+    from o3dbody.batch.progress import StageLine
+
+    seen = []
+    process(ROOT / "data" / "bodies" / f"{BODIES[0]}.ply", progress=seen.append)
+    assert seen == ["intake", "features", "wireframe", "sweep", "measure"]
+    buf = io.StringIO()
+    line = StageLine("x.ply", buf)
+    for s in seen:
+        line(s)
+    line.clear()
+    text = buf.getvalue()
+    assert text.count("\r\x1b[K") == len(seen) + 1 and "\n" not in text
+    assert "o3dbody: x.ply: feature points and joints ..." in text

@@ -189,7 +189,8 @@ class _Watch:
 def run_batch(inputs, out, *, options: dict | None = None, jobs: int | None = None,
               scheduler: str | None = None, client=None, timeout: float = DEFAULT_TIMEOUT,
               resume: bool = False, report: bool = False, transfer: str = "path",
-              memory_limit="auto", progress=None, on_start=None) -> Summary:
+              memory_limit="auto", progress=None, on_start=None,
+              connect_timeout: float = 20.0) -> Summary:
     """Run every body of ``inputs`` into ``out/<stem>/`` on Dask.
 
     Parameters
@@ -226,6 +227,8 @@ def run_batch(inputs, out, *, options: dict | None = None, jobs: int | None = No
         command's progress bar).
     on_start : callable, optional
         ``on_start(stem, worker, pid, attempt)`` when a body starts.
+    connect_timeout : float
+        Seconds to keep trying to reach ``scheduler``.
 
     Returns
     -------
@@ -262,7 +265,11 @@ def run_batch(inputs, out, *, options: dict | None = None, jobs: int | None = No
                 from distributed import Client
 
                 if scheduler:
-                    own_client = client = Client(scheduler, timeout="30s")
+                    try:
+                        own_client = client = Client(scheduler, timeout=connect_timeout)
+                    except (OSError, TimeoutError, ValueError) as exc:
+                        raise InputError(f"cannot reach the Dask scheduler at '{scheduler}' "
+                                         f"({type(exc).__name__}); check --scheduler") from None
                 else:
                     own_cluster = local_cluster(jobs or default_jobs(), memory_limit)
                     own_client = client = Client(own_cluster)

@@ -10,9 +10,9 @@ import sys
 __all__ = ["show_progress", "BatchBar", "StageLine", "STAGE_TEXT"]
 
 #: Pipeline stage -> what the stage line says.
-STAGE_TEXT = {"read": "reading", "clean": "cleaning", "orient": "orienting",
-              "features": "feature points and joints", "skeleton": "skeleton",
-              "wireframe": "wire frame", "sweep": "sweep surface", "write": "writing"}
+STAGE_TEXT = {"intake": "reading, cleaning, orienting", "features": "feature points and joints",
+              "wireframe": "wire frame", "sweep": "sweep surface", "measure": "measurements",
+              "write": "writing"}
 
 
 def show_progress(stream=None, quiet: bool = False) -> bool:

@@ -30,6 +30,22 @@ def _jobs(text: str) -> int:
     return n
 
 
+def _memory(text: str):
+    if text == "auto":
+        return text
+    from dask.utils import parse_bytes
+
+    try:
+        n = parse_bytes(text)
+    except (ValueError, TypeError):
+        raise argparse.ArgumentTypeError(f"--memory-limit must be a size such as 2GB or 1500MB, "
+                                         f"got {text!r}") from None
+    if n < 2**27:
+        raise argparse.ArgumentTypeError(f"--memory-limit {text} is below 128 MB; a worker "
+                                         "needs about 300 MB for the libraries alone")
+    return n
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "batch", help="many bodies on Dask: one output folder each, manifest, results table",
@@ -56,7 +72,7 @@ def add_parser(sub) -> None:
                         "(sha256) and options; rerun failures")
     p.add_argument("--timeout", type=_positive, default=300.0, metavar="SECONDS",
                    help="abandon a body running longer (default 300)")
-    p.add_argument("--memory-limit", default="auto", metavar="SIZE",
+    p.add_argument("--memory-limit", type=_memory, default="auto", metavar="SIZE",
                    help="per local worker, e.g. 2GB: a worker over it is restarted and its body "
                         "retried once (default auto: the machine's memory / N)")
     p.add_argument("--report", action="store_true",
@@ -101,6 +117,7 @@ def run_several(args) -> int:
     from pathlib import Path
 
     from ..batch.inputs import unique_stems
+    from ..batch.progress import StageLine, show_progress
     from ..errors import O3dBodyError
     from ..io.bundle import prepare_output, write_bundle
     from ..pipeline import process
@@ -110,11 +127,13 @@ def run_several(args) -> int:
     code = 0
     for src, stem in zip(srcs, stems):
         out = Path(args.out) / stem if args.out else Path.cwd() / f"{stem}.o3dbody"
-        stages = None  # the pipeline's stage callback lands separately
+        stages = StageLine(src.name) if show_progress(quiet=args.quiet) else None
         try:
             prepare_output(out)
             result = process(src, up=args.up, front=args.front, units=args.units,
-                             resolution=args.resolution, strict=args.strict)
+                             resolution=args.resolution, strict=args.strict, progress=stages)
+            if stages:
+                stages("write")
             body_json = write_bundle(result, out, input_path=str(src.resolve()))
         except O3dBodyError as exc:
             line, failed = f"error: {src}: {exc}", exc.exit_code

@@ -30,19 +30,27 @@ def run(args) -> int:
         from .batch import run_several
 
         return run_several(args)
+    from ..batch.progress import StageLine, show_progress
     from ..io.bundle import prepare_output, write_bundle
     from ..pipeline import process
 
     src = Path(args.input[0])
     out = Path(args.out) if args.out else Path.cwd() / f"{src.stem}.o3dbody"
+    stages = StageLine(src.name) if show_progress(quiet=args.quiet) else None
     # Before the pipeline: an unwritable target fails in a second, not after
     # the whole run, and a stale body.json goes now, so that a run that
     # fails or is killed at any later point leaves none to be taken for its
     # result (write_bundle puts the new one in place last).
     prepare_output(out)
-    result = process(src, up=args.up, front=args.front, units=args.units,
-                     resolution=args.resolution, strict=args.strict)
-    body_json = write_bundle(result, out, input_path=str(src.resolve()))
+    try:
+        result = process(src, up=args.up, front=args.front, units=args.units,
+                         resolution=args.resolution, strict=args.strict, progress=stages)
+        if stages:
+            stages("write")
+        body_json = write_bundle(result, out, input_path=str(src.resolve()))
+    finally:
+        if stages:
+            stages.clear()
     if not args.quiet:
         print(f"o3dbody: wrote {body_json}")
     return 0
