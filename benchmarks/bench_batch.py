@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """``o3dbody batch`` against one ``o3dbody run`` process per body.
 
-    python -m benchmarks.bench_batch [--n 40] [--jobs 2] [--work DIR] [--json OUT]
+    python -m benchmarks.bench_batch [--n 40] [--jobs 2] [--work DIR] [--scans DIR] [--json OUT]
 
 1. simulates ``--n`` raw booth scans (``o3dbody.testing.simulate``, variant
    ``booth``, the adult bodies of data/bodies in turn, seeds 1000 + i; about
@@ -115,6 +115,8 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=40, help="scans (default 40)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--work", help="working folder (default: a temporary one, removed)")
+    ap.add_argument("--scans", help="take the first N scans of this folder (an earlier run's "
+                                    "WORK/scans) instead of simulating them")
     ap.add_argument("--json", help="write the figures here")
     a = ap.parse_args(argv)
     from o3dbody.batch.inputs import unique_stems
@@ -126,7 +128,15 @@ def main(argv=None) -> int:
     print(f"load average before: {fig['load_before']}", flush=True)
     try:
         t0 = time.perf_counter()
-        paths = simulate(a.n, work / "scans")
+        if a.scans:
+            (work / "scans").mkdir(parents=True, exist_ok=True)
+            paths = []
+            for p in sorted(Path(a.scans).glob("*.ply"))[:a.n]:
+                shutil.copy(p, work / "scans" / p.name)
+                paths.append(work / "scans" / p.name)
+            assert len(paths) == a.n, f"{a.scans} holds fewer than {a.n} scans"
+        else:
+            paths = simulate(a.n, work / "scans")
         fig["simulate_s"] = time.perf_counter() - t0
         stems = unique_stems(paths)
 

@@ -50,6 +50,8 @@ DIED_EXIT = 137
 BATCH_FAILED = 9
 #: Seconds a body may run.
 DEFAULT_TIMEOUT = 300.0
+#: Seconds to wait for a cluster that has no worker at all.
+NO_WORKER_PATIENCE = 120.0
 #: How inputs and outputs travel: ``path`` (workers read and write the same
 #: paths: this machine, or a shared file system) or ``bytes`` (the client
 #: sends the input's bytes and writes the outputs the worker sends back).
@@ -377,6 +379,7 @@ def _run_jobs(client, todo, out: Path, options: dict, key: str, transfer: str, t
     waiting = deque(_Watch(j) for j in todo)
     live: dict[str, _Watch] = {}          # stem -> placed body
     restarting: dict[str, threading.Thread] = {}
+    idle_since = None
     try:
         while waiting or live:
             workers = set(client.scheduler_info(n_workers=-1).get("workers", {}))
@@ -401,7 +404,16 @@ def _run_jobs(client, todo, out: Path, options: dict, key: str, transfer: str, t
                     allow_other_workers=False, pure=False, retries=0)
                 live[w.job.stem] = w
             if not live:
-                time.sleep(0.2)  # every worker restarting: wait for one
+                # every worker restarting, or a cluster without workers yet
+                if workers or restarting:
+                    idle_since = None
+                elif idle_since is None:
+                    idle_since = time.monotonic()
+                elif time.monotonic() - idle_since > NO_WORKER_PATIENCE:
+                    raise InputError(f"the Dask cluster has had no worker for "
+                                     f"{NO_WORKER_PATIENCE:g} s; start some (dask worker "
+                                     "ADDRESS --nthreads 1) and rerun with --resume")
+                time.sleep(0.2)
                 continue
             try:
                 wait([w.future for w in live.values()], timeout=0.2,
