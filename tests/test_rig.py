@@ -35,11 +35,16 @@ _CACHE = Path(tempfile.mkdtemp(prefix="o3dbody-rig-tests-"))
 atexit.register(shutil.rmtree, _CACHE, True)
 
 
-@functools.lru_cache(maxsize=None)
 def bundle_of(source: str, resolution: int | None = None) -> Path:
     """The output folder of ``o3dbody run`` on a bundled body (by name) or a
     file, written once per session."""
     src = Path(source) if "/" in source else ROOT / "data" / "bodies" / f"{source}.ply"
+    return _bundle(str(src.resolve()), resolution)
+
+
+@functools.lru_cache(maxsize=None)
+def _bundle(src: str, resolution: int | None) -> Path:
+    src = Path(src)
     out = _CACHE / f"{src.stem}-{resolution or 'default'}"
     kw = {} if resolution is None else {"resolution": resolution}
     write_bundle(o3dbody.process(src, **kw), out, input_path=str(src))
