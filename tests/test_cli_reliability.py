@@ -20,7 +20,7 @@ import pytest
 from o3dbody.cli import build_parser, main
 from o3dbody.cli.options import join_axis_values
 from o3dbody.errors import EXIT_CODES, OutputError, Terminated
-from o3dbody.io.bundle import (BODY_JSON, TMP_PREFIX, WRITERS, register_writer,
+from o3dbody.io.bundle import (BODY_JSON, TMP_PREFIX, WRITERS, load_exporters, register_writer,
                                remove_temporaries, write_bundle)
 from tools.makehuman import load_body, write_ply
 
@@ -302,14 +302,16 @@ def test_write_bundle_cut_short_leaves_the_old_set(tmp_path, result, failure):
         raise failure(28, "No space left on device") if failure is OSError else failure("cut")
 
     register_writer("zz_test_failure", "zz.ply")(boom)
+    load_exporters()
+    writers = [w for w in WRITERS.values() if w.wanted(result)]
     try:
         with pytest.raises(OutputError if failure is OSError else failure):
             write_bundle(result, out)
     finally:
         del WRITERS["zz_test_failure"]
         result.files.pop("zz_test_failure", None)
-    # the four files and zz were written as temporaries, none in place
-    assert len([n for n in seen[0] if n.startswith(TMP_PREFIX)]) == 5
+    # every wanted file (the four, the exporters', zz) was written as a temporary, none in place
+    assert len([n for n in seen[0] if n.startswith(TMP_PREFIX)]) == len(writers)
     assert folder_state(out) == "old"
     assert sorted(os.listdir(out)) == sorted(OLD)
 
