@@ -301,8 +301,8 @@ def test_write_bundle_cut_short_leaves_the_old_set(tmp_path, result, failure):
         seen.append(sorted(os.listdir(out)))
         raise failure(28, "No space left on device") if failure is OSError else failure("cut")
 
+    load_exporters()                      # the exporters' writers first, zz the last
     register_writer("zz_test_failure", "zz.ply")(boom)
-    load_exporters()
     writers = [w for w in WRITERS.values() if w.wanted(result)]
     try:
         with pytest.raises(OutputError if failure is OSError else failure):
