@@ -21,8 +21,8 @@ about equally often). Printed:
 - |scan - mesh| per measurement (the same body as mesh and as scan);
 - the noise correction's fit: first the calibration bodies (``CAL``) are
   scanned (variants mm and m_nofloor, their own seeds) with no correction,
-  and ``k`` of ``girth = hull - 2 pi k band`` is fitted by least squares to
-  their girths' differences from the mesh; then every body's table scans
+  and ``k`` of ``girth = hull - 2 pi k band`` is the median over their
+  girths of (scan - mesh) / (2 pi band); then every body's table scans
   (``--per-body`` variants each, rotating, other seeds) run with that
   ``k``. The held-out bodies never enter the fit
   (``o3dbody.measure.surface.NOISE_K`` ships the fitted value);
@@ -110,13 +110,15 @@ def _err(vals: dict, ref: dict) -> dict:
 
 
 def noise_fit(recs: list[dict]) -> dict:
-    """Least-squares ``k`` on the calibration bodies' fit scans (``fit``
-    records): scan girth - mesh girth = -2 pi (k - k_run) band."""
+    """``k`` from the calibration bodies' fit scans (``fit`` records):
+    scan girth - mesh girth = -2 pi (k - k_run) band, as the median of the
+    girths' ratios (robust: a least-squares fit follows the few girths a
+    fused arm spoils), and the least-squares value for comparison."""
     from o3dbody.measure.definitions import DEFINITIONS
 
     mesh = {r["body"]: r["values"] for r in recs if r["variant"] == "mesh" and "values" in r}
     num = den = 0.0
-    ks, n = set(), 0
+    ks, n, ratios = set(), 0, []
     for r in recs:
         if not r.get("fit") or "values" not in r or r["body"] not in mesh:
             continue
@@ -128,8 +130,11 @@ def noise_fit(recs: list[dict]) -> dict:
                 num += e * x
                 den += x * x
                 n += 1
+                if x > 0:
+                    ratios.append(e / x)
     k_run = ks.pop() if len(ks) == 1 else float("nan")
-    return {"k_run": k_run, "k_fit": k_run + (num / den if den else 0.0), "girths": n}
+    return {"k_run": k_run, "k_fit": k_run + (float(np.median(ratios)) if ratios else 0.0),
+            "k_least_squares": k_run + (num / den if den else 0.0), "girths": n}
 
 
 def analyse(recs: list[dict]) -> dict:
@@ -186,7 +191,8 @@ def report(a: dict, markdown: bool = False) -> str:
                                               markdown=markdown))
     nf = a["noise_fit"]
     lines.append(f"\nnoise correction: fitted on the calibration bodies' fit scans "
-                 f"(run with k = {nf['k_run']:.3f}, {nf['girths']} girths): k = {nf['k_fit']:.3f};"
+                 f"(run with k = {nf['k_run']:.3f}, {nf['girths']} girths): k = {nf['k_fit']:.3f} "
+                 f"(median of the ratios; least squares {nf['k_least_squares']:.3f});"
                  f" the tables' scans ran with k = {a.get('k_tables', float('nan')):.3f}")
     lines.append("\nposed bodies: trunk girth minus the rest body's, mm (o3dbody / truth)")
     for row in a["posed"]:

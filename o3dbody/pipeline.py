@@ -377,7 +377,8 @@ def _process(source, *, up, front, units, resolution, density, seed, strict,
             f"{ARMPIT_HEIGHT} of the stature above the floor")
     t = time.perf_counter()
     note("measure")
-    mset = _measure(it, found, skel, estimated, sweep, measurements["stature"], spacing)
+    mset = _measure(it, found, skel, estimated, sweep, measurements["stature"], spacing,
+                    missing)
     measurements = {**measurements, **{k: v.value for k, v in mset.values.items()
                                        if k != "stature"}}
     missing.update({f"measurement:{k}": v for k, v in mset.missing.items()})
@@ -393,7 +394,7 @@ def _process(source, *, up, front, units, resolution, density, seed, strict,
 
 
 def _measure(it: Intake, found: LandmarkSet, skel, estimated: dict, sweep, stature: float,
-             spacing: float):
+             spacing: float, missing: dict):
     """The measurement stage (:mod:`o3dbody.measure`): a mesh on its exact
     sections, a scan on point slabs; heights above the sole plane."""
     from .measure.run import measure_run
@@ -412,7 +413,8 @@ def _measure(it: Intake, found: LandmarkSet, skel, estimated: dict, sweep, statu
         floor = 0.0 if it.clean.floor_plane is not None else float(it.points[:, 1].min())
     return measure_run(mesh=mesh, points=it.points, normals=it.normals, spacing=spacing,
                        parts=found.parts, landmarks=found.landmarks, joints=skel.joints,
-                       estimated=estimated, stature=stature, floor=floor, sweep=sweep)
+                       estimated=estimated, stature=stature, floor=floor, sweep=sweep,
+                       missing=missing, floor_estimated=found.floor is not None)
 
 
 def sweep_at(result: BodyResult, resolution: int = DEFAULT_RESOLUTION,

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from o3dbody.measure import DEFINITIONS, NAMES, BodySurface, anchors_from_points, measure_body
-from o3dbody.measure.surface import NOISE_K, band_depth, hull_girth, mesh_pieces
+from o3dbody.measure.surface import band_depth, hull_girth, mesh_pieces
 from o3dbody.measure.table import COLUMNS
 from o3dbody.measure.volume import area_volume, is_closed
 
@@ -66,7 +66,7 @@ def test_noise_correction_recovers_a_noisy_circle():
     r = 0.15 + rng.normal(0, 0.0015, len(a))   # 1.5 mm radial noise
     p = np.c_[r * np.cos(a), r * np.sin(a)]
     raw, band = hull_girth(p)
-    corr, band = hull_girth(p, NOISE_K)
+    corr, band = hull_girth(p, 1.0)          # the model on raw points: k = 1
     true = 2 * np.pi * 0.15
     assert raw - true > 5e-3                   # the hull runs over the outermost points
     assert abs(corr - true) < 0.4 * (raw - true)

@@ -39,13 +39,18 @@ class Anchors:
     top : float
         Height of the head top.
     confidence : dict of str -> float
-        Per point (1 when not given); an estimated joint has 0.2.
+        Per point (1 when not given); an estimated joint has 0.2; ``floor``
+        is the sole plane's (0.2 when estimated: feet out of view).
+    reasons : dict of str -> str
+        Why a point is absent (the run's ``missing``), for the measurements
+        that need it.
     """
 
     points: dict
     floor: float
     top: float
     confidence: dict = field(default_factory=dict)
+    reasons: dict = field(default_factory=dict)
 
     def has(self, *names) -> bool:
         return all(n in self.points for n in names)

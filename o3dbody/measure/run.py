@@ -20,7 +20,8 @@ ANCHOR_LANDMARKS = ("armpit_left", "armpit_right", "crotch")
 
 
 def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, estimated,
-                stature, floor, sweep=None) -> MeasurementSet:
+                stature, floor, sweep=None, missing=None,
+                floor_estimated: bool = False) -> MeasurementSet:
     """Measure one body from the pipeline's stages.
 
     Parameters
@@ -42,6 +43,12 @@ def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, est
         Height of the sole plane (internal y).
     sweep : SweepSurface or None
         Its closed surface gives area and volume where the mesh is not closed.
+    missing : dict, optional
+        The run's missing points and why (``joint:<name>`` for joints): a
+        measurement that needs one says why it is missing.
+    floor_estimated : bool
+        The sole plane was estimated (feet out of view): heights get the
+        estimated confidence.
 
     Returns
     -------
@@ -64,8 +71,10 @@ def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, est
         S = BodySurface(points, normals=normals, spacing=spacing, parts=parts)
     if sweep is not None:
         closed.append(("sweep surface", sweep.vertices, sweep.triangles))
+    conf["floor"] = ESTIMATED_CONFIDENCE if floor_estimated else 1.0
+    reasons = {k.split(":", 1)[-1]: v for k, v in (missing or {}).items()}
     top = floor + float(stature)
-    A = anchors_from_points(pts, floor, top, conf)
+    A = anchors_from_points(pts, floor, top, conf, reasons)
     ms = measure_body(S, A, stature=stature, closed_surfaces=closed)
     return MeasurementSet(values=ms.values, missing=ms.missing, surface=ms.surface,
                           seconds=time.perf_counter() - t, floor=ms.floor)

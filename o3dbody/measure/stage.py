@@ -80,10 +80,11 @@ def _sig(x: float, digits: int = 7) -> float:
 
 
 def anchors_from_points(points: dict, floor: float, top: float,
-                        confidence: dict | None = None) -> Anchors:
+                        confidence: dict | None = None, reasons: dict | None = None) -> Anchors:
     """Anchors from named points (internal frame, metres)."""
     return Anchors(points={k: np.asarray(v, float) for k, v in points.items()},
-                   floor=float(floor), top=float(top), confidence=dict(confidence or {}))
+                   floor=float(floor), top=float(top), confidence=dict(confidence or {}),
+                   reasons=dict(reasons or {}))
 
 
 def measure_body(surface: BodySurface, anchors: Anchors, stature: float | None = None,

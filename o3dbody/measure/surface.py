@@ -39,8 +39,12 @@ from ..tolerances import GAP_FACTOR, MIN_LOOP_POINTS, THICKNESS_FACTOR
 __all__ = ["NOISE_K", "Piece", "BodySurface", "mesh_pieces", "hull", "hull_girth", "band_depth"]
 
 #: Share of the band depth (median depth of a scan section's points inside
-#: their hull) by which the hull sits outside the true contour.
-NOISE_K = 1.0
+#: their hull) by which the hull sits outside the true contour, fitted by
+#: the median, over the calibration bodies' scans' girths, of (scan hull
+#: girth - mesh girth) / (2 pi band) (benchmarks/bench_measure: 16 scans,
+#: 391 girths, 1.08; a least-squares fit is dragged to -0.09 by a few
+#: girths whose mesh section had an arm fused to the torso).
+NOISE_K = 1.08
 
 
 @dataclass(frozen=True)

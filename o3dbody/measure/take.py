@@ -33,6 +33,15 @@ PARTS_OF = {"head": (0, 1), "trunk": (0, 1, 4, 5, -1), "arm_left": (2,), "arm_ri
 COARSE, REFINE = 7, 2
 LIMB_COARSE, LIMB_REFINE = 5, 1
 
+#: A limb section whose points reach beyond FUSED_REACH times the lower
+#: quartile of their distances from the axis point holds more than the limb
+#: (a torso fused to the arm); it keeps those within LIMB_REACH times it.
+FUSED_REACH, LIMB_REACH = 3.0, 2.2
+
+#: Trunk girths above the waist keep the points within this (m) beyond the
+#: armpits' left-right positions.
+ARMPIT_MARGIN = 0.005
+
 #: Share of directions about its axis a limb section must cover.
 MIN_COVERAGE = 0.875
 
@@ -71,12 +80,19 @@ class Missing(Exception):
 
 
 # ---------------------------------------------------------------- selection
-def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float | None = None):
+def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float | None = None,
+               within_armpits: bool = False):
     """2-D points of the pieces whose nearest chain is one of ``chains``
     (scan points whose part label belongs to none of them dropped); with
     ``side_half`` (+1 left / -1 right) all pieces but the arms', cut at the
-    mid-sagittal plane to that side."""
+    mid-sagittal plane to that side; ``within_armpits``: only the points
+    between the armpits' left-right positions (an arm a remeshed model or a
+    scan fused to the chest lies outside them)."""
     keep = []
+    lim = None
+    if within_armpits and A.has("armpit_left", "armpit_right"):
+        lim = (float(A.p("armpit_right")[0]) - ARMPIT_MARGIN,
+               float(A.p("armpit_left")[0]) + ARMPIT_MARGIN)
     for pc in pieces:
         ch = A.chain_of(pc.centre)
         if side_half is not None:
@@ -92,6 +108,8 @@ def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float 
             for c in chains:
                 ok |= np.isin(pc.labels, PARTS_OF[c])
             m &= ok
+        if lim is not None:
+            m &= (pc.points[:, 0] >= lim[0]) & (pc.points[:, 0] <= lim[1])
         if m.any():
             keep.append((pc.points2d[m], pc.points[m]))
     if not keep:
@@ -107,12 +125,23 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple) -> Pie
         dc = float(np.linalg.norm(pc.centre - origin))
         if min(d, dc) < best:
             best, out = min(d, dc), pc
-    if out is not None and out.labels is not None:
+    if out is None:
+        return None
+    m = np.ones(len(out.points), bool)
+    if out.labels is not None:
         m = np.isin(out.labels, parts)
-        if m.sum() < 8:
-            return None
-        out = Piece(out.points[m], out.points2d[m], out.points[m].mean(axis=0), out.labels[m])
-    return out
+    # a limb fused to the torso (a remeshed model, a scan) makes one piece
+    # of both: keep what lies within LIMB_REACH x the limb's own radius (its
+    # points' lower-quartile distance from the axis point)
+    r = np.linalg.norm(out.points - origin, axis=1)
+    if m.sum() >= 8:
+        q = np.percentile(r[m], 25)
+        if r[m].max() > FUSED_REACH * q:      # a limb alone never reaches that far
+            m &= r <= LIMB_REACH * q
+    if m.sum() < 8:
+        return None
+    return Piece(out.points[m], out.points2d[m], out.points[m].mean(axis=0),
+                 None if out.labels is None else out.labels[m])
 
 
 def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray) -> float:
@@ -165,7 +194,8 @@ def _search(f, lo: float, hi: float, mode: str, first=None, coarse: int = COARSE
 
 
 def _hsearch(S: BodySurface, A: Anchors, lo: float, hi: float, mode: str, chains: tuple,
-             side_half: float | None = None, cache: dict | None = None):
+             side_half: float | None = None, cache: dict | None = None,
+             within_armpits: bool = False):
     """Max / min horizontal hull girth of the selected pieces over heights
     (``cache``: height -> pieces, shared by searches over the same planes)."""
     cache = {} if cache is None else cache
@@ -177,7 +207,7 @@ def _hsearch(S: BodySurface, A: Anchors, lo: float, hi: float, mode: str, chains
         return [cache[y] for y in ys]
 
     def girth(pcs):
-        p2, p3 = _points_of(pcs, A, chains, side_half)
+        p2, p3 = _points_of(pcs, A, chains, side_half, within_armpits)
         g, band = hull_girth(p2, S.noise_k)
         return g, (p2, p3, band)
 
@@ -400,8 +430,9 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
     def need(*names):
         lost = [n for n in names if n not in A.points]
         if lost:
+            why = [A.reasons[n] for n in lost if A.reasons.get(n)]
             raise Missing("needs " + ", ".join(n.replace("_", " ") for n in lost)
-                          + ", which was not found")
+                          + ", which was not found" + (f" ({why[0]})" if why else ""))
 
     def run(name, fn):
         try:
@@ -428,7 +459,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         def f():
             need(joint)
             y = float(A.p(joint)[1])
-            return Value(y - fl, A.conf(joint), y)
+            return Value(y - fl, A.conf(joint, "floor"), y)
         run(name, f)
 
     height("cervicale_height", "neck")
@@ -439,7 +470,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             need(f"shoulder_{side}")
             p = _acromion(S, A, side)
             acro[side] = p
-            return Value(float(p[1] - fl), A.conf(f"shoulder_{side}"), float(p[1]))
+            return Value(float(p[1] - fl), A.conf(f"shoulder_{side}", "floor"), float(p[1]))
         run(f"acromion_height_{side}", f)
 
     # ---------------- trunk, horizontal
@@ -454,13 +485,15 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         ay, cy = A.armpit_y, A.crotch_y
         if kind == "chest":
             y = ay - 0.04 * T
-            p2, p3 = _points_of(S.horizontal([y])[0], A, ("trunk",))
+            p2, p3 = _points_of(S.horizontal([y])[0], A, ("trunk",), within_armpits=True)
             g, band = hull_girth(p2, k)
             best = None if not np.isfinite(g) else (g, y, (p2, p3, band))
         elif kind == "bust":
-            best = _hsearch(S, A, ay - 0.35 * T, ay - 0.04 * T, "max", ("trunk",))
+            best = _hsearch(S, A, ay - 0.35 * T, ay - 0.04 * T, "max", ("trunk",),
+                            within_armpits=True)
         elif kind == "waist":
-            best = _hsearch(S, A, cy + 0.45 * T, cy + 0.80 * T, "min", ("trunk",))
+            best = _hsearch(S, A, cy + 0.45 * T, cy + 0.80 * T, "min", ("trunk",),
+                            within_armpits=True)
         else:
             best = _hsearch(S, A, cy + 0.02 * T, cy + 0.40 * T, "max",
                             ("trunk", "leg_left", "leg_right"))
@@ -476,7 +509,8 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
     for kind in ("chest", "bust", "waist", "hip"):
         hname = f"{kind}_height"
         if kind in trunk:
-            V[hname] = Value(trunk[kind][0] - fl, V[f"{kind}_girth"].confidence, trunk[kind][0])
+            V[hname] = Value(trunk[kind][0] - fl, min(V[f"{kind}_girth"].confidence,
+                                                     A.conf("floor")), trunk[kind][0])
         else:
             miss[hname] = miss.get(f"{kind}_girth", "no section")
     for kind in ("chest", "waist", "hip"):
@@ -496,7 +530,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         fronts = []
         secs = S.horizontal(ys)
         for pcs in secs:
-            _, p3 = _points_of(pcs, A, ("trunk",))
+            _, p3 = _points_of(pcs, A, ("trunk",), within_armpits=True)
             fronts.append(float(p3[:, 2].max()) if len(p3) else np.nan)
         fz = np.asarray(fronts)
         if not np.isfinite(fz).all():
@@ -508,7 +542,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             raise Missing(f"no fold under the bust (the front profile lies within "
                           f"{1000 * UNDERBUST_FOLD:.0f} mm of the bust-to-waist line): "
                           "under-bust and bust do not differ")
-        p2, p3 = _points_of(secs[i], A, ("trunk",))
+        p2, p3 = _points_of(secs[i], A, ("trunk",), within_armpits=True)
         g, band = hull_girth(p2, k)
         if not np.isfinite(g):
             return None
@@ -598,16 +632,13 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
                 return None
             g, f, pay = best
             c = A.conf(f"knee_{side}", f"ankle_{side}")
-            out = {f"{kind}_girth_{side}": Value(g, c, float(pay[1][:, 1].mean()),
-                                                 band_of(pay[0]))}
-            if kind == "ankle":
-                y = float(pay[1][:, 1].mean())
-                out[f"ankle_height_{side}"] = Value(y - fl, c, y)
-            return out
+            return {f"{kind}_girth_{side}": Value(g, c, float(pay[1][:, 1].mean()),
+                                                  band_of(pay[0]))}
 
         run(f"calf_girth_{side}", lambda side=side: shank("calf", side))
-        if run(f"ankle_girth_{side}", lambda side=side: shank("ankle", side)) is None:
-            miss[f"ankle_height_{side}"] = miss[f"ankle_girth_{side}"]
+        run(f"ankle_girth_{side}", lambda side=side: shank("ankle", side))
+        # the minimum girth's level is ill-defined (a flat profile): the joint's
+        height(f"ankle_height_{side}", f"ankle_{side}")
 
     # ---------------- arms
     for side, _ in SIDES:
