@@ -272,7 +272,7 @@ def test_timeout_and_killed_worker_do_not_stop_the_batch(inputs, client, tmp_pat
     assert not (out / "slow" / "body.json").exists()
     assert not (out / "victim" / "body.json").exists()
     assert "1 timeout, 1 died" in s.line()
-    client.wait_for_workers(2, timeout=60)
+    client.wait_for_workers(2, timeout=180)  # restarts import o3dbody: slow on a busy machine
     assert len(client.scheduler_info()["workers"]) == 2
 
 

@@ -143,19 +143,34 @@ def plan(inputs, out, options: dict, resume: bool) -> tuple[list[Job], list[Job]
     return jobs, todo, done
 
 
+#: Dask settings of the local cluster that only cost CPU here: the workers'
+#: statistical profiler (a stack sample of every thread each 10 ms), the
+#: 20 ms event-loop tick watch, work stealing (every body is placed).
+#: Recommended for external workers too (docs/batch.md).
+LEAN_CONFIG = {"distributed.worker.profile.enabled": False,
+               "distributed.admin.tick.interval": "1s",
+               "distributed.admin.system-monitor.interval": "2s",
+               "distributed.scheduler.work-stealing": False}
+
+
 def local_cluster(jobs: int, memory_limit="auto"):
     """A LocalCluster of ``jobs`` worker processes, one thread each, one
-    BLAS/OpenMP thread (the nannies' environment), quiet, no dashboard; the
+    BLAS/OpenMP thread (the nannies' environment), quiet (the engine reports deaths itself), no dashboard; the
     scheduler never retries a task itself (the engine does)."""
     import dask
     from distributed import LocalCluster
 
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0, **LEAN_CONFIG,
+                          # Dask's MALLOC_TRIM_THRESHOLD_ (64 KiB) fixes glibc's
+                          # mmap threshold: every large numpy temporary is then
+                          # mapped and unmapped anew, +30-50 % CPU per body here.
                           "distributed.nanny.pre-spawn-environ": {
-                              **dask.config.get("distributed.nanny.pre-spawn-environ", {}),
+                              **{k: v for k, v in dask.config.get(
+                                  "distributed.nanny.pre-spawn-environ", {}).items()
+                                 if k != "MALLOC_TRIM_THRESHOLD_"},
                               **THREAD_ENV}}):
         return LocalCluster(n_workers=int(jobs), threads_per_worker=1, processes=True,
-                            dashboard_address=None, silence_logs=logging.ERROR,
+                            dashboard_address=None, silence_logs=logging.CRITICAL,
                             memory_limit=memory_limit, env=dict(THREAD_ENV))
 
 
@@ -185,6 +200,7 @@ class _Watch:
     started: float | None = None
     pid: int = 0
     attempts: int = 0
+    unstarted: int = 0
     workers: list = field(default_factory=list)
 
 
@@ -380,15 +396,24 @@ def _run_jobs(client, todo, out: Path, options: dict, key: str, transfer: str, t
     live: dict[str, _Watch] = {}          # stem -> placed body
     restarting: dict[str, threading.Thread] = {}
     idle_since = None
+    workers: set = set()
     try:
+        seen = 0.0
         while waiting or live:
-            workers = set(client.scheduler_info(n_workers=-1).get("workers", {}))
+            restarted = [a for a, t in restarting.items() if not t.is_alive()]
             restarting = {a: t for a, t in restarting.items() if t.is_alive()}
+            if restarted or not workers or time.monotonic() - seen > 1.0:
+                # the cluster's workers: each second, and as soon as a restart is over
+                workers = set(client.scheduler_info(n_workers=-1).get("workers", {}))
+                seen = time.monotonic()
             for stem, w in list(live.items()):
                 if w.worker not in workers and not w.future.done():
                     # its worker died (killed, memory limit) with the body on it
                     client.cancel([w.future], force=True)
                     del live[stem]
+                    if w.started is None and w.unstarted < 2:
+                        w.attempts -= 1  # gone before the body began: not its fault
+                        w.unstarted += 1
                     _retry_or_died(out, key, w, waiting, progress)
             busy = {w.worker for w in live.values()} | set(restarting)
             for addr in sorted(workers - busy):
@@ -416,9 +441,9 @@ def _run_jobs(client, todo, out: Path, options: dict, key: str, transfer: str, t
                 time.sleep(0.2)
                 continue
             try:
-                wait([w.future for w in live.values()], timeout=0.2,
+                wait([w.future for w in live.values()], timeout=0.5,
                      return_when="FIRST_COMPLETED")
-            except TimeoutError:  # nothing finished in the last 0.2 s
+            except TimeoutError:  # nothing finished in the last 0.5 s
                 pass
             _drain(events, live, on_start)
             for stem, w in list(live.items()):

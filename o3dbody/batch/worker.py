@@ -22,7 +22,7 @@ from pathlib import Path
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-__all__ = ["TOPIC", "THREAD_ENV", "BodyTask", "run_body", "thumbnails", "WorkerSetup",
+__all__ = ["TOPIC", "THREAD_ENV", "relax_malloc", "BodyTask", "run_body", "thumbnails", "WorkerSetup",
            "install_files", "reset_peak", "peak_mb", "THUMB_VIEWS", "THUMB_LAYERS",
            "THUMB_SIZE"]
 
@@ -268,6 +268,31 @@ def install_files(folder, files: dict) -> None:
                           "choose another --out folder") from None
 
 
+def relax_malloc() -> bool:
+    """Undo Dask's ``MALLOC_TRIM_THRESHOLD_`` in this process (glibc only).
+
+    Dask's nannies set it (64 KiB) to hand memory back to the system, but any
+    such setting also fixes glibc's mmap threshold at 128 KiB: every large
+    numpy temporary of a body is then mapped and unmapped anew, page faults
+    included, which cost 30-50 % more CPU per body here. Large mmap and trim
+    thresholds (64 MiB, 256 MiB) let the heap reuse that memory; a worker
+    keeps at most that much more between bodies.
+    """
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    if not name:
+        return False
+    try:
+        libc = ctypes.CDLL(name)
+        m_trim_threshold, m_mmap_threshold = -1, -3
+        return bool(libc.mallopt(m_mmap_threshold, 64 << 20)
+                    and libc.mallopt(m_trim_threshold, 256 << 20))
+    except (OSError, AttributeError):
+        return False
+
+
 class WorkerSetup(WorkerPlugin):
     """Dask worker plugin: one thread for BLAS and OpenMP (threadpoolctl;
     the environment of :data:`THREAD_ENV` is the nanny's job, before numpy
@@ -291,6 +316,8 @@ class WorkerSetup(WorkerPlugin):
 
         threadpool_limits(limits=1)
         bundle.load_exporters()
+        if "MALLOC_TRIM_THRESHOLD_" in os.environ:
+            relax_malloc()
         if worker is not None:
             worker.o3dbody_import_seconds = time.perf_counter() - t0
 
