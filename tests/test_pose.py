@@ -18,7 +18,7 @@ from o3dbody.io.bundle import read_bundle
 from o3dbody.rig import pose_rig, rig_from_bundle
 from o3dbody.rig.pose import hinge_axis, parse_angles
 
-from .test_rig import _gltf_skinned, assert_clean, bundle_of, validate_glb
+from .test_rig import gltf_skinned, assert_clean, bundle_of, validate_glb
 
 WHEEL = Path(os.environ.get("O3DBODY_ANNY_WHEEL", "/tmp/anny/anny-0.6.2-py3-none-any.whl"))
 
@@ -172,7 +172,7 @@ def test_pose_command_writes_a_normal_output_folder(rig, tmp_path):
     assert np.abs(shown - b.sweep[0]).max() < 1e-9
     # GLB: the rest rig with the pose as its animation
     assert_clean(validate_glb([out / "body.glb"]))
-    _, end, _ = _gltf_skinned(out / "body.glb", 1.0)
+    _, end, _ = gltf_skinned(out / "body.glb", 1.0)
     lbs = pose_rig(rig, angles, method="lbs").vertices
     assert np.abs(end - lbs).max() < 1e-5
     # posing the posed body back to its rest angles gives the rest joints again

@@ -137,7 +137,7 @@ def test_skin_weights_follow_the_sections(rig):
     assert W[lay.caps["head"]["pole"], idx["neck"]] == 1.0
 
 
-def _gltf_skinned(path, t: float):
+def gltf_skinned(path, t: float):
     """Vertices of a GLB's skin at animation time t (0 or 1), computed from
     the file alone as a glTF viewer does: joint matrix = global node matrix
     x inverse bind matrix, v' = sum_k w_k J_k v."""
@@ -187,10 +187,10 @@ def test_glb_is_the_rig_in_metres_y_up_facing_z(rig, tmp_path):
     pose = pose_rig(rig, ["elbow_left=90", "knee_right=60", "shoulder_right=45"], method="lbs")
     p.write_bytes(glb_bytes(rig, pose))
     assert_clean(validate_glb([p]))
-    V, rest, g = _gltf_skinned(p, 0.0)
+    V, rest, g = gltf_skinned(p, 0.0)
     assert np.allclose(V, rig.vertices, atol=1e-6)          # float32 metres
     assert np.allclose(rest, rig.vertices, atol=1e-5)        # the bind pose is the rest pose
-    _, posed, _ = _gltf_skinned(p, 1.0)
+    _, posed, _ = gltf_skinned(p, 1.0)
     assert np.abs(posed - pose.vertices).max() < 1e-5        # the animation is the pose (LBS)
     # Y up, facing +Z, metres: the head 1.5-1.7 m above the floor, toes ahead of ankles
     y = V[:, 1]
@@ -267,7 +267,7 @@ def test_bvh_in_the_inputs_units_and_the_run_writes_it(tmp_path):
     head = P[b.names.index("head_top")]
     assert abs(head[1] - truth["stature"] * 1000) < 15                  # mm, Y up
     assert P[b.names.index("toe_left")][2] > P[b.names.index("ankle_left")][2] + 20
-    V, _, _ = _gltf_skinned(tmp_path / "body.glb", 0.0)
+    V, _, _ = gltf_skinned(tmp_path / "body.glb", 0.0)
     assert abs(V[:, 1].max() - truth["stature"]) < 0.015
     assert_clean(validate_glb([tmp_path / "body.glb"]))
 
@@ -288,8 +288,8 @@ def test_export_writes_into_a_folder(tmp_path):
     doc = json.loads((out / "body.json").read_text())
     assert doc["files"]["glb"] == "body.glb" and doc["files"]["bvh"] == "skeleton.bvh"
     # the same model as the run wrote, from the folder's rounded numbers
-    V0, R0, _ = _gltf_skinned(src / "body.glb", 0.0)
-    V1, R1, g = _gltf_skinned(out / "body.glb", 0.0)
+    V0, R0, _ = gltf_skinned(src / "body.glb", 0.0)
+    V1, R1, g = gltf_skinned(out / "body.glb", 0.0)
     assert np.abs(V1 - V0).max() < 1e-6 and np.abs(R1 - R0).max() < 1e-5
     assert_clean(validate_glb([out / "body.glb"]))
     b0, b1 = read_bvh(src / "skeleton.bvh"), read_bvh(out / "skeleton.bvh")
