@@ -16,11 +16,11 @@ from ..errors import InputError
 from ..geometry.vectors import rotvec_to_matrix
 from ..sweep import build_sweep
 from ..wireframe import WireFrame, apply_edit
-from ..wireframe.model import from_section_frame, to_section_frame
+from ..wireframe.model import contour_points, from_section_frame, to_section_frame
 from .structure import BodyStructure
 
 __all__ = ["Edit", "AXES", "key_sections", "resolve_section", "edit_matrix", "edit_wireframe",
-           "edit_structure", "edit_region"]
+           "edit_structure", "edit_region", "scale_pivot"]
 
 #: Axes a section turns about: its principal axis ``u`` (Dp), ``v``, or its normal.
 AXES = ("u", "v", "n")
@@ -48,7 +48,9 @@ class Edit:
         ``part:label`` (``torso:waist``), a unique label (``waist``) or
         ``label_side`` (``elbow_left``): see :func:`resolve_section`.
     scale : float
-        Multiplies the contour's radius (its girth) about its centre.
+        Multiplies the contour's radius (its girth) about its centre (a
+        thigh's top section: about its point facing the crotch,
+        :func:`scale_pivot`).
     offset : (3,) float64
         Moves the section, metres (internal frame: X left, Y up, Z front).
     rotate : float
@@ -166,8 +168,31 @@ def edit_wireframe(wf: WireFrame, edits) -> WireFrame:
         T = None
         if e.rotate or np.any(e.offset):
             T = edit_matrix(S.centre, S.frame, e)
-        wf = apply_edit(wf, i, T, radius_scale=None if e.scale == 1.0 else float(e.scale))
+        p = scale_pivot(wf, i)
+        if e.scale != 1.0 and p is not None:
+            # a uniform scale about the pivot: girth x scale, the pivot stays
+            Sc = np.eye(4)
+            Sc[:3, :3] *= float(e.scale)
+            Sc[:3, 3] = (1.0 - float(e.scale)) * p
+            wf = apply_edit(wf, i, Sc if T is None else T @ Sc)
+        else:
+            wf = apply_edit(wf, i, T, radius_scale=None if e.scale == 1.0 else float(e.scale))
     return wf
+
+
+def scale_pivot(wf: WireFrame, index: int):
+    """Where a key section's --scale is centred: None (its centre) except on
+    the thighs' top sections, which bound the crotch transition: there the
+    point of the contour facing the crotch point stays, so the strip between
+    the thigh and the crotch keeps its shape (scaled about its centre by 0.8,
+    f_avg's strip got a 9.1 deg triangle, 12.2 before; about this point its
+    smallest angle stays 11.3 deg)."""
+    S = wf.sections[index]
+    if not (S.part.startswith("leg_") and S.label == "thigh" and "crotch" in wf.points):
+        return None
+    d = np.asarray(wf.points["crotch"], float) - S.centre
+    d = d - (d @ S.normal) * S.normal
+    return contour_points(S, [np.arctan2(d @ S.v, d @ S.u)])[0]
 
 
 def _names(table: dict, part: str, label: str | None) -> tuple:

@@ -29,14 +29,15 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import InputError
+from ..frame import Frame
 from ..geometry.vectors import matrix_to_rotvec, rotvec_to_matrix
 from ..sweep import SweepShapes, build_sweep
 from ..wireframe import WireFrame
 from ..wireframe.model import fit_region, follow_caps, from_section_frame, to_section_frame
 from .structure import BodyStructure
 
-__all__ = ["section_parents", "morph_wireframes", "morph_shapes", "morph_structures",
-           "check_compatible"]
+__all__ = ["section_parents", "morph_wireframes", "morph_shapes", "morph_frame",
+           "morph_structures", "check_compatible"]
 
 
 def section_parents(wf: WireFrame) -> np.ndarray:
@@ -196,6 +197,24 @@ def _morph_points(pa: dict, pb: dict, A: WireFrame, B: WireFrame, W: WireFrame, 
     return dict(zip(names, _from_frames(W.sections, idx, L)))
 
 
+def morph_frame(fa: Frame, fb: Frame, t: float) -> Frame:
+    """The input frame a fraction ``t`` of the way from A's to B's: axes by
+    slerp, origin linearly, in A's units (B's origin converted); ``t = 0``
+    is A's frame and ``t = 1`` B's (when their units agree), so the ends'
+    files are A's and B's own."""
+    if t == 0.0:
+        return fa
+    if t == 1.0 and fa.units == fb.units:
+        return fb
+    Ra, Rb = fa.rotation, fb.rotation                         # rows left, up, front
+    R = (Ra.T @ rotvec_to_matrix(t * matrix_to_rotvec(Ra @ Rb.T))).T
+    ob = np.asarray(fb.origin, float) * (fb.scale / fa.scale)
+    conf = {k: min(float(fa.confidence.get(k, 1.0)), float(fb.confidence.get(k, 1.0)))
+            for k in set(fa.confidence) | set(fb.confidence)}
+    return Frame(up=R[1], front=R[2], left=R[0], units=fa.units,
+                 origin=_lerp(fa.origin, ob, t), confidence=conf)
+
+
 def morph_structures(A: BodyStructure, B: BodyStructure, t: float) -> BodyStructure:
     """The body a fraction ``t`` of the way from A to B.
 
@@ -209,7 +228,8 @@ def morph_structures(A: BodyStructure, B: BodyStructure, t: float) -> BodyStruct
     Returns
     -------
     BodyStructure
-        In A's frame and units; the resolutions both have, A's order. Its
+        In the input frame :func:`morph_frame` (A's at 0, B's at 1) and A's
+        units; the resolutions both have, A's order. Its
         ``doc['timings']['morph']`` holds the seconds taken.
 
     Raises
@@ -252,6 +272,7 @@ def morph_structures(A: BodyStructure, B: BodyStructure, t: float) -> BodyStruct
     bones = tuple(b for b in A.bones if b[0] in joints and b[1] in joints)
     doc = dict(A.doc)
     doc["timings"] = {"morph": time.perf_counter() - start}
-    return BodyStructure(frame=A.frame, resolutions=res, wireframes=wfs, sweeps=sweeps,
+    return BodyStructure(frame=morph_frame(A.frame, B.frame, t), resolutions=res,
+                         wireframes=wfs, sweeps=sweeps,
                          joints=joints, bones=bones, landmarks=landmarks, doc=doc,
                          shapes=shapes)

@@ -29,8 +29,9 @@ def _write_lines(path: Path, points, edges) -> None:
 
     from ..errors import OutputError
 
+    E = np.asarray(edges, np.int32).reshape(-1, 2)
     ls = o3d.geometry.LineSet(o3d.utility.Vector3dVector(np.asarray(points, float)),
-                              o3d.utility.Vector2iVector(np.asarray(edges, np.int32).reshape(-1, 2)))
+                              o3d.utility.Vector2iVector(E))
     if not o3d.io.write_line_set(str(path), ls, write_ascii=True):
         raise OutputError(f"cannot write {path}")
 

@@ -277,9 +277,16 @@ def _rerun(folder: Path, doc: dict) -> BodyStructure:
         [int(sw.get("resolution", 32))]
     if res[0] != int(sw.get("resolution", res[0])):
         res = [int(sw["resolution"])] + [n for n in res if n != int(sw["resolution"])]
-    r = process(ip, up=axis(fr["up"]) if "up" in fr else None,
-                front=axis(fr["front"]) if "front" in fr else None, units=doc.get("units"),
-                resolution=tuple(res) if len(res) > 1 else res[0])
+    resolution = tuple(res) if len(res) > 1 else res[0]
+    # as the run most likely was (detected frame), else with the frame it recorded
+    r = process(ip, resolution=resolution)
+    same = r.frame.units == doc.get("units") and all(
+        np.allclose(getattr(r.frame, k), fr[k], atol=2e-6) for k in ("up", "front", "left")
+        if k in fr)
+    if not same:
+        r = process(ip, up=axis(fr["up"]) if "up" in fr else None,
+                    front=axis(fr["front"]) if "front" in fr else None,
+                    units=doc.get("units"), resolution=resolution)
     return replace(structure_of(r), doc=doc)
 
 

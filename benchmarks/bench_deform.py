@@ -1,0 +1,220 @@
+#!/usr/bin/env python
+"""Section edits, morphs and several resolutions on the bundled bodies.
+
+    python -m benchmarks.bench_deform [--bodies NAME ...] [--markdown]
+
+1. Edits: every body, key sections of the torso (pelvis, waist, chest),
+   arms (elbow, wrist) and legs (thigh, knee), left and right, scaled by
+   0.8 and 1.2: girth ratio of the edited ring (asked: the factor), whether
+   every section outside the edited regions and every other cap is
+   bit-identical, triangles crossing another one (Open3D's exact test) and
+   thin ones (< 10 deg) that the original did not have, watertightness, and
+   the edit's time (wire frame + sweep, after loading).
+2. The hand cap: arm_left:hand moved 10 cm, caps as before this work
+   (apply_edit without moving the cap data) and now.
+3. Morphs at t = 0, 0.1 ... 1: child <-> adult, slim <-> heavy, different
+   arm poses: t = 0/1 exact, stature, volume and girths monotone, crossing
+   triangles, time per step; the same pairs by vertex lerp in world space
+   for comparison.
+4. ``process(resolution=(8, 16, 32))`` against three runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+EDITS = ["torso:pelvis", "torso:waist", "torso:chest", "arm_left:elbow", "arm_right:elbow",
+         "arm_left:wrist", "arm_right:wrist", "leg_left:thigh", "leg_right:thigh",
+         "leg_left:knee", "leg_right:knee"]
+PAIRS = [("c_boy_9y", "m_avg", "child-adult"), ("c_girl_8y", "f_avg", "child-adult"),
+         ("f_slim_short", "f_heavy", "slim-heavy"), ("m_slim_tall", "m_heavy", "slim-heavy"),
+         ("m_avg", "m_avg_abd70", "arm pose"), ("f_avg", "f_avg_abd30_flexp10", "arm pose"),
+         ("c_boy_9y", "c_boy_9y_abd60_flexp5", "arm pose"),
+         ("f_avg_abd20_elb3_booth", "f_slim_short_abd55_flexm10", "arm pose")]
+
+
+def _monotone(x) -> bool:
+    d = np.diff(np.asarray(x, float))
+    tol = 1e-9 * max(1.0, float(np.abs(x).max()))
+    return bool((d >= -tol).all() or (d <= tol).all())
+
+
+def _struct(name, cache):
+    import o3dbody
+    from o3dbody.deform import structure_of
+
+    if name not in cache:
+        cache[name] = structure_of(o3dbody.process(str(ROOT / "data" / "bodies" / f"{name}.ply")))
+    return cache[name]
+
+
+def bench_edits(names, cache, rows):
+    from o3dbody.deform import Edit, edit_structure
+    from o3dbody.deform.edit import edit_region
+    from o3dbody.deform.quality import mesh_report, ring_girth
+
+    worst = {"girth": 0.0, "cross": 0, "thin": 0, "leak": 0, "changed": 0, "t": []}
+    for name in names:
+        st = _struct(name, cache)
+        n = st.primary
+        wf, sw = st.wireframe_of(n), st.sweeps[n]
+        base = mesh_report(sw.vertices, sw.triangles, near=np.zeros(len(sw.triangles), bool))
+        for sec in EDITS:
+            i = wf.index(sec)
+            region = edit_region(wf, i)
+            outside = ~np.isin(np.asarray(sw.vertex_section), region) & \
+                (np.asarray(sw.vertex_section) >= 0)
+            for s in (0.8, 1.2):
+                t = time.perf_counter()
+                E = edit_structure(st, [Edit(sec, scale=s)])
+                dt = time.perf_counter() - t
+                esw = E.sweeps[n]
+                g = ring_girth(esw, i) / ring_girth(sw, i)
+                same = bool(np.array_equal(esw.vertices[outside], sw.vertices[outside]))
+                same &= all(np.array_equal(a, b) for j, (a, b) in
+                            enumerate(zip(E.wireframe_of(n).sections, wf.sections))
+                            if j not in region)
+                moved = (esw.vertices != sw.vertices).any(axis=1)[sw.triangles].any(axis=1)
+                rep = mesh_report(esw.vertices, esw.triangles, near=moved)
+                cross = int((rep["crossing"] & ~base["crossing"]).sum())
+                thin = int((rep["thin"] & ~base["thin"]).sum())
+                worst["girth"] = max(worst["girth"], abs(g / s - 1))
+                worst["cross"] += cross > 0
+                worst["thin"] += thin > 0
+                worst["leak"] += not rep["watertight"]
+                worst["changed"] += not same
+                worst["t"].append(dt)
+                if cross or thin or not rep["watertight"] or not same:
+                    rows.append([name, sec, f"{s:.1f}", f"{g:.5f}", str(same), str(cross),
+                                 str(thin), str(rep["watertight"]), f"{dt * 1e3:.0f}"])
+    return worst
+
+
+def bench_hand(cache):
+    from o3dbody.deform.quality import mesh_report
+    from o3dbody.sweep import build_sweep, sweep_layout
+    from o3dbody.wireframe import apply_edit
+
+    st = _struct("f_avg", cache)
+    n = st.primary
+    wf = st.wireframe_of(n)
+    i = wf.index("arm_left:hand")
+    T = np.eye(4)
+    T[:3, 3] = [0.1, 0.0, 0.0]
+    new = apply_edit(wf, i, T)
+    old = replace(new, caps=wf.caps, points=wf.points)           # the caps' data left behind
+    lay = sweep_layout(n, float(wf.density))
+    info = lay.caps["hand_left"]
+    out = []
+    for tag, w, kw in (("original", wf, {}), ("before (caps left)", old, {}),
+                       ("now, rays", new, {}), ("now, parametric", new,
+                                                {"shapes": st.shapes_of(n)})):
+        sw = build_sweep(w, n, **kw)
+        V = sw.vertices
+        a, m = info["rings"][0]
+        pole = V[info["pole"]]
+        ring_r = float(np.linalg.norm(V[a:a + m] - V[a:a + m].mean(0), axis=1).mean())
+        rep = mesh_report(V, sw.triangles, near=(V != st.sweeps[n].vertices).any(axis=1)[
+            sw.triangles].any(axis=1) if tag != "original" else None)
+        moved = float(np.linalg.norm(pole - st.sweeps[n].vertices[info["pole"]]))
+        out.append([tag, f"{100 * ring_r:.2f}", f"{100 * moved:.2f}",
+                    str(int(rep["thin"].sum())), str(int(rep["crossing"].sum()))])
+    return out
+
+
+def bench_morphs(cache, names=None):
+    from o3dbody.deform import morph_structures
+    from o3dbody.deform.quality import mesh_report, ring_girth, stature, volume
+
+    rows = []
+    for a, b, kind in PAIRS:
+        if names is not None and not (a in names and b in names):
+            continue
+        A, B = _struct(a, cache), _struct(b, cache)
+        n = A.primary
+        wf = A.wireframe_of(n)
+        secs = [wf.index(k) for k in ("torso:waist", "torso:chest", "leg_left:knee")]
+        H, Vol, G, cross, lerp_cross, ts = [], [], [], 0, 0, []
+        for t in np.linspace(0, 1, 11):
+            t0 = time.perf_counter()
+            M = morph_structures(A, B, t)
+            if 0 < t < 1:
+                ts.append(time.perf_counter() - t0)
+            sw = M.sweeps[n]
+            H.append(stature(sw))
+            Vol.append(volume(sw))
+            G.append([ring_girth(sw, i) for i in secs])
+            if round(10 * t) in (3, 5, 7):
+                cross = max(cross, int(mesh_report(sw.vertices, sw.triangles)["crossing"].sum()))
+                L = (1 - t) * A.sweeps[n].vertices + t * B.sweeps[n].vertices
+                lerp_cross = max(lerp_cross, int(mesh_report(L, sw.triangles)["crossing"].sum()))
+        exact = bool(np.array_equal(morph_structures(A, B, 0.0).sweeps[n].vertices,
+                                    A.sweeps[n].vertices)
+                     and np.array_equal(morph_structures(A, B, 1.0).sweeps[n].vertices,
+                                        B.sweeps[n].vertices))
+        G = np.array(G)
+        mono = _monotone(H) and _monotone(Vol) and all(_monotone(G[:, k]) for k in range(3))
+        rows.append([f"{a} -> {b}", kind, str(exact), str(_monotone(H)), str(_monotone(Vol)),
+                     str(all(_monotone(G[:, k]) for k in range(3))), str(cross), str(lerp_cross),
+                     f"{1e3 * float(np.median(ts)):.0f}", f"{1e3 * max(ts):.0f}"])
+        del mono
+    return rows
+
+
+def bench_resolutions():
+    import o3dbody
+
+    p = str(ROOT / "data" / "bodies" / "f_avg.ply")
+    t = time.perf_counter()
+    o3dbody.process(p, resolution=(8, 16, 32))
+    both = time.perf_counter() - t
+    t = time.perf_counter()
+    for n in (8, 16, 32):
+        o3dbody.process(p, resolution=n)
+    three = time.perf_counter() - t
+    return both, three
+
+
+def main(argv=None) -> int:
+    from benchmarks.bench_sweep import print_table
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--bodies", nargs="*", default=None, help="bundled body names (default all)")
+    ap.add_argument("--markdown", action="store_true")
+    a = ap.parse_args(argv)
+    names = a.bodies or sorted(p.stem for p in (ROOT / "data" / "bodies").glob("*.ply"))
+    cache: dict = {}
+    rows: list = []
+    w = bench_edits(names, cache, rows)
+    nedit = len(w["t"])
+    print(f"edits: {nedit} ({len(names)} bodies x {len(EDITS)} sections x 0.8/1.2); "
+          f"worst girth error {100 * w['girth']:.4f} %; edits changing a section outside "
+          f"their regions {w['changed']}; creating crossing triangles {w['cross']}, thin "
+          f"triangles {w['thin']}; not watertight {w['leak']}; time median "
+          f"{1e3 * float(np.median(w['t'])):.0f} ms, max {1e3 * max(w['t']):.0f} ms")
+    if rows:
+        print_table(["body", "section", "scale", "girth", "outside same", "new crossing",
+                     "new thin", "watertight", "ms"], rows, a.markdown)
+    print()
+    print("hand cap, arm_left:hand moved 10 cm (f_avg):")
+    print_table(["caps", "ring 1 radius cm", "pole moved cm", "thin < 10 deg", "crossing"],
+                bench_hand(cache), a.markdown)
+    print()
+    print("morphs, t = 0, 0.1 ... 1:")
+    print_table(["pair", "kind", "t=0/1 exact", "stature mono", "volume mono", "girths mono",
+                 "crossing (max)", "world lerp crossing", "step ms (median)", "max"],
+                bench_morphs(cache, None if a.bodies is None else set(names)), a.markdown)
+    print()
+    both, three = bench_resolutions()
+    print(f"f_avg: process(resolution=(8, 16, 32)) {both:.2f} s; three runs {three:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

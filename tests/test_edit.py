@@ -1,0 +1,278 @@
+"""Section edits (issue 13, item 1): girths change by the asked factor, every
+section outside the edited regions stays bit-identical, the caps follow
+their base section, the mesh stays clean; the ``o3dbody edit`` command.
+
+Real bodies run through the whole pipeline once (module fixture); the mesh
+checks use Open3D's exact triangle-triangle test.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import o3dbody
+import o3dbody.deform.files  # noqa: F401  (structure.npz, sweep_<N>.ply writers)
+from o3dbody.cli import main
+from o3dbody.deform import Edit, edit_structure, read_structure, structure_of
+from o3dbody.deform.edit import edit_region, resolve_section
+from o3dbody.deform.quality import mesh_report, ring_girth
+from o3dbody.deform.structure import structure_from_bytes, structure_to_bytes
+from o3dbody.errors import InputError
+from o3dbody.io.bundle import write_bundle
+from o3dbody.sweep import build_sweep, sweep_layout
+from o3dbody.wireframe import apply_edit
+
+ROOT = Path(__file__).resolve().parent.parent
+BODY = ROOT / "data" / "bodies" / "f_avg.ply"
+
+
+@pytest.fixture(scope="module")
+def result():
+    return o3dbody.process(str(BODY))
+
+
+@pytest.fixture(scope="module")
+def st(result):
+    return structure_of(result)
+
+
+@pytest.fixture(scope="module")
+def bundle(result, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "f_avg"
+    write_bundle(result, out, input_path=str(BODY))
+    return out
+
+
+def _moved(sw, V):
+    """Triangles with a vertex that moved."""
+    return (np.asarray(V) != sw.vertices).any(axis=1)[sw.triangles].any(axis=1)
+
+
+def _outside(st, index):
+    n = st.primary
+    region = edit_region(st.wireframe_of(n), index)
+    vs = np.asarray(st.sweeps[n].vertex_section)
+    return region, (vs >= 0) & ~np.isin(vs, region)
+
+
+SECTIONS = ["torso:waist", "torso:chest", "arm_left:elbow", "arm_right:wrist", "leg_left:knee",
+            "leg_right:thigh", "torso:crotch", "arm_left:hand"]
+
+
+@pytest.mark.parametrize("section", SECTIONS)
+@pytest.mark.parametrize("scale", [0.8, 1.2])
+def test_girth_follows_and_the_rest_is_untouched(st, section, scale):
+    n = st.primary
+    wf, sw = st.wireframe_of(n), st.sweeps[n]
+    i = wf.index(section)
+    E = edit_structure(st, [Edit(section, scale=scale)])
+    ew, es = E.wireframe_of(n), E.sweeps[n]
+    # the edited girth: on the wire frame's contour and on the sweep's ring
+    assert ring_girth(es, i) / ring_girth(sw, i) == pytest.approx(scale, rel=5e-3)
+    per = lambda s: np.linalg.norm(np.diff(s, axis=0, append=s[:1]), axis=1).sum()  # noqa: E731
+    from o3dbody.wireframe import contour_points
+    assert per(contour_points(ew.sections[i])) / per(contour_points(wf.sections[i])) == \
+        pytest.approx(scale, rel=5e-3)
+    # outside the regions of equation (1): bit-identical sections and vertices
+    region, outside = _outside(st, i)
+    assert len(region) >= 3
+    for j, (a, b) in enumerate(zip(ew.sections, wf.sections)):
+        if j not in region:
+            assert a is b
+    assert np.array_equal(es.vertices[outside], sw.vertices[outside])
+    # caps on other sections keep their vertices exactly
+    lay = sweep_layout(n, float(wf.density))
+    for name, info in lay.caps.items():
+        ids = np.r_[[k for a, m in info["rings"] for k in range(a, a + m)], info["pole"]]
+        if info["base"] != i:
+            assert np.array_equal(es.vertices[ids], sw.vertices[ids]), name
+    # inside: the assistants changed, smoothly (eq. (1) carries the change)
+    inner = [j for j in region if j != i and not wf.sections[j].key]
+    assert inner and all(not np.array_equal(ew.sections[j].radius, wf.sections[j].radius)
+                         for j in inner)
+
+
+@pytest.mark.parametrize("section", ["torso:waist", "torso:chest", "arm_left:elbow",
+                                     "arm_right:elbow", "leg_left:knee", "leg_right:thigh"])
+def test_twenty_percent_edits_keep_the_mesh_clean(st, section):
+    n = st.primary
+    sw = st.sweeps[n]
+    base = mesh_report(sw.vertices, sw.triangles, near=np.zeros(len(sw.triangles), bool))
+    for s in (0.8, 1.2):
+        es = edit_structure(st, [Edit(section, scale=s)]).sweeps[n]
+        rep = mesh_report(es.vertices, es.triangles, near=_moved(sw, es.vertices))
+        assert rep["watertight"]
+        assert not (rep["crossing"] & ~base["crossing"]).any(), (section, s)
+        assert not (rep["thin"] & ~base["thin"]).any(), (section, s)
+
+
+def test_moved_hand_takes_its_cap_along(st):
+    """The issue's case: arm_left:hand moved 10 cm used to move the ring but
+    not the fingertip pole (cap rings squashed, thin triangles 24 -> 100)."""
+    n = st.primary
+    wf, sw = st.wireframe_of(n), st.sweeps[n]
+    lay = sweep_layout(n, float(wf.density))
+    info = lay.caps["hand_left"]
+    ids = np.r_[[k for a, m in info["rings"] for k in range(a, a + m)], info["pole"]]
+    off = np.array([0.1, 0.0, 0.0])
+    E = edit_structure(st, [Edit("arm_left:hand", offset=off)])
+    np.testing.assert_allclose(E.sweeps[n].vertices[ids], sw.vertices[ids] + off, atol=1e-12)
+    # the wire frame's cap data follow too: a sweep cast by rays agrees
+    T = np.eye(4)
+    T[:3, 3] = off
+    moved = apply_edit(wf, wf.index("arm_left:hand"), T)
+    np.testing.assert_allclose(moved.caps["hand_left"]["tip"], wf.caps["hand_left"]["tip"] + off,
+                               atol=1e-12)
+    rays = build_sweep(moved, n)
+    np.testing.assert_allclose(rays.vertices[info["pole"]], sw.vertices[info["pole"]] + off,
+                               atol=1e-12)
+    base = mesh_report(sw.vertices, sw.triangles, near=np.zeros(len(sw.triangles), bool))
+    for V in (E.sweeps[n].vertices, rays.vertices):
+        rep = mesh_report(V, sw.triangles, near=_moved(sw, V))
+        assert rep["thin"].sum() <= base["thin"].sum()
+        assert not rep["crossing"].any()
+    # the hand tip joint goes with its cap
+    np.testing.assert_allclose(E.joints["hand_tip_left"], st.joints["hand_tip_left"] + off,
+                               atol=1e-12)
+
+
+def test_rotate_and_several_edits(st):
+    n = st.primary
+    wf = st.wireframe_of(n)
+    i = wf.index("torso:chest")
+    E = edit_structure(st, [Edit("chest", rotate=10.0, axis="u"),
+                            Edit("knee_left", scale=1.1, offset=np.array([0.0, 0.0, 0.02]))])
+    S0, S1 = wf.sections[i], E.wireframe_of(n).sections[i]
+    turn = np.degrees(np.arccos(np.clip(S0.normal @ S1.normal, -1, 1)))
+    assert turn == pytest.approx(10, abs=1e-6)
+    np.testing.assert_allclose(S1.centre, S0.centre, atol=1e-12)
+    k = wf.index("leg_left:knee")
+    np.testing.assert_allclose(E.wireframe_of(n).sections[k].centre - wf.sections[k].centre,
+                               [0, 0, 0.02], atol=1e-12)
+    # the knee joint keeps its place in the section's parametric frame
+    c = wf.sections[k].centre
+    np.testing.assert_allclose(E.joints["knee_left"],
+                               c + [0, 0, 0.02] + 1.1 * (st.joints["knee_left"] - c), atol=1e-9)
+    rep = mesh_report(E.sweeps[n].vertices, E.sweeps[n].triangles,
+                      near=_moved(st.sweeps[n], E.sweeps[n].vertices))
+    assert rep["watertight"] and not rep["crossing"].any()
+
+
+def test_edit_back_restores(st):
+    n = st.primary
+    E = edit_structure(edit_structure(st, [Edit("waist", scale=1.2)]),
+                       [Edit("waist", scale=1 / 1.2)])
+    np.testing.assert_allclose(E.sweeps[n].vertices, st.sweeps[n].vertices, atol=1e-12)
+
+
+def test_section_names(st):
+    wf = st.wireframe_of(st.primary)
+    assert resolve_section(wf, "waist") == wf.index("torso:waist")
+    assert resolve_section(wf, "elbow_right") == wf.index("arm_right:elbow")
+    assert resolve_section(wf, "leg_left:knee") == wf.index("leg_left:knee")
+    with pytest.raises(InputError, match="ambiguous"):
+        resolve_section(wf, "elbow")
+    with pytest.raises(InputError, match="no key section"):
+        resolve_section(wf, "belly")
+    for bad in (Edit("waist", scale=0.0), Edit("waist", rotate=120.0),
+                Edit("waist", rotate=5.0, axis="w")):
+        with pytest.raises(InputError):
+            edit_structure(st, [bad])
+
+
+def test_structure_file_round_trip(st, result):
+    back = structure_from_bytes(structure_to_bytes(st))
+    n = st.primary
+    assert np.array_equal(back.sweeps[n].vertices, st.sweeps[n].vertices)
+    wf = back.wireframe_of(n)
+    # the loaded wire frame casts the same sweep as the run did, bit for bit
+    assert np.array_equal(build_sweep(wf, n).vertices, result.sweep.vertices)
+    a = edit_structure(back, [Edit("waist", scale=1.1)]).sweeps[n].vertices
+    b = edit_structure(st, [Edit("waist", scale=1.1)]).sweeps[n].vertices
+    assert np.array_equal(a, b)
+
+
+def _ply_vertices(path):
+    import open3d as o3d
+    return np.asarray(o3d.io.read_triangle_mesh(str(path)).vertices)
+
+
+def test_cli_edit_writes_a_viewable_bundle(bundle, st, tmp_path, capsys):
+    out = tmp_path / "edited"
+    rc = main(["edit", str(bundle), "--section", "waist", "--scale", "1.1",
+               "--section", "elbow_left", "--offset", "0", "0", "0.03", "--out", str(out),
+               "--quiet"])
+    assert rc == 0, capsys.readouterr().err
+    doc = json.loads((out / "body.json").read_text())
+    from o3dbody.io.schema import validate
+    validate(doc)
+    assert doc["derived"]["edits"][0] == {"section": "waist", "scale": 1.1,
+                                          "offset": [0.0, 0.0, 0.0], "rotate": 0.0, "axis": "u"}
+    assert doc["sweep"]["vertices"] == len(st.sweeps[st.primary].vertices)
+    # the files on disk: input frame and units; the waist ring's girth x1.1
+    V0, V1 = _ply_vertices(bundle / "sweep.ply"), _ply_vertices(out / "sweep.ply")
+    sw = st.sweeps[st.primary]
+    i = st.wireframe_of(st.primary).index("torso:waist")
+    ids = np.flatnonzero(np.asarray(sw.vertex_section) == i)[:st.primary]
+    per = lambda R: np.linalg.norm(R - np.roll(R, -1, 0), axis=1).sum()  # noqa: E731
+    assert per(V1[ids]) / per(V0[ids]) == pytest.approx(1.1, rel=5e-3)
+    from o3dbody.viz.scene import scene_from_outputs
+    scene = scene_from_outputs(out, with_raw=False)
+    assert dict((l.name, l.count) for l in scene.layers)["sweep"] == len(sw.triangles)
+    # and it can be edited again
+    rc = main(["edit", str(out), "--section", "waist", "--scale", str(1 / 1.1),
+               "--out", str(tmp_path / "back"), "--quiet"])
+    assert rc == 0
+    V2 = _ply_vertices(tmp_path / "back" / "sweep.ply")
+    assert per(V2[ids]) / per(V0[ids]) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_cli_rebuilds_a_folder_without_structure(bundle, tmp_path, capsys):
+    """A folder an older run wrote (no structure.npz): rebuilt from its input."""
+    import shutil
+    old = tmp_path / "old"
+    shutil.copytree(bundle, old)
+    (old / "structure.npz").unlink()
+    assert main(["edit", str(old), "--section", "waist", "--scale", "1.1", "--out",
+                 str(tmp_path / "a"), "--quiet"]) == 0
+    assert main(["edit", str(bundle), "--section", "waist", "--scale", "1.1", "--out",
+                 str(tmp_path / "b"), "--quiet"]) == 0
+    a, b = (tmp_path / d / "sweep.ply" for d in "ab")
+    assert a.read_bytes() == b.read_bytes()
+
+
+@pytest.mark.parametrize("argv, code, words", [
+    (["--section", "belly", "--scale", "1.1"], 3, "no key section"),
+    (["--section", "elbow", "--scale", "1.1"], 3, "ambiguous"),
+    (["--section", "waist", "--scale", "0"], 3, "--scale"),
+    (["--scale", "1.1"], 2, "must follow a --section"),
+    (["--section", "waist", "--scale", "x"], 2, "number"),
+    ([], 3, "no edit"),
+])
+def test_cli_errors(bundle, tmp_path, capsys, argv, code, words):
+    out = tmp_path / "new"
+    try:
+        rc = main(["edit", str(bundle), *argv, "--out", str(out)])
+    except SystemExit as e:                       # usage errors: argparse's exit 2
+        rc = e.code
+    err = capsys.readouterr().err
+    assert rc == code
+    assert words in err and len(err.strip().splitlines()) == 1
+    assert not (out / "body.json").exists()
+
+
+def test_cli_not_a_bundle(tmp_path, capsys):
+    rc = main(["edit", str(tmp_path), "--section", "waist", "--scale", "1.1",
+               "--out", str(tmp_path / "x")])
+    assert rc == 3 and "body.json" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_read_structure_of_bundle(bundle, st):
+    back = read_structure(bundle)
+    assert back.resolutions == st.resolutions
+    assert np.array_equal(back.sweeps[st.primary].vertices, st.sweeps[st.primary].vertices)
