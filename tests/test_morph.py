@@ -117,7 +117,10 @@ def test_parents_come_first(structs):
 
 
 def test_incompatible_bodies(results, structs):
-    r8 = o3dbody.process(str(ROOT / "data" / "bodies" / "c_boy_9y.ply"), resolution=8)
+    from dataclasses import replace
+    from o3dbody.pipeline import sweep_at
+    wf8, sw8 = sweep_at(results["c_boy_9y"], 8)
+    r8 = replace(results["c_boy_9y"], wireframe=wf8, sweep=sw8)
     with pytest.raises(InputError, match="resolution"):
         morph_structures(structs["m_avg"], structure_of(r8), 0.5)
     with pytest.raises(InputError, match="0 .. 1"):

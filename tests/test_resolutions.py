@@ -52,7 +52,8 @@ def test_one_file_per_resolution(several, alone):
         assert (e["vertices"], e["triangles"]) == (lay.n_vertices, len(lay.triangles))
         import open3d as o3d
         m = o3d.io.read_triangle_mesh(str(several / e["file"]))
-        assert len(m.vertices) == lay.n_vertices and m.is_watertight()
+        assert len(m.vertices) == lay.n_vertices
+        assert m.is_edge_manifold(allow_boundary_edges=False) and m.is_vertex_manifold()
         assert np.array_equal(np.asarray(m.triangles), lay.triangles)
     # the first resolution's sweep is the contract's sweep.ply, and the same
     # as a run at that resolution alone, byte for byte

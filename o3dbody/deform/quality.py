@@ -93,13 +93,18 @@ def mesh_report(vertices, triangles, thin_deg: float = 10.0, near=None) -> dict:
     Returns
     -------
     dict
-        ``watertight`` (bool), ``crossing`` (F,) bool (triangles that
-        intersect another one), ``thin`` (F,) bool.
+        ``watertight`` (bool: every edge in two triangles, every vertex's
+        fan one disc), ``crossing`` (F,) bool (triangles that intersect
+        another one), ``thin`` (F,) bool. Watertight and no crossing is
+        Open3D's ``is_watertight``.
     """
     import open3d as o3d
 
     V, T = np.asarray(vertices, float), np.asarray(triangles, np.int64)
     m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(V), o3d.utility.Vector3iVector(T))
-    return {"watertight": bool(m.is_watertight()),
+    # closed 2-manifold (Open3D's is_watertight also runs its all-pairs
+    # crossing test, which `crossing` does, near the moved triangles)
+    closed = m.is_edge_manifold(allow_boundary_edges=False) and m.is_vertex_manifold()
+    return {"watertight": bool(closed),
             "crossing": crossing_triangles(V, T, near),
             "thin": min_angles(V[T]) < thin_deg}

@@ -177,7 +177,7 @@ def _unpack_wireframe(p: str, z) -> WireFrame:
     for name in (str(c) for c in z[p + "caps"]):
         q = p + "cap/" + name + "/"
         cap = {"floor": None, "clip": None}
-        for key in [k for k in z.files if k.startswith(q)]:
+        for key in [k for k in z if k.startswith(q)]:
             k = key[len(q):]
             v = z[key]
             if k == "clip":
@@ -227,7 +227,8 @@ def structure_from_bytes(data: bytes, doc: dict | None = None) -> BodyStructure:
         Not a structure file of this format.
     """
     try:
-        z = np.load(io.BytesIO(data), allow_pickle=False)
+        with np.load(io.BytesIO(data), allow_pickle=False) as f:
+            z = {k: f[k] for k in f.files}          # each NpzFile access decompresses again
         if int(z["format"]) != FORMAT:
             raise ReadError(f"structure file format {int(z['format'])} is not {FORMAT}; "
                             "rerun 'o3dbody run'")

@@ -330,7 +330,7 @@ def _write_wireframe(result, path: Path) -> None:
 
 #: Modules outside o3dbody.io that register writers of their own (imported
 #: on the first write, so that reading a bundle does not pay for them).
-EXPORTER_MODULES = ("o3dbody.measure.files", "o3dbody.rig.files")
+EXPORTER_MODULES = ("o3dbody.measure.files", "o3dbody.rig.files", "o3dbody.deform.files")
 
 
 def load_exporters() -> None:
