@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from .errors import FeatureError
-from .frame import Frame
+from .frame import Frame, axis_vector
+from .intake.canonical import canonical_pose, point_order
 from .intake.clean import CleanCloud, clean_cloud, clean_mesh_samples, largest_mesh_component
 from .intake.orient import check_standing_human, detect_frame, feet_in_view
 from .io.read import InputGeometry, geometry_from_arrays, read_geometry
@@ -114,17 +115,33 @@ def intake(source, *, up: str | None = None, front: str | None = None,
     timings["read"] = time.perf_counter() - t0
     t = time.perf_counter()
     tri = None
+    # Cleaning and orienting run in the input's canonical pose (its own
+    # axes, points in a fixed order): the same body moved, turned, scaled
+    # or reordered gives the same body back.
+    canon = canonical_pose(geom.vertices)
     if geom.kind == "mesh":
         # The mesh's largest piece, sampled: exact samples with exact face
         # normals take the light clean path.
         tri = largest_mesh_component(geom.vertices, geom.triangles)
-        pts, nrm = sample_surface(geom.vertices, tri, MESH_SAMPLES, seed=seed)
-        clean = clean_mesh_samples(pts, nrm, seed=seed)
+        pts, nrm = sample_surface(canon.points(geom.vertices), tri, MESH_SAMPLES, seed=seed)
+        work = clean_mesh_samples(pts, nrm, seed=seed)
     else:
-        clean = clean_cloud(geom.vertices, geom.normals, seed=seed)
+        q = canon.points(geom.vertices)
+        order = point_order(q)
+        work = clean_cloud(q[order], None if geom.normals is None else
+                           canon.vectors(geom.normals)[order], seed=seed)
+        reason = _unorder(work.reason, order)
+        work = replace(work, reason=reason, kept=np.sort(order[work.kept]) if reason is None
+                       else np.flatnonzero(reason == 0))
     timings["clean"] = time.perf_counter() - t
     t = time.perf_counter()
-    frame = detect_frame(clean, up=up, front=front, units=units)
+    frame = canon.frame_to_input(detect_frame(work, up=up, front=front, units=units,
+                                              basis=canon.rotation),
+                                 up=axis_vector(up) if up else None,
+                                 front=axis_vector(front) if front else None)
+    clean = replace(work, points=work.points @ canon.rotation + canon.centre,
+                    normals=work.normals @ canon.rotation,
+                    floor_plane=canon.plane_to_input(work.floor_plane), tree=None)
     internal = frame.to_internal(clean.points)
     normals = clean.normals @ frame.rotation.T
     # Mesh samples: the clean stage measured the link scale as this check
@@ -136,6 +153,15 @@ def intake(source, *, up: str | None = None, front: str | None = None,
     return Intake(geom=geom, triangles=tri, clean=clean, frame=frame, points=internal,
                   normals=normals, stature=_stature(geom, tri, frame, internal, clean),
                   timings=timings, feet_in_view=feet)
+
+
+def _unorder(values: np.ndarray | None, order: np.ndarray) -> np.ndarray | None:
+    """Per-point values of ``points[order]`` back in the points' order."""
+    if values is None:
+        return None
+    out = np.empty_like(values)
+    out[order] = values
+    return out
 
 
 #: The points the body's frame of parts hangs on: without any of them

@@ -148,9 +148,11 @@ def test_mesh_formats_read_the_same_body(tmp_path, body, reference, name, ascii_
     assert np.allclose(np.sort(g.vertices, axis=0), np.sort(v, axis=0), atol=1e-5)
     it, ref = intake(g), reference[0]
     assert it.frame.units == "m"
+    # Text formats round the coordinates (1e-6): the frame search's last
+    # step is 0.5 deg, and a rounding can move it by that step.
     for axis in ("up", "front", "left"):
-        assert getattr(it.frame, axis) @ getattr(ref.frame, axis) > np.cos(np.radians(0.5))
-    assert it.stature == pytest.approx(ref.stature, abs=1e-4)
+        assert getattr(it.frame, axis) @ getattr(ref.frame, axis) > np.cos(np.radians(0.75))
+    assert it.stature == pytest.approx(ref.stature, abs=2e-3)
 
 
 @pytest.mark.parametrize("name,variant", CLOUD_CASES)

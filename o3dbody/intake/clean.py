@@ -851,6 +851,12 @@ def clean_cloud(points: np.ndarray, normals: np.ndarray | None = None,
 
 # Working points in clean_mesh_samples' RANSAC subsample (a mesh rarely
 # has a floor; RANSAC costs points x iterations) and winding check.
+#: A mesh piece of at least this share of the largest piece's area ...
+SECOND_PIECE_AREA = 0.3
+#: ... whose points lie a median of this share of the largest piece's extent
+#: away from it (a second person; a garment's shell lies within a few cm).
+SECOND_PIECE_APART = 0.05
+
 _MESH_FLOOR_SUB = 1500
 _MESH_SUB = 8000
 
@@ -966,8 +972,9 @@ def largest_mesh_component(vertices: np.ndarray, triangles: np.ndarray) -> np.nd
     sharing a vertex are one); refuse two people.
 
     Stray parts, props and detached bits (eyes, teeth) are dropped. A second
-    piece of at least 30 % of the largest's area whose bounding box does not
-    meet the largest's is a second person standing apart: refused.
+    piece of at least SECOND_PIECE_AREA of the largest's area whose points
+    lie a median SECOND_PIECE_APART of the largest's extent away from it is a
+    second person: refused (a garment's shell lies on the body).
 
     Parameters
     ----------
@@ -1001,13 +1008,18 @@ def largest_mesh_component(vertices: np.ndarray, triangles: np.ndarray) -> np.nd
         np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]), axis=1))
     order = np.argsort(-area, kind="stable")
     big = t[cl == order[0]]
-    lo, hi = vertices[big.ravel()].min(axis=0), vertices[big.ravel()].max(axis=0)
+    bv = v[np.unique(big)]
+    tree = None
     for other in order[1:]:
-        if area[other] < 0.3 * area[order[0]]:
+        if area[other] < SECOND_PIECE_AREA * area[order[0]]:
             break
-        pts = vertices[t[cl == other].ravel()]
-        olo, ohi = pts.min(axis=0), pts.max(axis=0)
-        if np.any(olo > hi) or np.any(ohi < lo):
+        # A garment or an inner shell hugs the body; a second person beside
+        # it (their boxes overlap when arms are out) lies mostly away from it.
+        if tree is None:
+            tree = cKDTree(bv)
+        pts = v[np.unique(t[cl == other])]
+        d, _ = tree.query(pts[:: max(1, len(pts) // 2000)], workers=1)
+        if np.median(d) > SECOND_PIECE_APART * float(np.ptp(bv, axis=0).max()):
             raise NotHumanError("the mesh holds two or more separate people-sized pieces; "
                                 "keep one person in the file")
     return big

@@ -400,7 +400,7 @@ def check_standing_human(internal: np.ndarray, voxel_m: float,
 
 
 def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = None,
-                 units: str | None = None) -> Frame:
+                 units: str | None = None, basis: np.ndarray | None = None) -> Frame:
     """Find the subject's frame and the input's units.
 
     Parameters
@@ -411,6 +411,9 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
         Overrides; None detects.
     units : {'m', 'cm', 'mm'} or None
         Override; None detects from the stature.
+    basis : (3, 3) float array, optional
+        The rotation from the input's coordinates to those of ``clean``
+        (:mod:`o3dbody.intake.canonical`): the overrides name input axes.
 
     Returns
     -------
@@ -433,8 +436,9 @@ def detect_frame(clean: CleanCloud, up: str | None = None, front: str | None = N
     evals, evecs = np.linalg.eigh(np.cov((pts - c).T))
     evecs = evecs.T[::-1]  # largest variance first
 
-    up_v = axis_vector(up) if up else None
-    front_v = axis_vector(front) if front else None
+    turn = np.eye(3) if basis is None else np.asarray(basis, np.float64)
+    up_v = turn @ axis_vector(up) if up else None
+    front_v = turn @ axis_vector(front) if front else None
     if up_v is not None and front_v is not None and abs(up_v @ front_v) > 1e-9:
         raise FrameError(f"--up {up} and --front {front} are not perpendicular; "
                          "give two different axes")

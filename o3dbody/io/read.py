@@ -46,6 +46,8 @@ POINT_SUFFIXES = (".ply", ".pcd", ".xyz", ".xyzn", ".pts")
 #: header (or, for text, estimated from its size) before reading.
 MAX_POINTS = 60_000_000
 MIN_POINTS = 500
+#: Fewest vertices of a mesh (it is sampled, not used as points).
+MIN_MESH_VERTICES = 100
 
 _PLY_SIZES = {
     "char": 1, "int8": 1, "uchar": 1, "uint8": 1,
@@ -235,7 +237,66 @@ class _CapturedStderr:
         return ""
 
 
+def _obj_index(tok: str, n: int, lineno: int, path: Path) -> int:
+    """A face corner's vertex index ('7', '7/2', '7//3', '-1'), 0-based."""
+    try:
+        i = int(tok.split("/", 1)[0])
+    except ValueError:
+        raise ReadError(f"input '{path.name}' line {lineno}: face corner '{tok}' is not a "
+                        "vertex index; re-export the OBJ") from None
+    j = i - 1 if i > 0 else n + i  # negative: relative to the vertices so far
+    if i == 0 or not 0 <= j < n:
+        raise ReadError(f"input '{path.name}' line {lineno}: face corner {i} names no "
+                        f"vertex (the file has {n} so far); re-export the OBJ")
+    return j
+
+
+def _read_obj(path: Path):
+    """Vertices and triangles of a Wavefront OBJ, quads and n-gons cut into
+    triangle fans (Open3D's reader drops every face that is not a triangle,
+    which splits a quad mesh into pieces).
+
+    Returns
+    -------
+    v : (N, 3) float64, t : (M, 3) int64, why : str
+        ``why`` is '' (kept for the other readers' shape).
+
+    Raises
+    ------
+    ReadError
+        A malformed ``v`` or ``f`` line (its number in the message).
+    """
+    verts: list[tuple[float, float, float]] = []
+    tris: list[tuple[int, int, int]] = []
+    with open(path, "rb") as fh:
+        for lineno, raw in enumerate(fh, 1):
+            tok = raw.split()
+            if not tok:
+                continue
+            key = tok[0]
+            if key == b"v":
+                try:
+                    verts.append((float(tok[1]), float(tok[2]), float(tok[3])))
+                except (IndexError, ValueError):
+                    raise ReadError(f"input '{path.name}' line {lineno}: a vertex needs three "
+                                    "numbers; re-export the OBJ") from None
+            elif key == b"f":
+                n = len(verts)
+                corners = [_obj_index(c.decode("ascii", "replace"), n, lineno, path)
+                           for c in tok[1:]]
+                if len(corners) < 3:
+                    raise ReadError(f"input '{path.name}' line {lineno}: a face needs at "
+                                    "least three corners; re-export the OBJ")
+                a = corners[0]
+                tris.extend((a, corners[k], corners[k + 1]) for k in range(1, len(corners) - 1))
+    v = np.array(verts, dtype=np.float64).reshape(-1, 3)
+    t = np.array(tris, dtype=np.int64).reshape(-1, 3)
+    return v, t, ""
+
+
 def _read_mesh(path: Path):
+    if _suffix(path) == ".obj":
+        return _read_obj(path)
     o3d = _o3d()
     with _CapturedStderr() as cap, o3d.utility.VerbosityContextManager(
             o3d.utility.VerbosityLevel.Error):
@@ -248,46 +309,113 @@ def _read_mesh(path: Path):
 
 
 def _read_cloud(path: Path):
-    o3d = _o3d()
     suffix = _suffix(path)
-    # Open3D's PTS reader wants a leading count line; plain x y z [i r g b]
-    # PTS files without one read fine as XYZ.
-    fmt = "xyz" if suffix == ".pts" and not _pts_has_count_line(path) else "auto"
+    if suffix in TEXT_POINT_SUFFIXES:
+        v, n = _read_text_points(path)
+        return v, n, ""
+    o3d = _o3d()
     with _CapturedStderr() as cap, o3d.utility.VerbosityContextManager(
             o3d.utility.VerbosityLevel.Error):
-        pcd = o3d.io.read_point_cloud(str(path), format=fmt, remove_nan_points=False,
+        pcd = o3d.io.read_point_cloud(str(path), format="auto", remove_nan_points=False,
                                       remove_infinite_points=False)
     if cap.error():
         raise ReadError(f"input '{path.name}' is corrupt ({cap.error()}); re-export it")
     v = np.asarray(pcd.points, dtype=np.float64)
     n = np.asarray(pcd.normals, dtype=np.float64) if pcd.has_normals() else None
-    if len(v) == 0 and suffix in (".xyz", ".xyzn", ".pts"):
-        v, n = _read_delimited(path)
     return v, n, cap.first_line()
 
 
-def _read_delimited(path: Path):
-    """x, y, z (and nx, ny, nz for XYZN) from comma/semicolon separated text,
-    which Open3D's XYZ reader does not parse."""
+#: Text point formats: one point per line, ``x y z`` first (XYZN: then the
+#: normal; PTS: intensity and colour may follow, a Leica count line may lead).
+TEXT_POINT_SUFFIXES = (".xyz", ".xyzn", ".pts")
+_COMMENTS = ("#", "//")
+
+
+def _numbers(line: str, delim: str | None) -> list[float] | None:
+    try:
+        return [float(x) for x in line.split(delim)]
+    except ValueError:
+        return None
+
+
+def _text_layout(path: Path) -> tuple[int, str | None, int]:
+    """(lines to skip, delimiter, columns) of a text point file, from its
+    first lines: a leading line that is not three numbers is a header or a
+    PTS count line; ',' or ';' or white space separate the numbers."""
     with open(path, "rb") as fh:
-        head = fh.read(4096).decode("ascii", "replace").splitlines()
-    lines = [ln for ln in head if ln.strip()]
-    if not lines:
-        return np.zeros((0, 3)), None
-    skip = 1 if len(lines[0].replace(",", " ").replace(";", " ").split()) == 1 else 0
-    sample = lines[skip] if len(lines) > skip else ""
-    delim = next((d for d in (",", ";") if d in sample), None)
-    if delim is None:
-        return np.zeros((0, 3)), None
-    ncol = len(sample.split(delim))
+        head = fh.read(65536).decode("ascii", "replace").splitlines()
+    if len(head) > 1:
+        head = head[:-1]  # possibly cut by the 64 KB read
+    data = [(i, ln.strip()) for i, ln in enumerate(head)
+            if ln.strip() and not ln.strip().startswith(_COMMENTS)]
+    if not data:
+        return 0, None, 0
+    skip = 0
+    first_i, first = data[0]
+    delim = next((d for d in (",", ";") if d in first), None)
+    nums = _numbers(first, delim)
+    if nums is None or len(nums) < 3:
+        skip = first_i + 1
+        if len(data) < 2:
+            return skip, delim, 0
+        first = data[1][1]
+        delim = next((d for d in (",", ";") if d in first), None)
+        nums = _numbers(first, delim)
+    return skip, delim, len(nums) if nums else 0
+
+
+def _first_bad_line(path: Path, skip: int, delim: str | None, ncol: int) -> tuple[int, str, int]:
+    """(number, text, count of bad lines) of the lines after ``skip`` that
+    are not ``ncol`` numbers; for the error message only."""
+    first, text, bad = 0, "", 0
+    with open(path, "rb") as fh:
+        for lineno, raw in enumerate(fh, 1):
+            if lineno <= skip:
+                continue
+            ln = raw.decode("ascii", "replace").strip()
+            if not ln or ln.startswith(_COMMENTS):
+                continue
+            nums = _numbers(ln, delim)
+            if nums is None or len(nums) < ncol:
+                bad += 1
+                if not first:
+                    first, text = lineno, ln
+    return first, text, bad
+
+
+def _read_text_points(path: Path):
+    """Points (and XYZN normals) of a text point file.
+
+    Every line after an optional header must be a point: a line that is not
+    (o3dbody never skips data silently, and a scan with corrupt lines is
+    usually a broken export) is refused with its number.
+
+    Returns
+    -------
+    v : (N, 3) float64, n : (N, 3) float64 or None
+
+    Raises
+    ------
+    ReadError
+        A line that is not a point, or columns that change.
+    """
+    skip, delim, ncol = _text_layout(path)
     if ncol < 3:
         return np.zeros((0, 3)), None
+    use = min(ncol, 6) if _suffix(path) == ".xyzn" else 3
     try:
-        data = np.loadtxt(path, delimiter=delim, skiprows=skip, ndmin=2,
-                          usecols=range(min(ncol, 6)))
+        data = np.loadtxt(path, delimiter=delim, skiprows=skip, ndmin=2, usecols=range(use),
+                          comments=_COMMENTS, dtype=np.float64, encoding="latin-1")
     except ValueError:
-        return np.zeros((0, 3)), None
-    n = data[:, 3:6] if _suffix(path) == ".xyzn" and data.shape[1] >= 6 else None
+        lineno, text, bad = _first_bad_line(path, skip, delim, use)
+        if not lineno:
+            raise ReadError(f"input '{path.name}' could not be parsed as points; check the "
+                            "file") from None
+        more = f" (and {bad - 1} more)" if bad > 1 else ""
+        raise ReadError(f"input '{path.name}' line {lineno} is not a point "
+                        f"('{text[:40]}'){more}; fix or delete the corrupt lines "
+                        "(o3dbody does not skip data silently)") from None
+    n = data[:, 3:6] if use >= 6 else None
     return data[:, :3], n
 
 
@@ -634,9 +762,13 @@ def geometry_from_arrays(vertices, triangles=None, normals=None, *, path=None,
     if bad.any():
         raise GeometryError(f"{name} has {int(bad.sum())} points with NaN/inf coordinates; "
                             "remove them (or re-export without invalid pixels)")
-    if len(v) < MIN_POINTS:
-        raise GeometryError(f"{name} has only {len(v)} points; a whole body needs at least "
-                            f"{MIN_POINTS}")
+    has_faces = triangles is not None and len(triangles) > 0
+    # A mesh is sampled densely over its surface, so a coarse one that still
+    # has the body's shape runs; a cloud is all there is.
+    least = MIN_MESH_VERTICES if has_faces else MIN_POINTS
+    if len(v) < least:
+        what = "vertices; a whole-body mesh" if has_faces else "points; a whole body"
+        raise GeometryError(f"{name} has only {len(v)} {what} needs at least {least}")
     t = None
     if triangles is not None and len(triangles) > 0:
         t = np.require(np.asarray(triangles, dtype=np.int64), requirements=["C", "W"])
