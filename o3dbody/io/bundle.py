@@ -338,11 +338,7 @@ def load_exporters() -> None:
     import importlib
 
     for name in EXPORTER_MODULES:
-        try:
-            importlib.import_module(name)
-        except ModuleNotFoundError as exc:  # TEMPORARY while the exporters land
-            if exc.name is None or not name.startswith(exc.name):
-                raise
+        importlib.import_module(name)
 
 
 def _commit(staged: list[tuple[Path, Path]], body: Path) -> None:
