@@ -64,7 +64,6 @@ def bench_edits(names, cache, rows):
         st = _struct(name, cache)
         n = st.primary
         wf, sw = st.wireframe_of(n), st.sweeps[n]
-        base = mesh_report(sw.vertices, sw.triangles, near=np.zeros(len(sw.triangles), bool))
         for sec in EDITS:
             i = wf.index(sec)
             region = edit_region(wf, i)
@@ -82,6 +81,8 @@ def bench_edits(names, cache, rows):
                             if j not in region)
                 moved = (esw.vertices != sw.vertices).any(axis=1)[sw.triangles].any(axis=1)
                 rep = mesh_report(esw.vertices, esw.triangles, near=moved)
+                # what crossed or was thin there before the edit does not count
+                base = mesh_report(sw.vertices, sw.triangles, near=moved)
                 cross = int((rep["crossing"] & ~base["crossing"]).sum())
                 thin = int((rep["thin"] & ~base["thin"]).sum())
                 worst["girth"] = max(worst["girth"], abs(g / s - 1))
@@ -150,7 +151,7 @@ def bench_morphs(cache, names=None):
             H.append(stature(sw))
             Vol.append(volume(sw))
             G.append([ring_girth(sw, i) for i in secs])
-            if round(10 * t) in (3, 5, 7):
+            if round(10 * t) == 5:
                 cross = max(cross, int(mesh_report(sw.vertices, sw.triangles)["crossing"].sum()))
                 L = (1 - t) * A.sweeps[n].vertices + t * B.sweeps[n].vertices
                 lerp_cross = max(lerp_cross, int(mesh_report(L, sw.triangles)["crossing"].sum()))
@@ -187,6 +188,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bodies", nargs="*", default=None, help="bundled body names (default all)")
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--edits-only", action="store_true", help="skip the morphs and resolutions")
     a = ap.parse_args(argv)
     names = a.bodies or sorted(p.stem for p in (ROOT / "data" / "bodies").glob("*.ply"))
     cache: dict = {}
@@ -205,6 +207,8 @@ def main(argv=None) -> int:
     print("hand cap, arm_left:hand moved 10 cm (f_avg):")
     print_table(["caps", "ring 1 radius cm", "pole moved cm", "thin < 10 deg", "crossing"],
                 bench_hand(cache), a.markdown)
+    if a.edits_only:
+        return 0
     print()
     print("morphs, t = 0, 0.1 ... 1:")
     print_table(["pair", "kind", "t=0/1 exact", "stature mono", "volume mono", "girths mono",

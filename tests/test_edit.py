@@ -101,10 +101,11 @@ def test_girth_follows_and_the_rest_is_untouched(st, section, scale):
 def test_twenty_percent_edits_keep_the_mesh_clean(st, section):
     n = st.primary
     sw = st.sweeps[n]
-    base = mesh_report(sw.vertices, sw.triangles, near=np.zeros(len(sw.triangles), bool))
     for s in (0.8, 1.2):
         es = edit_structure(st, [Edit(section, scale=s)]).sweeps[n]
-        rep = mesh_report(es.vertices, es.triangles, near=_moved(sw, es.vertices))
+        moved = _moved(sw, es.vertices)
+        base = mesh_report(sw.vertices, sw.triangles, near=moved)
+        rep = mesh_report(es.vertices, es.triangles, near=moved)
         assert rep["watertight"]
         assert not (rep["crossing"] & ~base["crossing"]).any(), (section, s)
         assert not (rep["thin"] & ~base["thin"]).any(), (section, s)
