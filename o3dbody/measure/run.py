@@ -77,4 +77,5 @@ def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, est
     A = anchors_from_points(pts, floor, top, conf, reasons)
     ms = measure_body(S, A, stature=stature, closed_surfaces=closed)
     return MeasurementSet(values=ms.values, missing=ms.missing, surface=ms.surface,
-                          seconds=time.perf_counter() - t, floor=ms.floor)
+                          seconds=time.perf_counter() - t, floor=ms.floor,
+                          not_applicable=ms.not_applicable)

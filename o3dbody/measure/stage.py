@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -34,6 +34,9 @@ class MeasurementSet:
     floor : float
         The sole plane's height (internal y): section levels are reported
         above it.
+    not_applicable : dict of str -> str
+        Measurements this body does not have, and why (not failures: they
+        stay out of body.json's ``missing``; the CSV's message names them).
     """
 
     values: dict
@@ -41,6 +44,7 @@ class MeasurementSet:
     surface: str
     seconds: float = 0.0
     floor: float = 0.0
+    not_applicable: dict = field(default_factory=dict)
 
     def in_units(self, scale: float) -> dict:
         """name -> value in input units (``scale`` input units per metre;
@@ -103,6 +107,7 @@ def measure_body(surface: BodySurface, anchors: Anchors, stature: float | None =
     MeasurementSet
     """
     t = time.perf_counter()
-    values, missing = take_all(surface, anchors, stature, closed_surfaces)
+    values, missing, na = take_all(surface, anchors, stature, closed_surfaces)
     return MeasurementSet(values=values, missing=missing, surface=surface.kind,
-                          seconds=time.perf_counter() - t, floor=anchors.floor)
+                          seconds=time.perf_counter() - t, floor=anchors.floor,
+                          not_applicable=na)

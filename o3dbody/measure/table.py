@@ -23,7 +23,7 @@ def row_of_doc(doc: dict) -> dict:
            "units": doc.get("units", "")}
     lost = [k for k in NAMES if k not in m]
     if lost:
-        row["message"] = f"{len(lost)} missing: " + ", ".join(lost)
+        row["message"] = f"{len(lost)} not taken: " + ", ".join(lost)
     for k in NAMES:
         row[k] = "" if k not in m else repr(float(m[k]))
     return row

@@ -79,6 +79,11 @@ class Missing(Exception):
     """A measurement cannot be taken; the message says why."""
 
 
+class NotApplicable(Missing):
+    """A measurement this body does not have (an under-bust where bust and
+    under-bust do not differ): not a failure, so not in ``missing``."""
+
+
 # ---------------------------------------------------------------- selection
 def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float | None = None,
                within_armpits: bool = False):
@@ -419,12 +424,15 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
     values : dict of str -> Value
     missing : dict of str -> str
         Reason per measurement not taken.
+    not_applicable : dict of str -> str
+        Measurements this body does not have (no under-bust fold), why.
     """
     from .definitions import DEFINITIONS
     from .volume import area_volume, is_closed
 
     V: dict[str, Value] = {}
     miss: dict[str, str] = {}
+    na: dict[str, str] = {}
     k = S.noise_k
 
     def need(*names):
@@ -437,6 +445,9 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
     def run(name, fn):
         try:
             out = fn()
+        except NotApplicable as exc:
+            na[name] = str(exc)
+            return None
         except Missing as exc:
             miss[name] = str(exc)
             return None
@@ -539,7 +550,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         chord = fz[0] + (fz[-1] - fz[0]) * (ys - ys[0]) / (ys[-1] - ys[0])
         i = int(np.argmax(chord - fz))
         if chord[i] - fz[i] < UNDERBUST_FOLD:
-            raise Missing(f"no fold under the bust (the front profile lies within "
+            raise NotApplicable(f"no fold under the bust (the front profile lies within "
                           f"{1000 * UNDERBUST_FOLD:.0f} mm of the bust-to-waist line): "
                           "under-bust and bust do not differ")
         p2, p3 = _points_of(secs[i], A, ("trunk",), within_armpits=True)
@@ -739,4 +750,5 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
     # the table's order
     V = {n: V[n] for n in DEFINITIONS if n in V}
     miss = {n: miss[n] for n in DEFINITIONS if n in miss and n not in V}
-    return V, miss
+    na = {n: na[n] for n in DEFINITIONS if n in na and n not in V}
+    return V, miss, na
