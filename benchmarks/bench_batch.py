@@ -216,9 +216,10 @@ def main(argv=None) -> int:
               f"differences (timings aside): {len(fig['body_json_differences'])}")
         for d in fig["body_json_differences"][:10]:
             print(f"   {d}")
-        print(f"10 000 bodies on 32 workers (paper): 10000 x {t_body:.2f} s / 32 = "
-              f"{est / 3600:.2f} h of compute, plus worker start-up ({fig['import_s']:.1f} s "
-              "once per worker) and the scheduler's few ms per task")
+        print(f"10 000 bodies on 32 workers (paper): 10000 x {c_body:.2f} s CPU / 32 = "
+              f"{10_000 * c_body / 32 / 3600:.2f} h on 32 free cores (at this machine's wall "
+              f"per body, {t_body:.2f} s: {est / 3600:.2f} h), plus worker start-up "
+              f"({fig['import_s']:.1f} s once per worker) and the scheduler's few ms per task")
         print(f"load average after: {fig['load_after']}")
         if a.json:
             Path(a.json).write_text(json.dumps(fig, indent=1, default=str))
