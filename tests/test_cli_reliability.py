@@ -333,7 +333,9 @@ def test_signal_during_the_commit_waits_for_it(tmp_path, result, monkeypatch):
     monkeypatch.setattr(os, "replace", replace)
     with pytest.raises(KeyboardInterrupt):
         write_bundle(result, out)
-    assert calls[-1] == BODY_JSON and len(calls) == 5
+    load_exporters()
+    wanted = [w for w in WRITERS.values() if w.wanted(result)]       # the four and the exporters'
+    assert calls[-1] == BODY_JSON and len(calls) == len(wanted) + 1
     assert folder_state(out) == "new"
 
 
