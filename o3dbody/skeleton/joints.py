@@ -338,8 +338,18 @@ def _wrist_on(pts, origin, axis, ts, B: BodySlabs):
             break
         if g[i] <= RULES["wrist_plateau"] * gmin:
             iw = i
-    wrist = origin + ts[iw] * axis
-    return cen[iw] if np.all(np.isfinite(cen[iw])) else wrist
+    wrist = cen[iw] if np.all(np.isfinite(cen[iw])) else origin + ts[iw] * axis
+    # Between the plateau's last section and the next one, where the girth
+    # crosses the plateau's bound: a rounding of the input must not move the
+    # wrist a whole section.
+    nxt = np.flatnonzero(ok[iw + 1:])
+    if len(nxt):
+        j = iw + 1 + int(nxt[0])
+        rise = g[j] - g[iw]
+        if rise > 0 and np.all(np.isfinite(cen[j])) and np.all(np.isfinite(cen[iw])):
+            f = float(np.clip((RULES["wrist_plateau"] * gmin - g[iw]) / rise, 0.0, 1.0))
+            wrist = cen[iw] + f * (cen[j] - cen[iw])
+    return wrist
 
 
 def _shoulder_on(shoulder: tuple | None, m: np.ndarray, e: np.ndarray, raypair: np.ndarray):
