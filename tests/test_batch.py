@@ -266,6 +266,7 @@ def test_timeout_and_killed_worker_do_not_stop_the_batch(inputs, client, tmp_pat
     assert rows["broken"].status == "failed" and rows["broken"].exit_code == 3
     assert rows["slow"].status == "timeout" and rows["slow"].exit_code == engine.TIMEOUT_EXIT
     assert "abandoned after 0.8 s" in rows["slow"].message
+    assert not (out / "slow" / "body.json").exists()
     assert rows["victim"].status == "died" and rows["victim"].exit_code == engine.DIED_EXIT
     assert rows["victim"].attempts == 2 and len(killed) == 2
     assert killed[0][0] != killed[1][0]  # the retry ran on another (restarted) worker

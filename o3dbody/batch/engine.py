@@ -10,9 +10,10 @@ worker), and watches them:
 - a body's trouble is its row (status ``failed``, its exit code and line);
 - a body running past ``timeout`` seconds (counted from its start message,
   :data:`o3dbody.batch.worker.TOPIC`, on the client's clock) is cancelled
-  and its worker restarted (a Python thread cannot be stopped; the process
-  can): status ``timeout``, exit code :data:`TIMEOUT_EXIT`. Since nothing
-  else is placed on that worker, the restart touches no other body;
+  and its worker process killed (a Python thread cannot be stopped; the
+  process can; its nanny starts a new one): status ``timeout``, exit code
+  :data:`TIMEOUT_EXIT`, no body.json left. Since nothing else is placed on
+  that worker, this touches no other body;
 - a worker that dies under a body (killed, over the nanny's memory limit)
   is restarted by its nanny and the body placed once more on another
   worker; a second death makes it ``died``, exit code :data:`DIED_EXIT`.
@@ -457,7 +458,8 @@ def _run_jobs(client, todo, out: Path, options: dict, key: str, transfer: str, t
             for stem, w in list(live.items()):
                 if w.started is not None and now - w.started > timeout:
                     del live[stem]
-                    restarting[w.worker] = _abandon(client, out, key, w, timeout, progress)
+                    restarting[w.worker] = _abandon(client, out, key, w, timeout, progress,
+                                                    transfer)
     finally:
         try:
             client.unsubscribe_topic(TOPIC)
@@ -514,25 +516,84 @@ def _finish(out: Path, key: str, w: _Watch, progress) -> None:
     fut.release()
 
 
-def _abandon(client, out: Path, key: str, w: _Watch, timeout: float, progress):
-    """A body past its time: cancel it and restart its worker (a running
-    thread cannot be stopped; its process can), in the background; record
-    the timeout. Returns the restarting thread."""
+def _local_hosts() -> set:
+    import socket
+
+    hosts = {"127.0.0.1", "localhost", "::1", "[::1]"}
+    try:
+        name = socket.gethostname()
+        hosts |= {name, socket.gethostbyname(name)}
+    except OSError:
+        pass
+    return hosts
+
+
+def _dead(pid: int) -> bool:
+    """The process is gone or a zombie (its nanny has not reaped it yet)."""
+    try:
+        text = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return True
+    return "\nState:\tZ" in text or "\nState:\tX" in text
+
+
+def _kill(client, w: _Watch) -> None:
+    """End the worker process running an abandoned body at once (SIGKILL: a
+    graceful restart would wait for the body, which may then finish and
+    write). Its nanny starts a new worker. A worker on this machine is
+    killed by its pid and waited for; another through Dask."""
+    import signal
+
+    host = w.worker.split("://")[-1].rsplit(":", 1)[0]
+    if w.pid and host in _local_hosts() and Path(f"/proc/{w.pid}").exists():
+        try:
+            os.kill(w.pid, signal.SIGKILL)
+        except OSError:
+            pass
+        t_end = time.monotonic() + 10
+        while not _dead(w.pid) and time.monotonic() < t_end:
+            time.sleep(0.02)
+        return
+    from .worker import kill_this_worker
+
+    try:
+        client.run(kill_this_worker, workers=[w.worker], wait=False)
+    except Exception as exc:  # noqa: BLE001 - the worker is already gone
+        _log.warning("could not stop worker %s: %s", w.worker, exc)
+
+
+def _abandon(client, out: Path, key: str, w: _Watch, timeout: float, progress,
+             transfer: str):
+    """A body past its time: cancel it and kill its worker process (a
+    running thread cannot be stopped; its process can); the body's folder
+    keeps no body.json; record the timeout. Returns a thread that ends when
+    the scheduler has dropped the worker (no body is placed there until)."""
     import threading
 
     waited = time.monotonic() - (w.started or time.monotonic())
     client.cancel([w.future], force=True)
+    _kill(client, w)
+    if transfer == "path":
+        try:  # it may have finished in the instant before the kill
+            (out / w.job.stem / "body.json").unlink(missing_ok=True)
+        except OSError:
+            pass
 
-    def restart():
-        try:
-            client.restart_workers([w.worker], raise_for_error=False)
-        except Exception as exc:  # noqa: BLE001 - an external worker without a nanny
-            _log.warning("could not restart worker %s: %s", w.worker, exc)
+    def gone():
+        t_end = time.monotonic() + 30
+        while time.monotonic() < t_end:
+            try:
+                if w.worker not in client.scheduler_info(n_workers=-1).get("workers", {}):
+                    return
+            except Exception:  # noqa: BLE001 - a client closing
+                return
+            time.sleep(0.2)
 
-    t = threading.Thread(target=restart, name="o3dbody-restart", daemon=True)
+    t = threading.Thread(target=gone, name="o3dbody-restart", daemon=True)
     t.start()
     res = {"status": "timeout", "exit_code": TIMEOUT_EXIT, "seconds": waited,
-           "message": f"abandoned after {timeout:g} s (--timeout); its worker was restarted",
+           "message": f"abandoned after {timeout:g} s (--timeout); its worker process was "
+                      "stopped (its nanny starts a new one)",
            "worker": w.worker}
     _record(out, w.job, key, res, w, progress)
     return t

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-__all__ = ["TOPIC", "THREAD_ENV", "relax_malloc", "BodyTask", "run_body", "thumbnails", "WorkerSetup",
+__all__ = ["TOPIC", "THREAD_ENV", "relax_malloc", "kill_this_worker", "BodyTask", "run_body", "thumbnails", "WorkerSetup",
            "install_files", "reset_peak", "peak_mb", "THUMB_VIEWS", "THUMB_LAYERS",
            "THUMB_SIZE"]
 
@@ -266,6 +266,14 @@ def install_files(folder, files: dict) -> None:
     except OSError as exc:
         raise OutputError(f"cannot write to '{folder}': {exc.strerror or exc}; "
                           "choose another --out folder") from None
+
+
+def kill_this_worker() -> None:
+    """SIGKILL to this process (``client.run`` on a worker whose body ran
+    past its timeout: its nanny starts a new worker)."""
+    import signal
+
+    os.kill(os.getpid(), signal.SIGKILL)
 
 
 def relax_malloc() -> bool:
