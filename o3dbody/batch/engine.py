@@ -156,7 +156,9 @@ LEAN_CONFIG = {"distributed.worker.profile.enabled": False,
 
 def local_cluster(jobs: int, memory_limit="auto"):
     """A LocalCluster of ``jobs`` worker processes, one thread each, one
-    BLAS/OpenMP thread (the nannies' environment), quiet (the engine reports deaths itself), no dashboard; the
+    BLAS/OpenMP thread (the nannies' environment), quiet (the engine reports
+    deaths itself), its HTTP port a free one (no clash with a running
+    cluster's 8787); the
     scheduler never retries a task itself (the engine does)."""
     import dask
     from distributed import LocalCluster
@@ -171,7 +173,7 @@ def local_cluster(jobs: int, memory_limit="auto"):
                                  if k != "MALLOC_TRIM_THRESHOLD_"},
                               **THREAD_ENV}}):
         return LocalCluster(n_workers=int(jobs), threads_per_worker=1, processes=True,
-                            dashboard_address=None, silence_logs=logging.CRITICAL,
+                            dashboard_address=":0", silence_logs=logging.CRITICAL,
                             memory_limit=memory_limit, env=dict(THREAD_ENV))
 
 
