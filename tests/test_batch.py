@@ -247,8 +247,16 @@ def test_timeout_and_killed_worker_do_not_stop_the_batch(inputs, client, tmp_pat
     whose worker is SIGKILLed each time it starts is retried once, then
     reported; the broken file still gets its own row; the cluster is whole
     afterwards."""
+    # Slow for certain: a dense cloud (1.5 M points) takes several seconds
+    # to clean even on an idle machine; a body mesh can finish inside the
+    # 0.8 s before its start message has been read.
+    from o3dbody.geometry.sampling import sample_surface
+    from tools.makehuman import read_ply
+
+    pts, _ = sample_surface(*read_ply(inputs / "c_girl_8y.ply"), 1_500_000, seed=1)
     slow = tmp_path / "slow.ply"
-    shutil.copy(inputs / "c_girl_8y.ply", slow)
+    assert o3d.io.write_point_cloud(str(slow), o3d.geometry.PointCloud(
+        o3d.utility.Vector3dVector(pts)))
     victim = tmp_path / "victim.ply"
     shutil.copy(inputs / "c_boy_9y.ply", victim)
     shutil.copy(inputs / "broken.ply", tmp_path / "broken.ply")
