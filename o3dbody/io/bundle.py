@@ -36,7 +36,7 @@ from ..errors import OutputError, ReadError
 
 __all__ = ["BODY_JSON", "TMP_PREFIX", "Writer", "WRITERS", "register_writer", "atomic_write",
            "check_targets", "remove_temporaries", "EXPORTER_MODULES", "load_exporters",
-           "prepare_output", "write_bundle", "Bundle", "read_doc", "read_bundle"]
+           "prepare_output", "write_bundle", "commit_files", "Bundle", "read_doc", "read_bundle"]
 
 #: The bundle's index file: a folder is a bundle when it holds one.
 BODY_JSON = "body.json"
@@ -378,24 +378,69 @@ def write_bundle(result, out, input_path: str | None = None) -> Path:
     out = Path(out)
     load_exporters()
     writers = [w for w in WRITERS.values() if w.wanted(result)]
-    check_targets(out, [w.filename for w in writers] + [BODY_JSON])
+    # Roles are listed in body.json's files as they are staged, so that
+    # body.json (built last) names exactly the files of this commit.
+    jobs: dict[str, Callable[[Path], None]] = {}
+    for w in writers:
+        def job(tmp, w=w):
+            w.write(result, tmp)
+            result.files[w.role] = w.filename
+        jobs[w.filename] = job
+
+    def document() -> dict:
+        doc = result.to_json()
+        if input_path is not None:
+            doc["input_path"] = input_path
+        return doc
+
+    return commit_files(out, jobs, document)
+
+
+def commit_files(out, writers: dict, doc) -> Path:
+    """Write files and then body.json into a folder as one commit: the
+    folder ends with the complete new set, or (on any error or signal) as it
+    was, less its own temporaries.
+
+    Every target is checked first (:func:`check_targets`); every file is
+    written to a temporary in the folder; then the old body.json is dropped,
+    the files are renamed into place and body.json last, with SIGINT and
+    SIGTERM held for those renames.
+
+    Parameters
+    ----------
+    out : path
+        The folder (created if missing).
+    writers : dict of file name -> ``write(path)``
+        Each writes its file at the temporary path it is given.
+    doc : dict or callable returning a dict
+        body.json (a callable is called after every file is written).
+
+    Returns
+    -------
+    Path
+        body.json.
+
+    Raises
+    ------
+    OutputError
+        The folder or a file in it cannot be written.
+    """
+    out = Path(out)
+    check_targets(out, list(writers) + [BODY_JSON])
     body = out / BODY_JSON
     staged: list[tuple[Path, Path]] = []
     try:
         out.mkdir(parents=True, exist_ok=True)
         remove_temporaries(out)
-        for w in writers:
-            tmp = _temporary(out / w.filename)
-            staged.append((tmp, out / w.filename))
-            w.write(result, tmp)
+        for name, write in writers.items():
+            tmp = _temporary(out / name)
+            staged.append((tmp, out / name))
+            write(tmp)
             _public_mode(tmp)
-            result.files[w.role] = w.filename
-        doc = result.to_json()
-        if input_path is not None:
-            doc["input_path"] = input_path
+        document = doc() if callable(doc) else doc
         tmp = _temporary(body)
         staged.append((tmp, body))
-        tmp.write_text(json.dumps(doc, indent=2) + "\n")
+        tmp.write_text(json.dumps(document, indent=2) + "\n")
         _public_mode(tmp)
         _commit(staged, body)
     except BaseException as exc:

@@ -1,85 +1,28 @@
 """Output folders from output folders: ``o3dbody export`` adds the rig's
 files to a folder, ``o3dbody pose`` writes a posed one.
 
-Both commit as ``o3dbody run`` does: every file is first written to a
-temporary in the target folder (named with :data:`o3dbody.io.bundle.TMP_PREFIX`
-and this process's id, so a later run removes what a killed one left), and
-only when all are complete are they renamed into place, body.json last; on
-any error the temporaries go and the folder is as it was (``pose``: no
-body.json, which it removed first, as ``run`` does).
+Both commit as ``o3dbody run`` does, through
+:func:`o3dbody.io.bundle.commit_files`: every file is first written to a
+temporary in the target folder, and only when all are complete are they
+renamed into place, body.json last; on any error the temporaries go and the
+folder is as it was (``pose``: no body.json, which it removed first, as
+``run`` does).
 """
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from ..errors import InputError, OutputError
-from ..io.bundle import (BODY_JSON, TMP_PREFIX, check_targets, prepare_output, read_bundle,
-                         remove_temporaries)
+from ..io.bundle import commit_files, prepare_output, read_bundle
 
-__all__ = ["commit_files", "export_folder", "pose_folder", "posed_doc"]
+__all__ = ["export_folder", "pose_folder", "posed_doc"]
 
 
 def _r6(p) -> list:
     return [round(float(x), 6) + 0.0 for x in p]
-
-
-def commit_files(out, writers: dict[str, Callable[[Path], None]], doc: dict) -> Path:
-    """Write files and then body.json into a folder as one commit.
-
-    Parameters
-    ----------
-    out : path
-        The folder (created if missing).
-    writers : dict of file name -> ``write(path)``
-    doc : dict
-        body.json.
-
-    Returns
-    -------
-    Path
-        body.json.
-
-    Raises
-    ------
-    OutputError
-        The folder or a file cannot be written (nothing is left behind).
-    """
-    out = Path(out)
-    names = list(writers) + [BODY_JSON]
-    check_targets(out, names)
-    staged: list[tuple[Path, Path]] = []
-    umask = os.umask(0)
-    os.umask(umask)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        remove_temporaries(out)
-        for name, write in list(writers.items()) + [
-                (BODY_JSON, lambda p: p.write_text(json.dumps(doc, indent=2) + "\n"))]:
-            fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{os.getpid()}-", suffix=f"-{name}",
-                                       dir=out)
-            os.close(fd)
-            staged.append((Path(tmp), out / name))
-            write(Path(tmp))
-            os.chmod(tmp, 0o666 & ~umask)
-        for tmp, final in staged:
-            os.replace(tmp, final)
-    except BaseException as exc:
-        for tmp, _ in staged:
-            if tmp.exists():
-                tmp.unlink()
-        remove_temporaries(out, mine_only=True)
-        if isinstance(exc, OSError):
-            raise OutputError(f"cannot write to '{out}': {exc.strerror or exc}; "
-                              "choose another --out folder") from None
-        raise
-    return out / BODY_JSON
 
 
 def export_folder(folder) -> Path:
