@@ -13,7 +13,7 @@ setup: $(STAMP)
 
 demo: $(STAMP)
 	$(VENV)/bin/o3dbody run $(DEMO) --out out/demo
-	@echo "outputs in $(CURDIR)/out/demo/: body.json sweep.ply wireframe.ply skeleton.ply clean.ply"
+	@echo "outputs in $(CURDIR)/out/demo/: body.json measurements.csv sweep.ply wireframe.ply skeleton.ply clean.ply body.glb skeleton.bvh structure.npz"
 
 # pytest exits 5 when it collects nothing: that is a failure too.
 test: $(STAMP)
@@ -29,6 +29,12 @@ bench: $(STAMP)
 	$(VENV)/bin/python -m benchmarks.bench_wireframe
 	$(VENV)/bin/python -m benchmarks.bench_run
 	$(VENV)/bin/python -m benchmarks.bench_poisson
+	$(VENV)/bin/python -m benchmarks.bench_determinism
+	$(VENV)/bin/python -m benchmarks.bench_realscans --set all --seeds 1
+	$(VENV)/bin/python -m benchmarks.bench_measure --set all --jobs 2
+	$(VENV)/bin/python -m benchmarks.bench_deform
+	$(VENV)/bin/python -m benchmarks.bench_pose
+	$(VENV)/bin/python -m benchmarks.bench_batch --n 40 --jobs 2
 	$(VENV)/bin/python -m tools.evaluate --bodies all --scans 2
 
 clean:
