@@ -217,7 +217,8 @@ def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
             continue
         kk = int(np.argmin(zf - zb))
         y = joined_lv.y
-        lm[key] = Landmark(np.array([xs[kk], y, 0.5 * (zf[kk] + zb[kk])]), "I",
+        x, z = _thinnest(xs, zb, zf, kk)
+        lm[key] = Landmark(np.array([x, y, z]), "I",
                            _raypair_confidence(B, float(zf[kk] - zb[kk])))
         levels[key] = y
         roots[name] = (ksep, arm.label)
@@ -310,7 +311,8 @@ def _loop_crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict
         missing["crotch"] = "no front/back ray pairs at the crotch"
         return
     kk = int(np.argmin(zf - zb))
-    lm["crotch"] = Landmark(np.array([xs[kk], jl.y, 0.5 * (zf[kk] + zb[kk])]), "I",
+    x, z = _thinnest(xs, zb, zf, kk)
+    lm["crotch"] = Landmark(np.array([x, jl.y, z]), "I",
                             _raypair_confidence(B, float(zf[kk] - zb[kk])))
     levels["crotch"] = jl.y
     gaps["crotch"] = Gap(inner_r - m, inner_l + m, sep.y)
@@ -466,6 +468,32 @@ def _crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> 
     levels["crotch"] = float(c[1])
     m = GAP_MARGIN_SPACINGS * B.s
     gaps["crotch"] = Gap(float(c[0]) - m, float(c[0]) + m, float(c[1]))
+
+
+def _thinnest(xs: np.ndarray, zb: np.ndarray, zf: np.ndarray, kk: int) -> tuple[float, float]:
+    """(x, mid-depth) of the thinnest ray pair, ``kk``, moved to the vertex
+    of the parabola through its neighbours' thicknesses (at most half a
+    column): where two columns are almost as thin, a rounding of the input
+    must not move the point a whole column.
+
+    Parameters
+    ----------
+    xs, zb, zf : (K,) float arrays
+        Ray columns' x and their back and front depths.
+    kk : int
+        The thinnest column.
+    """
+    x, z = float(xs[kk]), 0.5 * float(zf[kk] + zb[kk])
+    if not 0 < kk < len(xs) - 1:
+        return x, z
+    d = zf - zb
+    dx = 0.5 * float(xs[kk + 1] - xs[kk - 1])
+    curve = float(d[kk - 1] - 2.0 * d[kk] + d[kk + 1])
+    if curve <= 0 or dx == 0:
+        return x, z
+    f = float(np.clip(0.5 * (d[kk - 1] - d[kk + 1]) / curve, -0.5, 0.5))
+    j = kk + (1 if f > 0 else -1)
+    return x + f * dx, z + abs(f) * (0.5 * float(zf[j] + zb[j]) - z)
 
 
 def _shoulders(B: BodySlabs, lm: dict, missing: dict) -> None:
