@@ -473,6 +473,19 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             return Value(y - fl, A.conf(joint, "floor"), y)
         run(name, f)
 
+    def joint_girth(name, prox, joint, dist, parts):
+        """The girth at a bending joint, perpendicular to the bisector of
+        its two segments."""
+        def f():
+            need(prox, joint, dist)
+            a, b, c = A.p(prox), A.p(joint), A.p(dist)
+            n = (b - a) / np.linalg.norm(b - a) + (c - b) / np.linalg.norm(c - b)
+            best = _limb_search(S, b, c, 0.0, 0.0, None, parts, n / np.linalg.norm(n))
+            if best is None:
+                return None
+            return Value(best[0], A.conf(joint), float(b[1]), band_of(best[2][0]))
+        run(name, f)
+
     height("cervicale_height", "neck")
     height("crotch_height", "crotch")
     acro = {}
@@ -622,16 +635,8 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
 
         run(f"mid_thigh_girth_{side}", mid_thigh)
 
-        def knee(side=side):
-            need(f"hip_{side}", f"knee_{side}", f"ankle_{side}")
-            hp, kn, an = A.p(f"hip_{side}"), A.p(f"knee_{side}"), A.p(f"ankle_{side}")
-            n = (kn - hp) / np.linalg.norm(kn - hp) + (an - kn) / np.linalg.norm(an - kn)
-            best = _limb_search(S, kn, an, 0.0, 0.0, None, leg_parts, n / np.linalg.norm(n))
-            if best is None:
-                return None
-            return Value(best[0], A.conf(f"knee_{side}"), float(kn[1]), band_of(best[2][0]))
-
-        run(f"knee_girth_{side}", knee)
+        joint_girth(f"knee_girth_{side}", f"hip_{side}", f"knee_{side}", f"ankle_{side}",
+                    leg_parts)
         height(f"knee_height_{side}", f"knee_{side}")
 
         def shank(kind, side=side):
@@ -672,16 +677,8 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
 
         run(f"upper_arm_girth_{side}", upper)
 
-        def elbow(side=side):
-            need(f"shoulder_{side}", f"elbow_{side}", f"wrist_{side}")
-            sh, el, wr = A.p(f"shoulder_{side}"), A.p(f"elbow_{side}"), A.p(f"wrist_{side}")
-            n = (el - sh) / np.linalg.norm(el - sh) + (wr - el) / np.linalg.norm(wr - el)
-            best = _limb_search(S, el, wr, 0.0, 0.0, None, arm_parts, n / np.linalg.norm(n))
-            if best is None:
-                return None
-            return Value(best[0], A.conf(f"elbow_{side}"), float(el[1]), band_of(best[2][0]))
-
-        run(f"elbow_girth_{side}", elbow)
+        joint_girth(f"elbow_girth_{side}", f"shoulder_{side}", f"elbow_{side}", f"wrist_{side}",
+                    arm_parts)
 
         def forearm(kind, side=side):
             need(f"elbow_{side}", f"wrist_{side}")
