@@ -29,14 +29,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, cKDTree
 
-from ..geometry.sections import loop_labels, plane_distances, section_basis, tilt_shift
+from ..geometry.graphs import components
+from ..geometry.sections import plane_distances, section_basis, tilt_shift
 from ..tolerances import GAP_FACTOR, MIN_LOOP_POINTS, THICKNESS_FACTOR
 
-__all__ = ["NOISE_K", "Piece", "BodySurface", "mesh_pieces", "hull", "hull_girth", "band_depth"]
+__all__ = ["NOISE_K", "Piece", "BodySurface", "mesh_pieces", "mesh_pieces_many", "hull",
+           "hull_girth", "band_depth"]
 
 #: Share of the band depth (median depth of a scan section's points inside
 #: their hull) by which the hull sits outside the true contour, fitted by
@@ -93,34 +93,73 @@ def mesh_pieces(vertices, triangles, dist, tol: float = 0.0):
     list of (M, 3) float64 arrays
         Each piece's section points, largest first.
     """
-    t = np.asarray(triangles, np.int64)
-    if len(t) == 0:
-        return []
-    neg = dist[t] < -tol
+    return mesh_pieces_many(vertices, [triangles], np.asarray(dist, float), [0.0], tol)[0]
+
+
+def mesh_pieces_many(vertices, triangle_sets, dist, offsets, tol: float = 0.0):
+    """:func:`mesh_pieces` for several parallel planes ``dist = offsets[k]``
+    in one go (one edge table and one labelling for all: the per-plane cost
+    of many small array calls is most of a single cut's).
+
+    Parameters
+    ----------
+    vertices : (V, 3) float array
+    triangle_sets : sequence of K (F_k, 3) int arrays
+        Each plane's candidate triangles.
+    dist : (V,) float array
+        Every vertex's distance along the planes' normal.
+    offsets : (K,) floats
+    tol : float
+
+    Returns
+    -------
+    list of K lists of (M, 3) float64 arrays
+        Per plane, its pieces' points, largest first (exactly what
+        :func:`mesh_pieces` gives for ``dist - offsets[k]``).
+    """
+    K = len(offsets)
+    out = [[] for _ in range(K)]
+    sets = [np.asarray(t, np.int64).reshape(-1, 3) for t in triangle_sets]
+    if K == 0 or not sum(len(t) for t in sets):
+        return out
+    t = np.concatenate(sets)
+    pk = np.repeat(np.arange(K), [len(x) for x in sets])
+    c = np.asarray(offsets, float)
+    neg = (dist[t] - c[pk][:, None]) < -tol
     nneg = neg.sum(1)
     cut = (nneg == 1) | (nneg == 2)
-    t, neg = t[cut], neg[cut]
+    t, neg, pk = t[cut], neg[cut], pk[cut]
     if len(t) == 0:
-        return []
+        return out
     nxt = np.array([1, 2, 0])
     crosses = neg != neg[:, nxt]                          # two edges per cut triangle
     rows, e = np.nonzero(crosses)
     ia, ib = t[rows, e], t[rows, nxt[e]]
     lo, hi = np.minimum(ia, ib), np.maximum(ia, ib)
-    key = lo * len(vertices) + hi
+    nv = len(vertices)
+    key = (pk[rows] * nv + lo) * nv + hi                 # plane first: planes stay apart
     uniq, first, inv = np.unique(key, return_index=True, return_inverse=True)
-    a, b = lo[first], hi[first]
-    da, db = dist[a], dist[b]
+    a, b, pa = lo[first], hi[first], pk[rows[first]]
+    da, db = dist[a] - c[pa], dist[b] - c[pa]
     w = da / (da - db)
     pts = vertices[a] + w[:, None] * (vertices[b] - vertices[a])
     seg = inv.reshape(-1, 2)
-    g = coo_matrix((np.ones(len(seg)), (seg[:, 0], seg[:, 1])), shape=(len(uniq), len(uniq)))
-    k, lab = connected_components(g, directed=False)
+    # union-find labels are each piece's smallest point: dense ranks keep
+    # that order (a scipy sparse graph costs more than the cut here)
+    root = components(len(uniq), seg[:, 0], seg[:, 1])
+    is_root = root == np.arange(len(uniq))
+    lab = (np.cumsum(is_root) - 1)[root]
+    k = int(is_root.sum())
     sizes = np.bincount(lab, minlength=k)
+    plane_of = np.empty(k, np.int64)
+    plane_of[lab] = pa
     order = np.argsort(lab, kind="stable")
     starts = np.concatenate([[0], np.cumsum(sizes)])
-    return [pts[order[starts[c]:starts[c + 1]]] for c in np.argsort(-sizes, kind="stable")
-            if sizes[c] >= 3]
+    # per plane, by decreasing size; ties in the order of smallest point
+    for comp in np.lexsort((np.arange(k), -sizes, plane_of)):
+        if sizes[comp] >= 3:
+            out[plane_of[comp]].append(pts[order[starts[comp]:starts[comp + 1]]])
+    return out
 
 
 def hull(points2d: np.ndarray):
@@ -158,6 +197,9 @@ def hull_girth(points2d: np.ndarray, noise_k: float = 0.0) -> tuple[float, float
         return float("nan"), float("nan")
     band = band_depth(points2d, h) if noise_k else 0.0
     return float(h.area) - 2.0 * np.pi * noise_k * band, band
+
+
+_Y = np.array([0.0, 1.0, 0.0])
 
 
 class BodySurface:
@@ -218,14 +260,28 @@ class BodySurface:
         """The part of the surface in the box ``lo <= p <= hi`` (a mesh keeps
         the triangles with a corner in it): later sections are cheaper."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-        p = self.points
-        inside = ((p[:, 0] >= lo[0]) & (p[:, 0] <= hi[0]) & (p[:, 1] >= lo[1])
-                  & (p[:, 1] <= hi[1]) & (p[:, 2] >= lo[2]) & (p[:, 2] <= hi[2]))
+        # the box's height range from the sort along Y (cached for the
+        # horizontal sections), then the box test on those alone
+        order, ds, top, _, _ = self._stack(_Y)
         if self.kind == "mesh":
             t = self.triangles
-            keep = inside[t[:, 0]] | inside[t[:, 1]] | inside[t[:, 2]]
-            return BodySurface(self.points, t[keep], tol=self.tol)
-        idx = np.flatnonzero(inside)
+            cand = order[:np.searchsorted(ds, hi[1], side="right")]
+            cand = np.sort(cand[top[cand] >= lo[1]])
+            p = self.points
+            tc = t[cand]
+            keep = np.zeros(len(cand), bool)
+            for j in range(3):
+                q = p[tc[:, j]]
+                keep |= ((q[:, 0] >= lo[0]) & (q[:, 0] <= hi[0]) & (q[:, 1] >= lo[1])
+                         & (q[:, 1] <= hi[1]) & (q[:, 2] >= lo[2]) & (q[:, 2] <= hi[2]))
+            return BodySurface(self.points, tc[keep], tol=self.tol)
+        a = int(np.searchsorted(ds, lo[1], side="left"))
+        b = int(np.searchsorted(ds, hi[1], side="right"))
+        idx = np.sort(order[a:b])
+        p = self.points[idx]
+        inside = ((p[:, 0] >= lo[0]) & (p[:, 0] <= hi[0]) & (p[:, 1] >= lo[1])
+                  & (p[:, 1] <= hi[1]) & (p[:, 2] >= lo[2]) & (p[:, 2] <= hi[2]))
+        idx = idx[inside]
         return BodySurface(self.points[idx], normals=None if self.normals is None
                            else self.normals[idx], spacing=self.spacing,
                            parts=None if self.parts is None else self.parts[idx])
@@ -247,7 +303,7 @@ class BodySurface:
         m = np.abs(d) <= 0.5 * t
         if grazing is not None and self.normals is not None:
             m &= np.abs(self.normals @ n) <= grazing
-        return self._point_pieces(np.flatnonzero(m), o, n, u, v, t)
+        return self._point_pieces_many([np.flatnonzero(m)], o[None], n, u, v, t)[0]
 
     def horizontal(self, heights) -> list[list[Piece]]:
         """Sections by the horizontal planes ``y = heights[i]``."""
@@ -263,40 +319,64 @@ class BodySurface:
         out = []
         if self.kind == "mesh":
             tol = 2 * self.tol
+            sets = []
             for c in cs:
                 a, b = np.searchsorted(ds, [c - span - tol, c + tol])
                 cand = order[a:b]
-                cand = cand[hi[cand] >= c - tol]
+                sets.append(self.triangles[cand[hi[cand] >= c - tol]])
+            for c, pcs in zip(cs, mesh_pieces_many(self.points, sets, dv, cs, self.tol)):
                 o = c * n
-                out.append([self._piece(p, (p - o) @ basis.T) for p in mesh_pieces(
-                    self.points, self.triangles[cand], dv - c, self.tol)])
+                out.append([self._piece(p, (p - o) @ basis.T) for p in pcs])
             return out
         t = THICKNESS_FACTOR * self.spacing
+        sels = []
         for c in cs:
             a, b = np.searchsorted(ds, [c - 0.5 * t, c + 0.5 * t])
-            out.append(self._point_pieces(order[a:b], c * n, n, u, v, t))
-        return out
+            sels.append(order[a:b])
+        return self._point_pieces_many(sels, cs[:, None] * n, n, u, v, t)
 
-    def _piece(self, p3, p2, labels=None) -> Piece:
-        return Piece(points=p3, points2d=p2, centre=p3.mean(axis=0), labels=labels)
-
-    def _point_pieces(self, sel, o, n, u, v, t) -> list[Piece]:
-        if len(sel) < MIN_LOOP_POINTS:
-            return []
+    def _point_pieces_many(self, sels, origins, n, u, v, t) -> list[list[Piece]]:
+        """The pieces of several parallel slabs (``sels[k]``: the points of
+        the slab through ``origins[k]``) from one link graph: a KD-tree over the
+        slabs' plane coordinates plus a third one that sets the slabs far
+        apart, so links stay within a slab and the per-slab cost of a tree
+        and a labelling is paid once."""
+        origins = np.asarray(origins, float).reshape(-1, 3)
+        out = [[] for _ in range(len(origins))]
+        counts = np.array([len(x) for x in sels], np.int64)
+        ok = counts >= MIN_LOOP_POINTS
+        if not ok.any():
+            return out
+        sels = [x for x, g in zip(sels, ok) if g]
+        ks = np.flatnonzero(ok)
+        sel = np.concatenate(sels)
+        pk = np.repeat(np.arange(len(ks)), counts[ok])
         basis = np.stack([u, v])
-        rel = self.points[sel] - o
+        rel = self.points[sel] - origins[ks][pk]
         d = rel @ n
         p2 = rel @ basis.T
         if self.normals is not None:
             p2 = p2 + tilt_shift(d, self.normals[sel], n, basis, t)
-        lab = loop_labels(p2, GAP_FACTOR * self.spacing, MIN_LOOP_POINTS)
-        out = []
-        for k in range(int(lab.max()) + 1 if len(lab) else 0):
-            m = lab == k
+        gap = GAP_FACTOR * self.spacing
+        far = 4.0 * (float(np.abs(p2).max()) + gap) if len(p2) else 1.0
+        pr = cKDTree(np.column_stack([p2, pk * far]), balanced_tree=False,
+                     compact_nodes=False).query_pairs(gap, output_type="ndarray")
+        root = components(len(sel), pr[:, 0], pr[:, 1])
+        size = np.bincount(root, minlength=len(sel))
+        first = np.cumsum(size) - size
+        members = np.argsort(root, kind="stable")     # each piece's points, ascending
+        roots = np.flatnonzero(size >= MIN_LOOP_POINTS)
+        # per slab, by decreasing size, ties by smallest point (rank_by_size's order)
+        for r in roots[np.lexsort((roots, -size[roots], pk[roots]))]:
+            m = members[first[r]:first[r] + size[r]]
             q2 = p2[m]
-            out.append(self._piece(o + q2 @ basis, q2,
-                                   None if self.parts is None else self.parts[sel[m]]))
+            k = int(ks[pk[r]])
+            out[k].append(self._piece(origins[k] + q2 @ basis, q2,
+                                      None if self.parts is None else self.parts[sel[m]]))
         return out
+
+    def _piece(self, p3, p2, labels=None) -> Piece:
+        return Piece(points=p3, points2d=p2, centre=p3.mean(axis=0), labels=labels)
 
     def top(self) -> float:
         """Highest point's height."""

@@ -17,9 +17,11 @@ def is_closed(triangles: np.ndarray) -> bool:
     t = np.asarray(triangles, np.int64)
     if len(t) == 0:
         return False
-    e = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(e[:, 0] * (int(t.max()) + 1) + e[:, 1], return_counts=True)
-    return bool(np.all(counts == 2))
+    a = np.concatenate([t[:, 0], t[:, 1], t[:, 2]])
+    b = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
+    k = np.sort(np.minimum(a, b) * (int(t.max()) + 1) + np.maximum(a, b))
+    # sorted edge keys in equal pairs, no key thrice: each edge exactly twice
+    return bool(len(k) % 2 == 0 and (k[0::2] == k[1::2]).all() and (k[1:-1:2] != k[2::2]).all())
 
 
 def area_volume(vertices: np.ndarray, triangles: np.ndarray) -> tuple[float, float]:
@@ -39,7 +41,9 @@ def area_volume(vertices: np.ndarray, triangles: np.ndarray) -> tuple[float, flo
     t = np.asarray(triangles, np.int64)
     a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
     # about the centroid: smaller terms, less cancellation
-    o = v[np.unique(t)].mean(axis=0)
+    used = np.zeros(len(v), bool)
+    used[t.ravel()] = True
+    o = v[used].mean(axis=0)
     a, b, c = a - o, b - o, c - o
     cr = np.cross(b - a, c - a)
     area = 0.5 * float(np.linalg.norm(cr, axis=1).sum())
