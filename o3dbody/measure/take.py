@@ -49,6 +49,14 @@ MIN_COVERAGE = 0.875
 #: (|cos|) are not on its contour: the inner thighs beside the crotch.
 GRAZING = 0.7
 
+#: A surface path's end is the outermost hull corner within this (m) of its
+#: level.
+END_BAND = 0.02
+
+#: The crotch path keeps to the section above this (m) below the crotch
+#: point.
+CROTCH_FLOOR = 0.01
+
 #: Least depth (m) of the front profile's dip under the bust for an
 #: under-bust girth: a flatter chest has none (bust and under-bust agree).
 UNDERBUST_FOLD = 0.004
@@ -84,7 +92,28 @@ class NotApplicable(Missing):
     under-bust do not differ): not a failure, so not in ``missing``."""
 
 
+#: Scan part label (:data:`o3dbody.landmarks.PARTS`) -> its chain.
+CHAIN_OF_LABEL = {0: "head", 1: "trunk", 2: "arm_left", 3: "arm_right", 4: "leg_left",
+                  5: "leg_right"}
+
+
 # ---------------------------------------------------------------- selection
+def _chain(pc: Piece, A: Anchors) -> str | None:
+    """The chain a piece belongs to: the nearest skeleton chain, unless most
+    of its scan points carry a part label that chain cannot have (a breast
+    the scan saw apart from the back lies nearer an arm's chain than the
+    spine; its points are labelled torso)."""
+    ch = A.chain_of(pc.centre)
+    if pc.labels is None or not len(pc.labels):
+        return ch
+    vals, cnt = np.unique(pc.labels, return_counts=True)
+    top = int(vals[np.argmax(cnt)])
+    if 2 * cnt.max() > len(pc.labels) and top in CHAIN_OF_LABEL and (
+            ch is None or top not in PARTS_OF[ch]):
+        return CHAIN_OF_LABEL[top]
+    return ch
+
+
 def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float | None = None,
                within_armpits: bool = False):
     """2-D points of the pieces whose nearest chain is one of ``chains``
@@ -99,7 +128,7 @@ def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float 
         lim = (float(A.p("armpit_right")[0]) - ARMPIT_MARGIN,
                float(A.p("armpit_left")[0]) + ARMPIT_MARGIN)
     for pc in pieces:
-        ch = A.chain_of(pc.centre)
+        ch = _chain(pc, A)
         if side_half is not None:
             if ch is None or ch.startswith("arm"):
                 continue
@@ -149,15 +178,48 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple) -> Pie
                  None if out.labels is None else out.labels[m])
 
 
-def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray) -> float:
+def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None = None) -> float:
     """Share of 16 directions about the axis point ``o`` (in the plane of
     normal ``n``) that a limb section's points cover: a scan that saw only
-    one side of a wrist has a short hull, a false minimum."""
+    one side of a wrist has a short hull, a false minimum. With ``side``
+    (a leg cut at the mid-sagittal plane), a direction whose ray meets that
+    plane within 1.5 times the points' median reach counts as covered: the
+    contact of touching thighs, which no sensor sees, is where the tape
+    crosses."""
     _, u, v = section_basis(n)
     q = p3 - o
     ang = np.arctan2(q @ v, q @ u)
     bins = (np.floor(ang / (np.pi / 8)).astype(np.int64) + 16) % 16
-    return len(np.unique(bins)) / 16.0
+    seen = np.zeros(16, bool)
+    seen[bins] = True
+    if side is not None and len(q):
+        mid_x, sgn = side
+        reach = 1.5 * float(np.median(np.linalg.norm(q, axis=1)))
+        c = (np.arange(16) + 0.5) * (np.pi / 8)
+        dx = np.cos(c) * u[0] + np.sin(c) * v[0]       # X rate along each direction
+        gap = (mid_x - o[0]) * sgn                      # < 0: the plane on the far side
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (mid_x - o[0]) / dx
+        seen |= (dx * -sgn > 0) & (t > 0) & (t <= reach) & (gap < 0)
+    return float(seen.mean())
+
+
+def _leg_side(pcs: list, mid_x: float, sgn: float) -> list:
+    """A leg section's pieces cut to the leg's side of the mid-sagittal
+    plane; the pieces that cross that plane (touching thighs: a mesh whose
+    thighs interpenetrate, or a scan that did not see between them, leaves
+    a front and a back arc across both legs) made one."""
+    cross, rest = [], []
+    for pc in pcs:
+        h = _half(pc, mid_x, sgn)
+        if h is None:
+            continue
+        (cross if h is not pc else rest).append(h)
+    if len(cross) < 2:
+        return cross + rest
+    p3 = np.concatenate([pc.points for pc in cross])
+    lab = None if cross[0].labels is None else np.concatenate([pc.labels for pc in cross])
+    return [Piece(p3, np.concatenate([pc.points2d for pc in cross]), p3.mean(axis=0), lab)] + rest
 
 
 # ---------------------------------------------------------------- searches
@@ -220,10 +282,25 @@ def _hsearch(S: BodySurface, A: Anchors, lo: float, hi: float, mode: str, chains
     return _search(lambda y: girth(pieces([float(y)])[0]), lo, hi, mode, first)
 
 
+def _half(pc: Piece, mid_x: float, sgn: float) -> Piece | None:
+    """The part of a piece on one side (``sgn``) of the mid-sagittal plane."""
+    m = (pc.points[:, 0] - mid_x) * sgn > 0
+    if m.sum() < 8:
+        return None
+    if m.all():
+        return pc
+    return Piece(pc.points[m], pc.points2d[m], pc.points[m].mean(axis=0),
+                 None if pc.labels is None else pc.labels[m])
+
+
 def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: float,
-                 mode: str | None, parts: tuple, normal: np.ndarray | None = None):
+                 mode: str | None, parts: tuple, normal: np.ndarray | None = None,
+                 side: tuple | None = None):
     """Hull girth perpendicular to the segment a -> b at fractions [f0, f1]
-    of it (``mode`` None: at f0 alone); the piece nearest the axis."""
+    of it (``mode`` None: at f0 alone); the piece nearest the axis.
+    ``side`` (mid-sagittal X, +1 left / -1 right): only the points on that
+    side of the mid-sagittal plane (touching thighs make one section of
+    both legs; the tape goes round one, through the contact)."""
     d = b - a
     L = float(np.linalg.norm(d))
     if L < 1e-6:
@@ -237,10 +314,12 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
 
     def girth(f, pcs):
         o = a + f * d
+        if side is not None:
+            pcs = _leg_side(pcs, *side)
         pc = _nearest_piece(pcs, o, parts)
         if pc is None:
             return float("nan"), None
-        if _coverage(pc.points, o, n) < MIN_COVERAGE:
+        if _coverage(pc.points, o, n, side) < MIN_COVERAGE:
             partial.append(f)
             return float("nan"), None
         g, band = hull_girth(pc.points2d, S.noise_k)
@@ -276,11 +355,13 @@ def _crossings(p2: np.ndarray, ycol: int, c: float) -> np.ndarray:
     return p2[m] + t[:, None] * (q[m] - p2[m])
 
 
-def _chain_length(P: np.ndarray, start: int, end: int, via: int, h) -> float:
+def _chain_length(P: np.ndarray, start: int, end: int, via: int, h,
+                  avoid: bool = False) -> float:
     """Length of the hull boundary from vertex ``start`` to ``end`` (indices
-    into P, hull vertices) along the arc that passes ``via``."""
+    into P, hull vertices) along the arc that passes ``via`` (``avoid``:
+    the arc that does not)."""
     vs = list(h.vertices)
-    i, j, k = vs.index(start), vs.index(end), vs.index(via)
+    i, j = vs.index(start), vs.index(end)
     n = len(vs)
 
     def arc(i0, i1):
@@ -288,7 +369,10 @@ def _chain_length(P: np.ndarray, start: int, end: int, via: int, h) -> float:
         return idx
 
     a1 = arc(i, j)
-    idx = a1 if via in a1 else arc(j, i)
+    if avoid:
+        idx = arc(j, i) if via in a1[1:-1] else a1
+    else:
+        idx = a1 if via in a1 else arc(j, i)
     pts = P[idx]
     return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()), _turning(pts)
 
@@ -333,7 +417,7 @@ def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float):
     # cleavage leaves the section in several pieces, which the hull bridges
     keep, ordered = [], []
     for pc in pcs:
-        ch = A.chain_of(pc.centre)
+        ch = _chain(pc, A)
         if ch is None or ch.startswith("arm"):
             continue
         m = (pc.points[:, 1] >= ylo) & (pc.points[:, 1] <= yhi)
@@ -357,28 +441,42 @@ def _profile_length(S: BodySurface, A: Anchors, ylo: float, yhi: float, side: fl
     if h is None:
         raise Missing("degenerate mid-sagittal section")
     V = h.vertices
+    # the ends: on this side of the section's middle, the hull corner
+    # nearest each level within END_BAND of it (a mesh whose mid-line
+    # section is broken may have no point at the level on that side)
+    zmid = 0.5 * (P[V, 0].min() + P[V, 0].max())
+    ytop, ybot = P[V, 1].max(), P[V, 1].min()
+    W = V[side * (P[V, 0] - zmid) > 0]
     eps = 1e-6 if S.kind == "mesh" else S.spacing
-    top = V[P[V, 1] >= P[V, 1].max() - eps]
-    bot = V[P[V, 1] <= P[V, 1].min() + eps]
+    top = W[P[W, 1] >= ytop - END_BAND]
+    bot = W[P[W, 1] <= ybot + END_BAND]
+    if not len(top) or not len(bot):
+        raise Missing("the mid-sagittal section has no "
+                      + ("front" if side > 0 else "back") + " between the levels")
+    top = top[P[top, 1] >= P[top, 1].max() - eps]
+    bot = bot[P[bot, 1] <= P[bot, 1].min() + eps]
     start = int(top[np.argmax(side * P[top, 0])])
     end = int(bot[np.argmax(side * P[bot, 0])])
-    via = int(V[np.argmax(side * P[V, 0])])
-    return _taut(S, P, h, *_chain_length(P, start, end, via, h))
+    # the arc that keeps off the other side's extreme (the most frontal
+    # vertex may be an end itself: a child's belly at the waist)
+    away = int(V[np.argmin(side * P[V, 0])])
+    return _taut(S, P, h, *_chain_length(P, start, end, away, h, avoid=True))
 
 
 def _crotch_length(S: BodySurface, A: Anchors, yw: float) -> float:
-    """Taut path from the front at the waist under the crotch to the back."""
-    P = _sagittal(S, A, A.floor, yw)
+    """Taut path from the front at the waist under the crotch to the back,
+    over the mid-sagittal section above CROTCH_FLOOR below the crotch point
+    (touching thighs put their contact, down to the knees, in that plane)."""
+    P = _sagittal(S, A, A.crotch_y - CROTCH_FLOOR, yw)
     h = hull(P)
     if h is None:
         raise Missing("degenerate mid-sagittal section")
     V = h.vertices
-    eps = 1e-6 if S.kind == "mesh" else S.spacing
-    top = V[P[V, 1] >= P[V, 1].max() - eps]
+    top = V[P[V, 1] >= P[V, 1].max() - max(END_BAND, 0.0 if S.kind == "mesh" else S.spacing)]
     front = int(top[np.argmax(P[top, 0])])
     back = int(top[np.argmin(P[top, 0])])
     low = int(V[np.argmin(P[V, 1])])
-    if front == back:
+    if P[front, 0] - P[back, 0] < END_BAND:
         raise Missing("the mid-sagittal section has no front and back at the waist")
     return _taut(S, P, h, *_chain_length(P, front, back, low, h))
 
@@ -473,14 +571,14 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             return Value(y - fl, A.conf(joint, "floor"), y)
         run(name, f)
 
-    def joint_girth(name, prox, joint, dist, parts):
+    def joint_girth(name, prox, joint, dist, parts, side=None):
         """The girth at a bending joint, perpendicular to the bisector of
         its two segments."""
         def f():
             need(prox, joint, dist)
             a, b, c = A.p(prox), A.p(joint), A.p(dist)
             n = (b - a) / np.linalg.norm(b - a) + (c - b) / np.linalg.norm(c - b)
-            best = _limb_search(S, b, c, 0.0, 0.0, None, parts, n / np.linalg.norm(n))
+            best = _limb_search(S, b, c, 0.0, 0.0, None, parts, n / np.linalg.norm(n), side)
             if best is None:
                 return None
             return Value(best[0], A.conf(joint), float(b[1]), band_of(best[2][0]))
@@ -610,6 +708,8 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
     thigh_cache: dict = {}      # both thighs from the same sections
     for side, sgn in SIDES:
         leg_parts = (4 if side == "left" else 5, 1, -1)
+        # touching legs: the side of the mid-sagittal plane (the crotch's X)
+        leg_side = (A.mid_x, sgn) if A.has("crotch") else None
 
         def thigh(side=side, sgn=sgn):
             need("armpit_left", "armpit_right", "crotch")
@@ -627,7 +727,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             hp, kn = A.p(f"hip_{side}"), A.p(f"knee_{side}")
             y = 0.5 * (A.crotch_y + kn[1])
             f = (hp[1] - y) / max(hp[1] - kn[1], 1e-6)
-            best = _limb_search(S, hp, kn, f, f, None, leg_parts)
+            best = _limb_search(S, hp, kn, f, f, None, leg_parts, side=leg_side)
             if best is None:
                 return None
             return Value(best[0], A.conf("crotch", f"hip_{side}", f"knee_{side}"), y,
@@ -636,14 +736,14 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         run(f"mid_thigh_girth_{side}", mid_thigh)
 
         joint_girth(f"knee_girth_{side}", f"hip_{side}", f"knee_{side}", f"ankle_{side}",
-                    leg_parts)
+                    leg_parts, leg_side)
         height(f"knee_height_{side}", f"knee_{side}")
 
         def shank(kind, side=side):
             need(f"knee_{side}", f"ankle_{side}")
             kn, an = A.p(f"knee_{side}"), A.p(f"ankle_{side}")
             f0, f1, mode = (0.15, 0.55, "max") if kind == "calf" else (0.70, 0.95, "min")
-            best = _limb_search(S, kn, an, f0, f1, mode, leg_parts)
+            best = _limb_search(S, kn, an, f0, f1, mode, leg_parts, side=leg_side)
             if best is None:
                 return None
             g, f, pay = best
