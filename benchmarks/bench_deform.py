@@ -59,26 +59,38 @@ def bench_edits(names, cache, rows):
     from o3dbody.deform.edit import edit_region
     from o3dbody.deform.quality import mesh_report, ring_girth
 
-    worst = {"girth": 0.0, "cross": 0, "thin": 0, "leak": 0, "changed": 0, "t": []}
+    from o3dbody.deform.carry import LIMBS
+
+    worst = {"girth": 0.0, "cross": 0, "thin": 0, "leak": 0, "changed": 0, "changed_strict": 0,
+             "carried": 0, "angles": [], "t": []}
     for name in names:
         st = _struct(name, cache)
         n = st.primary
         wf, sw = st.wireframe_of(n), st.sweeps[n]
+        vsec = np.asarray(sw.vertex_section)
         for sec in EDITS:
             i = wf.index(sec)
             region = edit_region(wf, i)
-            outside = ~np.isin(np.asarray(sw.vertex_section), region) & \
-                (np.asarray(sw.vertex_section) >= 0)
             for s in (0.8, 1.2):
                 t = time.perf_counter()
                 E = edit_structure(st, [Edit(sec, scale=s)])
                 dt = time.perf_counter() - t
                 esw = E.sweeps[n]
+                carried = E.doc.get("carried", [])
+                # the sections of the limbs the edit carried clear turn rigidly
+                limb = np.array([j for c in carried for p in LIMBS[c["limb"]][0]
+                                 for j in range(wf.parts[p][0], wf.parts[p][1] + 1)], int)
                 g = ring_girth(esw, i) / ring_girth(sw, i)
-                same = bool(np.array_equal(esw.vertices[outside], sw.vertices[outside]))
-                same &= all(np.array_equal(a, b) for j, (a, b) in
-                            enumerate(zip(E.wireframe_of(n).sections, wf.sections))
-                            if j not in region)
+
+                def same_outside(skip):
+                    out = ~np.isin(vsec, skip) & (vsec >= 0)
+                    ok = bool(np.array_equal(esw.vertices[out], sw.vertices[out]))
+                    return ok and all(np.array_equal(a, b) for j, (a, b) in
+                                      enumerate(zip(E.wireframe_of(n).sections, wf.sections))
+                                      if j not in skip)
+
+                same = same_outside(np.union1d(region, limb))
+                strict = same_outside(region)
                 moved = (esw.vertices != sw.vertices).any(axis=1)[sw.triangles].any(axis=1)
                 rep = mesh_report(esw.vertices, esw.triangles, near=moved)
                 # what crossed or was thin there before the edit does not count
@@ -90,10 +102,15 @@ def bench_edits(names, cache, rows):
                 worst["thin"] += thin > 0
                 worst["leak"] += not rep["watertight"]
                 worst["changed"] += not same
+                worst["changed_strict"] += not strict
+                worst["carried"] += bool(carried)
+                worst["angles"] += [c["angle"] for c in carried]
                 worst["t"].append(dt)
-                if cross or thin or not rep["watertight"] or not same:
-                    rows.append([name, sec, f"{s:.1f}", f"{g:.5f}", str(same), str(cross),
-                                 str(thin), str(rep["watertight"]), f"{dt * 1e3:.0f}"])
+                if cross or thin or not rep["watertight"] or not same or carried:
+                    rows.append([name, sec, f"{s:.1f}", f"{g:.5f}", str(same),
+                                 " ".join(f"{c['limb']} {c['angle']:.1f}" for c in carried)
+                                 or "-", str(cross), str(thin), str(rep["watertight"]),
+                                 f"{dt * 1e3:.0f}"])
     return worst
 
 
@@ -196,13 +213,16 @@ def main(argv=None) -> int:
     w = bench_edits(names, cache, rows)
     nedit = len(w["t"])
     print(f"edits: {nedit} ({len(names)} bodies x {len(EDITS)} sections x 0.8/1.2); "
-          f"worst girth error {100 * w['girth']:.4f} %; edits changing a section outside "
-          f"their regions {w['changed']}; creating crossing triangles {w['cross']}, thin "
+          f"worst girth error {100 * w['girth']:.4f} %; creating crossing triangles {w['cross']}, thin "
           f"triangles {w['thin']}; not watertight {w['leak']}; time median "
           f"{1e3 * float(np.median(w['t'])):.0f} ms, max {1e3 * max(w['t']):.0f} ms")
+    ang = w["angles"] or [0.0]
+    print(f"edits carrying a limb clear: {w['carried']} (turn median {np.median(ang):.1f}, max "
+          f"{max(ang):.1f} deg); edits changing a section outside their regions and carried "
+          f"limbs {w['changed']}; outside their regions alone {w['changed_strict']}")
     if rows:
-        print_table(["body", "section", "scale", "girth", "outside same", "new crossing",
-                     "new thin", "watertight", "ms"], rows, a.markdown)
+        print_table(["body", "section", "scale", "girth", "outside same", "carried (deg)",
+                     "new crossing", "new thin", "watertight", "ms"], rows, a.markdown)
     print()
     print("hand cap, arm_left:hand moved 10 cm (f_avg):")
     print_table(["caps", "ring 1 radius cm", "pole moved cm", "thin < 10 deg", "crossing"],

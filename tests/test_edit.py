@@ -18,7 +18,8 @@ import o3dbody
 import o3dbody.deform.files  # noqa: F401  (structure.npz, sweep_<N>.ply writers)
 from o3dbody.cli import main
 from o3dbody.deform import Edit, edit_structure, read_structure, structure_of
-from o3dbody.deform.edit import edit_region, resolve_section
+from o3dbody.deform.carry import LIMBS, tube_clearance
+from o3dbody.deform.edit import edit_region, edit_wireframe, resolve_section
 from o3dbody.deform.quality import mesh_report, ring_girth
 from o3dbody.deform.structure import structure_from_bytes, structure_to_bytes
 from o3dbody.errors import InputError
@@ -28,6 +29,9 @@ from o3dbody.wireframe import apply_edit
 
 ROOT = Path(__file__).resolve().parent.parent
 BODY = ROOT / "data" / "bodies" / "f_avg.ply"
+#: A body whose arms hang close to the chest and whose thighs make thin
+#: crotch-strip triangles when shrunk about their crotch-side point.
+CLOSE = ROOT / "data" / "bodies" / "m_avg.ply"
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +63,12 @@ def _outside(st, index):
     return region, (vs >= 0) & ~np.isin(vs, region)
 
 
+def _carried(wf, E):
+    """Section indices of the limbs an edit carried clear."""
+    return np.array([j for c in E.doc["carried"] for p in LIMBS[c["limb"]][0]
+                     for j in range(wf.parts[p][0], wf.parts[p][1] + 1)], int)
+
+
 SECTIONS = ["torso:waist", "torso:chest", "arm_left:elbow", "arm_right:wrist", "leg_left:knee",
             "leg_right:thigh", "torso:crotch", "arm_left:hand"]
 
@@ -77,18 +87,21 @@ def test_girth_follows_and_the_rest_is_untouched(st, section, scale):
     from o3dbody.wireframe import contour_points
     assert per(contour_points(ew.sections[i])) / per(contour_points(wf.sections[i])) == \
         pytest.approx(scale, rel=5e-3)
-    # outside the regions of equation (1): bit-identical sections and vertices
+    # outside the regions of equation (1) and the limbs carried clear:
+    # bit-identical sections and vertices
     region, outside = _outside(st, i)
     assert len(region) >= 3
+    carried = _carried(wf, E)
+    outside &= ~np.isin(np.asarray(sw.vertex_section), carried)
     for j, (a, b) in enumerate(zip(ew.sections, wf.sections)):
-        if j not in region:
+        if j not in region and j not in carried:
             assert a is b
     assert np.array_equal(es.vertices[outside], sw.vertices[outside])
     # caps on other sections keep their vertices exactly
     lay = sweep_layout(n, float(wf.density))
     for name, info in lay.caps.items():
         ids = np.r_[[k for a, m in info["rings"] for k in range(a, a + m)], info["pole"]]
-        if info["base"] != i:
+        if info["base"] != i and info["base"] not in carried:
             assert np.array_equal(es.vertices[ids], sw.vertices[ids]), name
     # inside: the assistants changed, smoothly (eq. (1) carries the change)
     inner = [j for j in region if j != i and not wf.sections[j].key]
@@ -109,6 +122,98 @@ def test_twenty_percent_edits_keep_the_mesh_clean(st, section):
         assert rep["watertight"]
         assert not (rep["crossing"] & ~base["crossing"]).any(), (section, s)
         assert not (rep["thin"] & ~base["thin"]).any(), (section, s)
+
+
+@pytest.fixture(scope="module")
+def close():
+    return structure_of(o3dbody.process(str(CLOSE)))
+
+
+def _new_defects(st, E):
+    n = st.primary
+    sw, es = st.sweeps[n], E.sweeps[n]
+    moved = _moved(sw, es.vertices)
+    base = mesh_report(sw.vertices, sw.triangles, near=moved)
+    rep = mesh_report(es.vertices, es.triangles, near=moved)
+    return (rep["watertight"], int((rep["crossing"] & ~base["crossing"]).sum()),
+            int((rep["thin"] & ~base["thin"]).sum()))
+
+
+def test_chest_grown_into_the_arms_carries_them_clear(close):
+    """m_avg's chest x1.2 ran 17 triangles through the upper arms; now the
+    arms turn out about the shoulders by the least angle that clears them,
+    rigidly, and nothing else moves."""
+    st = close
+    n = st.primary
+    wf, sw = st.wireframe_of(n), st.sweeps[n]
+    i = wf.index("torso:chest")
+    # without the carry the edit does cross (the test can fail)
+    bare = edit_structure(st, [Edit("chest", scale=1.2)], carry=False)
+    assert bare.doc["carried"] == []
+    assert _new_defects(st, bare)[1] > 0
+    E = edit_structure(st, [Edit("chest", scale=1.2)])
+    tight, cross, thin = _new_defects(st, E)
+    assert tight and cross == 0 and thin == 0
+    assert ring_girth(E.sweeps[n], i) / ring_girth(sw, i) == pytest.approx(1.2, rel=5e-3)
+    limbs = {c["limb"]: c["angle"] for c in E.doc["carried"]}
+    assert set(limbs) == {"arm_left", "arm_right"}
+    assert all(0 < a < 10 for a in limbs.values())
+    ew = E.wireframe_of(n)
+    region = edit_region(wf, i)
+    for side in ("left", "right"):
+        a, b = wf.parts[f"arm_{side}"]
+        # rigid: contours unchanged in their frames, distances between centres kept
+        for j in range(a, b + 1):
+            assert np.array_equal(ew.sections[j].radius, wf.sections[j].radius)
+        C0 = np.array([s.centre for s in wf.sections[a:b + 1]])
+        C1 = np.array([s.centre for s in ew.sections[a:b + 1]])
+        np.testing.assert_allclose(np.linalg.norm(C1 - C1[0], axis=1),
+                                   np.linalg.norm(C0 - C0[0], axis=1), atol=1e-12)
+        # turned out (away from the mid-plane), about the shoulder joint
+        sgn = 1.0 if side == "left" else -1.0
+        assert sgn * (C1[-1, 0] - C0[-1, 0]) > 0.005
+        p = st.joints[f"shoulder_{side}"]
+        np.testing.assert_allclose(np.linalg.norm(C1 - p, axis=1),
+                                   np.linalg.norm(C0 - p, axis=1), atol=1e-12)
+        # the hand tip and elbow joint go with the arm
+        for k in (f"elbow_{side}", f"hand_tip_{side}"):
+            assert np.linalg.norm(E.joints[k] - p) == pytest.approx(
+                np.linalg.norm(st.joints[k] - p), abs=1e-12)
+            assert not np.array_equal(E.joints[k], st.joints[k])
+        # the arm's samples clear the grown torso by the margin
+        th = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+        from o3dbody.wireframe import contour_points
+        P = np.vstack([contour_points(s, th) for s in ew.sections[a:b + 1]])
+        g = tube_clearance([ew.sections[j] for j in region], P)
+        assert g.min() >= 0.004 - 1e-9
+    # everything but the edited regions and the arms is the same object
+    carried = _carried(wf, E)
+    assert all(x is y for j, (x, y) in enumerate(zip(ew.sections, wf.sections))
+               if j not in region and j not in carried)
+    keep = (np.asarray(sw.vertex_section) >= 0) & \
+        ~np.isin(np.asarray(sw.vertex_section), np.r_[region, carried])
+    assert np.array_equal(E.sweeps[n].vertices[keep], sw.vertices[keep])
+
+
+def test_shrunk_thigh_keeps_the_crotch_strip_angles(close):
+    """m_avg's thigh x0.8 about its crotch-side point made two crotch-strip
+    triangles under 10 deg (9.4); the pivot search keeps them above it."""
+    st = close
+    n = st.primary
+    wf, sw = st.wireframe_of(n), st.sweeps[n]
+    i = wf.index("leg_left:thigh")
+    old = build_sweep(edit_wireframe(wf, [Edit("thigh_left", scale=0.8)]), n,
+                      shapes=st.shapes_of(n))
+    from o3dbody.sweep import min_angles
+    thin_old = (min_angles(old.vertices[old.triangles]) < 10) & \
+        ~(min_angles(sw.vertices[sw.triangles]) < 10)
+    assert thin_old.any()
+    E = edit_structure(st, [Edit("thigh_left", scale=0.8)])
+    tight, cross, thin = _new_defects(st, E)
+    assert tight and cross == 0 and thin == 0
+    assert ring_girth(E.sweeps[n], i) / ring_girth(sw, i) == pytest.approx(0.8, rel=5e-3)
+    region, outside = _outside(st, i)
+    assert np.array_equal(E.sweeps[n].vertices[outside], sw.vertices[outside])
 
 
 def test_moved_hand_takes_its_cap_along(st):

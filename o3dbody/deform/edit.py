@@ -17,10 +17,11 @@ from ..geometry.vectors import rotvec_to_matrix
 from ..sweep import build_sweep
 from ..wireframe import WireFrame, apply_edit
 from ..wireframe.model import contour_points, from_section_frame, to_section_frame
+from .carry import LIMBS, ON_LIMB, carry_limbs, move_parts
 from .structure import BodyStructure
 
 __all__ = ["Edit", "AXES", "key_sections", "resolve_section", "edit_matrix", "edit_wireframe",
-           "edit_structure", "edit_region", "scale_pivot"]
+           "edit_structure", "edit_region", "scale_pivot", "thigh_pivot"]
 
 #: Axes a section turns about: its principal axis ``u`` (Dp), ``v``, or its normal.
 AXES = ("u", "v", "n")
@@ -149,19 +150,23 @@ def edit_region(wf: WireFrame, index: int) -> np.ndarray:
                                      if index in (r.start, r.end)] + [[index]]))
 
 
-def edit_wireframe(wf: WireFrame, edits) -> WireFrame:
+def edit_wireframe(wf: WireFrame, edits, pivots=None) -> WireFrame:
     """Apply edits in order (each through :func:`o3dbody.wireframe.apply_edit`).
 
     Parameters
     ----------
     wf : WireFrame
     edits : sequence of Edit
+    pivots : dict of int -> (3,) float, optional
+        Per edit (its position in ``edits``), the point its --scale keeps,
+        in the edited section's parametric frame (:func:`thigh_pivot`);
+        default :func:`scale_pivot`.
 
     Returns
     -------
     WireFrame
     """
-    for e in edits:
+    for k, e in enumerate(edits):
         _check(e)
         i = resolve_section(wf, e.section)
         S = wf.sections[i]
@@ -169,6 +174,8 @@ def edit_wireframe(wf: WireFrame, edits) -> WireFrame:
         if e.rotate or np.any(e.offset):
             T = edit_matrix(S.centre, S.frame, e)
         p = scale_pivot(wf, i)
+        if pivots and k in pivots and p is not None:
+            p = from_section_frame(S, pivots[k])[0]
         if e.scale != 1.0 and p is not None:
             # a uniform scale about the pivot: girth x scale, the pivot stays
             Sc = np.eye(4)
@@ -195,6 +202,78 @@ def scale_pivot(wf: WireFrame, index: int):
     return contour_points(S, [np.arctan2(d @ S.v, d @ S.u)])[0]
 
 
+#: Smallest angle (degrees) a crotch-strip triangle should keep.
+THIN_DEG = 10.0
+#: The pivots a thigh's --scale may take, in its parametric frame
+#: (x / r, y / r, h / rbar): a grid over the contour's inside, in its
+#: plane and up to two mean radii above it (towards the trunk).
+_PIVOTS = np.array([(a, b, h) for h in (0.0, -0.5, -1.0, -1.5, -2.0)
+                    for a in np.linspace(-1, 1, 9) for b in np.linspace(-1, 1, 9)
+                    if a * a + b * b <= 1.0 + 1e-9])
+
+
+def thigh_pivot(wf: WireFrame, index: int, scale: float, sweep):
+    """The point a thigh's top section scales about, so that the crotch strip
+    between it and the trunk keeps its triangles' angles.
+
+    :func:`scale_pivot` (the point facing the crotch) always when growing;
+    when shrinking, unless that makes a
+    strip triangle thinner than ``min(THIN_DEG + 0.5, its smallest angle
+    before)``; then, of the points of :data:`_PIVOTS` that keep it, the one
+    nearest the section's plane and the crotch-side point (else the one
+    that keeps the strip's smallest angle largest). Scaled about the
+    crotch-side point by 0.8, m_avg's strip went from 11.9 to 9.4 deg. The strip is checked with
+    the sweep's other vertices where they are (the ring scales exactly
+    about the pivot: arc-length sampling is scale-invariant).
+
+    Parameters
+    ----------
+    wf : WireFrame
+    index : int
+        A leg's thigh section.
+    scale : float
+    sweep : SweepSurface
+        The unedited sweep on ``wf``.
+
+    Returns
+    -------
+    (3,) float64 or None
+        The pivot in the section's parametric frame (None: not a thigh).
+    """
+    from ..sweep import min_angles, sweep_layout
+
+    p0 = scale_pivot(wf, index)
+    if p0 is None or scale == 1.0:
+        return None
+    if scale > 1.0:
+        # a growing thigh keeps its crotch-side point, so it grows away from
+        # the other thigh (another pivot drives it into it)
+        return to_section_frame(wf.sections[index], p0)[0]
+    S = wf.sections[index]
+    side = S.part.split("_", 1)[1]
+    lay = sweep_layout(sweep.resolution, float(wf.density))
+    a, b = lay.strips[f"crotch_{side}"]["triangles"]
+    tri = np.asarray(lay.triangles[a:b])
+    V = np.asarray(sweep.vertices, float)
+    ring = np.asarray(lay.vertex_section) == index
+    c0 = to_section_frame(S, p0)[0]
+    cands = np.vstack([c0, _PIVOTS])
+    P = from_section_frame(S, cands)                                  # (K, 3)
+    C = V[tri]                                                        # (F, 3, 3)
+    on = ring[tri][None, :, :, None]
+    W = np.where(on, P[:, None, None, :] + scale * (C[None] - P[:, None, None, :]), C[None])
+    m = min_angles(W.reshape(-1, 3, 3)).reshape(len(P), -1).min(axis=1)
+    target = min(THIN_DEG + 0.5, float(min_angles(C).min()))
+    if m[0] >= target:
+        return c0
+    good = np.flatnonzero(m >= target)
+    if not len(good):
+        return cands[int(np.argmax(m))]
+    # the least change: nearest the plane, then nearest the crotch-side point
+    cost = np.abs(cands[good, 2]) + 0.25 * np.linalg.norm(cands[good, :2] - c0[:2], axis=1)
+    return cands[good[int(np.argmin(cost))]]
+
+
 def _names(table: dict, part: str, label: str | None) -> tuple:
     kind, _, side = part.partition("_")
     names = table.get(kind, {})
@@ -219,12 +298,23 @@ def _follow_points(points: dict, old: WireFrame, new: WireFrame) -> dict:
     return out
 
 
+def _carry_points(points: dict, c) -> dict:
+    """Joints or landmarks on a carried limb, turned with it."""
+    kind, _, side = c.limb.partition("_")
+    out = dict(points)
+    for n in ON_LIMB[kind]:
+        n = n.format(s=side)
+        if n in out and out[n] is not None:
+            out[n] = c.transform[:3, :3] @ np.asarray(out[n], float) + c.transform[:3, 3]
+    return out
+
+
 def a_last(wf: WireFrame, part: str) -> int:
     """The last section of a part (its cap's base)."""
     return wf.parts[part][1]
 
 
-def edit_structure(st: BodyStructure, edits) -> BodyStructure:
+def edit_structure(st: BodyStructure, edits, carry: bool = True) -> BodyStructure:
     """A body's structure with its key sections edited.
 
     Every wire frame of the structure (one per section density) gets the
@@ -239,11 +329,17 @@ def edit_structure(st: BodyStructure, edits) -> BodyStructure:
     ----------
     st : BodyStructure
     edits : sequence of Edit
+    carry : bool
+        Turn a limb the edit runs into (an arm beside a grown chest, the
+        other thigh) out of its way about its root joint
+        (:func:`o3dbody.deform.carry.carry_limbs`); False leaves every
+        section outside the edited regions bit-identical, crossings or not.
 
     Returns
     -------
     BodyStructure
-        ``doc['timings']['edit']`` holds the seconds taken.
+        ``doc['timings']['edit']`` holds the seconds taken,
+        ``doc['carried']`` the limbs turned (``limb``, ``angle`` degrees).
 
     Raises
     ------
@@ -254,16 +350,36 @@ def edit_structure(st: BodyStructure, edits) -> BodyStructure:
     if not edits:
         raise InputError("no edit given: say --section NAME and --scale, --offset or --rotate")
     t = time.perf_counter()
-    wfs = {d: edit_wireframe(wf, edits) for d, wf in st.wireframes.items()}
+    main = float(st.wireframe_of(st.primary).density)
+    w0 = st.wireframes[main]
+    pivots = {}
+    for k, e in enumerate(edits):
+        _check(e)
+        if e.scale != 1.0:
+            q = thigh_pivot(w0, resolve_section(w0, e.section), float(e.scale),
+                            st.sweeps[st.primary])
+            if q is not None:
+                pivots[k] = q
+    wfs = {d: edit_wireframe(wf, edits, pivots) for d, wf in st.wireframes.items()}
+    old, new = st.wireframes[main], wfs[main]
+    joints = _follow_points(st.joints, old, new)
+    landmarks = _follow_points(st.landmarks, old, new)
+    carries = []
+    if carry:
+        # limbs the edit runs into turn out of its way (on the primary wire
+        # frame; every density turns them by the same motion)
+        _, carries = carry_limbs(old, new, st.joints, st.sweeps[st.primary])
+        for c in carries:
+            parts = LIMBS[c.limb][0]
+            wfs = {d: move_parts(w, parts, c.transform) for d, w in wfs.items()}
+            joints = _carry_points(joints, c)
+            landmarks = _carry_points(landmarks, c)
     sweeps, shapes = {}, {}
     for n in st.resolutions:
         d = float(st.wireframe_of(n).density)
         sweeps[n] = build_sweep(wfs[d], n, shapes=st.shapes_of(n))
-    main = float(st.wireframe_of(st.primary).density)
-    old, new = st.wireframes[main], wfs[main]
-    joints = _follow_points(st.joints, old, new)
-    landmarks = _follow_points(st.landmarks, old, new)
     doc = dict(st.doc)
     doc["timings"] = {"edit": time.perf_counter() - t}
+    doc["carried"] = [{"limb": c.limb, "angle": round(c.angle, 3)} for c in carries]
     return replace(st, wireframes=wfs, sweeps=sweeps, shapes=shapes, joints=joints,
                    landmarks=landmarks, doc=doc)
