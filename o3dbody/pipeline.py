@@ -40,6 +40,12 @@ __all__ = ["process", "intake", "Intake", "load_input", "find_points", "sweep_at
 #: Points sampled on a mesh for the point path (about 2 per working voxel).
 MESH_SAMPLES = 160_000
 
+#: A scan without a floor: its lowest point lies this many working spacings
+#: above the hidden soles (median over 24 simulated floorless booth scans of
+#: the 8 measurement-calibration bodies, seeds 400-403: 2.0, range 1.0-3.6;
+#: without it their stature read 9.5 mm short).
+SOLE_HIDDEN = 2.0
+
 
 def load_input(source) -> InputGeometry:
     """Accept a path, an :class:`InputGeometry`, an Open3D mesh/cloud or a
@@ -435,8 +441,8 @@ def _measure(it: Intake, found: LandmarkSet, skel, estimated: dict, sweep, statu
         floor = float(found.floor)
     elif mesh is not None:
         floor = float(mesh[0][:, 1].min())
-    else:  # the frame's origin lies on a scan's floor plane (as in _stature)
-        floor = 0.0 if it.clean.floor_plane is not None else float(it.points[:, 1].min())
+    else:  # the floor plane, or under the lowest point (as the stature)
+        floor = sole_height(it.points, it.clean, it.frame)
     return measure_run(mesh=mesh, points=it.points, normals=it.normals, spacing=spacing,
                        parts=found.parts, landmarks=found.landmarks, joints=skel.joints,
                        estimated=estimated, stature=stature, floor=floor, sweep=sweep,
@@ -489,5 +495,21 @@ def _stature(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud) -
         return float(y.max() - y.min())
     y = internal[:, 1]
     top = float(np.mean(np.sort(y)[-3:]))
-    bottom = 0.0 if clean.floor_plane is not None else float(y.min())
-    return top - bottom
+    return top - sole_height(internal, clean, frame)
+
+
+def sole_height(internal: np.ndarray, clean: CleanCloud, frame: Frame) -> float:
+    """Height (internal y) of a scan's sole plane: the floor's (the frame's
+    origin lies on it), or without a floor :data:`SOLE_HIDDEN` working
+    spacings under the lowest point (the soles themselves are not seen).
+
+    Parameters
+    ----------
+    internal : (K, 3) float array
+        The cleaned cloud, internal frame.
+    clean : CleanCloud
+    frame : Frame
+    """
+    if clean.floor_plane is not None:
+        return 0.0
+    return float(internal[:, 1].min()) - SOLE_HIDDEN * clean.link * frame.scale
