@@ -229,10 +229,12 @@ class BodySurface:
         if self.kind == "points":
             if spacing is None:
                 raise ValueError("a point surface needs its spacing")
-            self._cols = np.ascontiguousarray(self.points.T, dtype=np.float32)
         self.spacing = None if spacing is None else float(spacing)
         self.noise_k = 0.0 if self.kind == "mesh" else NOISE_K
         self._stacks = {}
+        self._regions = {}
+        self._cols = None
+        self._by_height = None
         if self.kind == "mesh":  # on-plane tolerance, as mesh_section's
             self.tol = (1e-9 * max(float(np.ptp(self.points, axis=0).max()), 1e-300)
                         if tol is None else float(tol))
@@ -260,6 +262,12 @@ class BodySurface:
         """The part of the surface in the box ``lo <= p <= hi`` (a mesh keeps
         the triangles with a corner in it): later sections are cheaper."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+        key = (lo.tobytes(), hi.tobytes())
+        if key not in self._regions:
+            self._regions[key] = self._region(lo, hi)
+        return self._regions[key]
+
+    def _region(self, lo: np.ndarray, hi: np.ndarray) -> "BodySurface":
         # the box's height range from the sort along Y (cached for the
         # horizontal sections), then the box test on those alone
         order, ds, top, _, _ = self._stack(_Y)
@@ -277,14 +285,14 @@ class BodySurface:
             return BodySurface(self.points, tc[keep], tol=self.tol)
         a = int(np.searchsorted(ds, lo[1], side="left"))
         b = int(np.searchsorted(ds, hi[1], side="right"))
-        idx = np.sort(order[a:b])
-        p = self.points[idx]
-        inside = ((p[:, 0] >= lo[0]) & (p[:, 0] <= hi[0]) & (p[:, 1] >= lo[1])
-                  & (p[:, 1] <= hi[1]) & (p[:, 2] >= lo[2]) & (p[:, 2] <= hi[2]))
-        idx = idx[inside]
-        return BodySurface(self.points[idx], normals=None if self.normals is None
-                           else self.normals[idx], spacing=self.spacing,
-                           parts=None if self.parts is None else self.parts[idx])
+        if self._by_height is None:  # the cloud in height order: a box's rows are one run
+            self._by_height = tuple(None if x is None else x[order]
+                                    for x in (self.points, self.normals, self.parts))
+        pts, nrm, par = (None if x is None else x[a:b] for x in self._by_height)
+        inside = ((pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) & (pts[:, 1] >= lo[1])
+                  & (pts[:, 1] <= hi[1]) & (pts[:, 2] >= lo[2]) & (pts[:, 2] <= hi[2]))
+        return BodySurface(pts[inside], normals=None if nrm is None else nrm[inside],
+                           spacing=self.spacing, parts=None if par is None else par[inside])
 
     # ---------------------------------------------------------------- sections
     def section(self, origin, normal, grazing: float | None = None) -> list[Piece]:
@@ -298,6 +306,8 @@ class BodySurface:
         n, u, v = section_basis(normal)
         if self.kind == "mesh":
             return self.parallel(n, [float(o @ n)])[0]
+        if self._cols is None:  # float32 columns, for plane_distances
+            self._cols = np.ascontiguousarray(self.points.T, dtype=np.float32)
         d = plane_distances(self._cols, n) - np.float32(o @ n)
         t = THICKNESS_FACTOR * self.spacing
         m = np.abs(d) <= 0.5 * t

@@ -106,8 +106,8 @@ def _chain(pc: Piece, A: Anchors) -> str | None:
     ch = A.chain_of(pc.centre)
     if pc.labels is None or not len(pc.labels):
         return ch
-    vals, cnt = np.unique(pc.labels, return_counts=True)
-    top = int(vals[np.argmax(cnt)])
+    cnt = np.bincount(np.asarray(pc.labels, np.int64) + 1, minlength=7)   # -1 .. 5
+    top = int(np.argmax(cnt)) - 1
     if 2 * cnt.max() > len(pc.labels) and top in CHAIN_OF_LABEL and (
             ch is None or top not in PARTS_OF[ch]):
         return CHAIN_OF_LABEL[top]
@@ -307,8 +307,9 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
         return None
     n = d / L if normal is None else np.asarray(normal, float)
     pad = 0.12 + 0.25 * L
-    ends = [a + f0 * d, a + f1 * d]
-    sub = S.region(np.minimum(*ends) - pad, np.maximum(*ends) + pad)
+    # the whole segment's box: the searches along one segment (calf and
+    # ankle, forearm, wrist and elbow) share it and its sorts (cached)
+    sub = S.region(np.minimum(a, b) - pad, np.maximum(a, b) + pad)
 
     partial = []
 
