@@ -3,13 +3,14 @@
 A torso section grown 20 % runs into an arm that hangs a few centimetres
 from it; a thigh grown 20 % runs into the other thigh. Equation (1) does
 what was asked inside the edited regions; what it cannot know is that a
-neighbouring limb is in the way. Here, after the edit, the limbs' sections
-are tested against the edited tube in the section planes (cheap: contour
-samples against radial functions), and a limb that would be entered is
-turned rigidly about its root joint (shoulder, hip), away from the body's
-mid-plane about the front axis (an abduction), by the least angle that
-clears it with a margin. Its sections keep their contours in their own
-frames, its caps and regions move with it; every section of every other
+neighbouring limb is in the way. Here, after the edit, each limb's sections
+and the strip that joins it to the trunk are tested against the edited
+tubes in the section planes (cheap: contour samples against radial
+functions), and a limb that would be entered is turned rigidly away from
+the body's mid-plane about the front axis (an abduction), about its root
+joint or a point above it, by the least angle that clears it with a
+margin. Its sections keep their contours in their own frames, its caps,
+regions, joints and landmarks move with it; every section of every other
 part stays bit-identical.
 """
 
@@ -22,10 +23,10 @@ import numpy as np
 from ..geometry.vectors import rotvec_to_matrix
 from ..sweep import min_angles
 from ..wireframe import WireFrame
-from ..wireframe.model import contour_points
+from ..wireframe.model import contour_points, region_frames
 
-__all__ = ["Carry", "LIMBS", "ON_LIMB", "MARGIN", "MAX_ANGLE", "tube_clearance",
-           "changed_runs", "limb_points", "carry_limbs", "move_parts"]
+__all__ = ["Carry", "Tube", "LIMBS", "ON_LIMB", "MARGIN", "MAX_ANGLE", "tube_clearance",
+           "changed_runs", "limb_points", "carry_limbs", "move_parts", "strip_samples"]
 
 #: The limbs that can be carried: chain name -> (parts, root joint).
 LIMBS = {
@@ -78,13 +79,36 @@ class Carry:
     transform: np.ndarray
 
 
+@dataclass(frozen=True)
+class Tube:
+    """Consecutive sections of one part stacked for :func:`tube_clearance`:
+    centres, normals, ``u``, ``v`` (S, 3) and radii (S, ANGLES + 1), the
+    first radius repeated."""
+
+    C: np.ndarray
+    N: np.ndarray
+    U: np.ndarray
+    W: np.ndarray
+    R: np.ndarray
+
+    @classmethod
+    def of(cls, sections) -> "Tube":
+        if isinstance(sections, Tube):
+            return sections
+        R = np.stack([s.radius for s in sections])
+        return cls(C=np.stack([s.centre for s in sections]),
+                   N=np.stack([s.normal for s in sections]),
+                   U=np.stack([s.u for s in sections]), W=np.stack([s.v for s in sections]),
+                   R=np.concatenate([R, R[:, :1]], axis=1))
+
+
 def tube_clearance(sections, points) -> np.ndarray:
     """Signed distance of points to a tube of consecutive sections, in the
     section planes.
 
     Parameters
     ----------
-    sections : sequence of WireSection
+    sections : sequence of WireSection, or Tube
         Consecutive sections of one part (normals along the part).
     points : (P, 3) float array
 
@@ -98,32 +122,32 @@ def tube_clearance(sections, points) -> np.ndarray:
     """
     P = np.asarray(points, float).reshape(-1, 3)
     out = np.full(len(P), np.inf)
-    if len(sections) < 2 or not len(P):
+    if isinstance(sections, Tube) and len(sections.C) < 2 or \
+            not isinstance(sections, Tube) and len(sections) < 2 or not len(P):
         return out
-    from ..wireframe.model import ANGLES, THETA
+    t = Tube.of(sections)
+    C, N, U, W, R = t.C, t.N, t.U, t.W, t.R
+    n_ang = R.shape[1] - 1
+    h = N @ P.T - np.einsum("sk,sk->s", N, C)[:, None]              # (S, P) plane heights
+    si, pi = np.nonzero((h[:-1] >= 0) & (h[1:] <= 0))                # the pairs a point is in
+    if not len(si):
+        return out
+    step = 2 * np.pi / n_ang
 
-    C = np.stack([s.centre for s in sections])
-    N = np.stack([s.normal for s in sections])
-    U = np.stack([s.u for s in sections])
-    W = np.stack([s.v for s in sections])
-    R = np.stack([s.radius for s in sections])
-    R = np.concatenate([R, R[:, :1]], axis=1)
-    thg = np.r_[THETA, 2 * np.pi]
-    Q = P[None, :, :] - C[:, None, :]                                # (S, P, 3)
-    h = np.einsum("spk,sk->sp", Q, N)
-    x = np.einsum("spk,sk->sp", Q, U)
-    y = np.einsum("spk,sk->sp", Q, W)
-    rho = np.hypot(x, y)
-    th = np.mod(np.arctan2(y, x), 2 * np.pi)
-    k = np.minimum((th / (2 * np.pi / ANGLES)).astype(np.int64), ANGLES - 1)
-    w = (th - thg[k]) / (2 * np.pi / ANGLES)
-    s_ = np.arange(len(sections))[:, None]
-    r = (1 - w) * R[s_, k] + w * R[s_, k + 1]
-    gap = rho - r                                                     # (S, P)
-    between = (h[:-1] >= 0) & (h[1:] <= 0)
-    f = np.where(between, h[:-1] / np.where(between, h[:-1] - h[1:], 1.0), 0.0)
-    g = np.where(between, (1 - f) * gap[:-1] + f * gap[1:], np.inf)
-    return g.min(axis=0)
+    def gap(k):
+        q = P[pi] - C[k]
+        x, y = np.einsum("pk,pk->p", q, U[k]), np.einsum("pk,pk->p", q, W[k])
+        th = np.mod(np.arctan2(y, x), 2 * np.pi)
+        j = np.minimum((th / step).astype(np.int64), n_ang - 1)
+        w = th / step - j
+        return np.hypot(x, y) - ((1 - w) * R[k, j] + w * R[k, j + 1])
+
+    h0, h1 = h[si, pi], h[si + 1, pi]
+    d = h0 - h1
+    f = np.where(d > 0, h0 / np.where(d > 0, d, 1.0), 0.0)
+    g = (1 - f) * gap(si) + f * gap(si + 1)
+    np.minimum.at(out, pi, g)
+    return out
 
 
 def changed_runs(old: WireFrame, new: WireFrame) -> list[tuple[str, list[int]]]:
@@ -145,17 +169,26 @@ def changed_runs(old: WireFrame, new: WireFrame) -> list[tuple[str, list[int]]]:
 
 
 def limb_points(wf: WireFrame, limb: str) -> np.ndarray:
-    """Contour samples of a limb's sections (its parts'), (P, 3)."""
+    """Contour samples of a limb's sections (its parts'), :data:`SAMPLES` per
+    section at evenly spaced angles, (P, 3)."""
+    S = [s for p in LIMBS[limb][0] for s in wf.of_part(p)]
+    step = len(S[0].radius) // SAMPLES
     th = np.arange(SAMPLES) * (2 * np.pi / SAMPLES)
-    return np.vstack([contour_points(s, th) for p in LIMBS[limb][0] for s in wf.of_part(p)])
+    r = np.stack([s.radius[::step] for s in S])                       # (K, SAMPLES)
+    C = np.stack([s.centre for s in S])[:, None, :]
+    U = np.stack([s.u for s in S])[:, None, :]
+    W = np.stack([s.v for s in S])[:, None, :]
+    return (C + (r * np.cos(th))[:, :, None] * U + (r * np.sin(th))[:, :, None] * W).reshape(-1, 3)
 
 
 #: The transition strip that joins each limb to the trunk.
 STRIP = {"arm_left": "shoulder_left", "arm_right": "shoulder_right",
          "leg_left": "crotch_left", "leg_right": "crotch_right"}
-#: Barycentric samples of a strip triangle (its corners are on sections).
-_BARY = np.array([[1, 1, 1], [4, 1, 1], [1, 4, 1], [1, 1, 4]], float) / \
-    np.array([[3.0], [6.0], [6.0], [6.0]])
+#: Barycentric samples of a strip triangle: inside and along its edges (its
+#: corners are on sections).
+_BARY = np.array([[2, 2, 2], [4, 1, 1], [1, 4, 1], [1, 1, 4], [3, 3, 0], [0, 3, 3], [3, 0, 3],
+                  [5, 1, 0], [1, 5, 0], [0, 5, 1], [0, 1, 5], [5, 0, 1], [1, 0, 5]],
+                 float) / 6.0
 
 
 def strip_samples(wf: WireFrame, sweep, limb: str):
@@ -204,8 +237,8 @@ def move_parts(wf: WireFrame, parts, T) -> WireFrame:
             secs[i] = replace(s, centre=Rm @ s.centre + t, origin=Rm @ s.origin + t,
                               u=Rm @ s.u, v=Rm @ s.v, normal=Rm @ s.normal)
             idx.add(i)
-    regions = tuple(replace(r, R=Rm @ r.R @ Rm.T, d=r.d @ Rm.T) if r.part in parts else r
-                    for r in wf.regions)
+    regions = tuple(replace(r, R=Rm @ r.R @ Rm.T, d=r.d @ Rm.T)
+                    if r.part in parts else r for r in wf.regions)
     caps, points = dict(wf.caps), dict(wf.points)
     for name, cap in wf.caps.items():
         if cap["base"] not in idx:
@@ -225,32 +258,88 @@ def move_parts(wf: WireFrame, parts, T) -> WireFrame:
 
 
 def _tubes(old: WireFrame, new: WireFrame, limb: str):
-    """What a limb must keep clear of: ``(old tube, new tube, which of its
-    points)`` for every changed run on another part (all its points), and,
-    when an arm was edited itself, the unchanged torso and legs (the points
-    of its changed sections)."""
+    """What a limb must keep clear of: ``(old tube, new tube)`` of every
+    changed run on another part. (An edited arm is not turned away from the
+    torso: on the one body where its edit makes crossings, m_muscular_abd20,
+    its root already runs through the torso and turning it made 27 crossing
+    triangles instead of 5.)"""
     own = LIMBS[limb][0]
-    runs = changed_runs(old, new)
-    n_pts = sum(new.parts[p][1] - new.parts[p][0] + 1 for p in own) * SAMPLES
-    allp = np.ones(n_pts, bool)
-    out = [([old.sections[i] for i in ix], [new.sections[i] for i in ix], allp)
-           for part, ix in runs if part not in own]
-    mine = [i for part, ix in runs if part in own for i in ix
-            if new.sections[i] is not old.sections[i]]
-    if mine and limb.startswith("arm"):
-        sec = np.concatenate([np.arange(new.parts[p][0], new.parts[p][1] + 1) for p in own])
-        mask = np.repeat(np.isin(sec, mine), SAMPLES)
-        for p in ("torso", "leg_left", "leg_right"):
-            a, b = new.parts[p]
-            if all(new.sections[i] is old.sections[i] for i in range(a, b + 1)):
-                S = list(new.sections[a:b + 1])
-                out.append((S, S, mask))
-    return out
+    return [([old.sections[i] for i in ix], [new.sections[i] for i in ix])
+            for part, ix in changed_runs(old, new) if part not in own]
 
 
-def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None,
-                margin: float = MARGIN, max_angle: float = MAX_ANGLE,
-                check_angles: bool = False):
+#: Offsets from the root joint (metres: towards the mid-plane, up) of the
+#: points a limb may turn about, nearest first. A point above the joint
+#: makes the turn more a shift outwards (a wider shoulder girdle or pelvis),
+#: one towards the mid-plane is where the girdle turns (about the
+#: sternoclavicular joint, the pubis); both twist the strip less.
+PIVOT_OFFSETS = sorted(((m, h) for m in (0.0, 0.05, 0.1, 0.2) for h in (0.0, 0.1, 0.2, 0.3)),
+                       key=lambda o: (np.hypot(*o), o))
+
+
+def _pivots(wf: WireFrame, limb: str, root) -> list:
+    """The points a limb may turn about, in the order tried: its root joint
+    first, then :data:`PIVOT_OFFSETS` from it."""
+    root = np.asarray(root, float)
+    side = 1.0 if limb.endswith("left") else -1.0          # internal X is left
+    return [root + np.array([-side * m, h, 0.0]) for m, h in PIVOT_OFFSETS]
+
+
+def _strip_turned(strip, T):
+    """A strip's triangles' corners (F, 3, 3) with its limb-side ones turned."""
+    C, on, _ = strip
+    return np.where(on[:, :, None], C @ T[:3, :3].T + T[:3, 3], C)
+
+
+def _thin(strip, pivot, axis, deg, built=None) -> int:
+    """How many of a strip's triangles of 10 deg or more a turn makes
+    thinner; ``built(T)``, if given, is the strip's corners in the sweep
+    built with the limb turned by ``T`` (the crotch point and seam follow
+    the thighs' top rings there)."""
+    if strip is None:
+        return 0
+    T = _rigid(pivot, axis, deg)
+    C = _strip_turned(strip, T) if built is None else built(T)
+    return int((min_angles(C) < strip[2]).sum())
+
+
+def _clear(P1, strip, need, pivot, axis, deg) -> bool:
+    """Whether a limb (its points ``P1``, its strip) turned by ``deg`` about
+    ``pivot`` keeps every clearance asked."""
+    T = _rigid(pivot, axis, deg)
+    Q = P1 @ T[:3, :3].T + T[:3, 3]
+    QS = None if strip is None else \
+        np.einsum("bk,fkd->fbd", _BARY, _strip_turned(strip, T)).reshape(-1, 3)
+    for kind, Sn, near, req in need:
+        X = Q[near] if kind == "limb" else QS[near]
+        if (tube_clearance(Sn, X) < req - 1e-9).any():
+            return False
+    return True
+
+
+def _least_angle(ok, max_angle: float):
+    """The least angle in (0, max_angle] that ``ok`` accepts (steps of 3
+    degrees, then halving to 1/16 degree), None if none does."""
+    lo, hi = 0.0, None
+    for deg in np.arange(3.0, max_angle + 2.9, 3.0):
+        deg = min(float(deg), max_angle)
+        if ok(deg):
+            hi = deg
+            break
+        lo = deg
+    if hi is None:
+        return None
+    while hi - lo > 1.0 / 16:
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None, shapes=None,
+                margin: float = MARGIN, max_angle: float = MAX_ANGLE):
     """Turn the limbs an edit runs into out of its way.
 
     Parameters
@@ -264,6 +353,10 @@ def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None,
         The unedited sweep on ``old``: the strips joining the limbs to the
         trunk (shoulders, crotch) are tested too, at samples of their
         triangles (their limb-side corners turn, the others stay).
+    shapes : SweepShapes, optional
+        ``sweep``'s parametric caps and crotch: a turn's strip angles are
+        then those of the sweep built with it (the crotch point and seam
+        move with the thighs' top rings).
     margin : float
         Clearance kept, metres.
     max_angle : float
@@ -280,8 +373,13 @@ def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None,
     A limb point (a contour sample of its sections) that was clear of the
     edited tube by ``g0`` must stay clear by ``min(g0, margin)``; one that
     was inside it (a limb that already touched the body there) must end
-    clear by ``margin``, since the edited surface sweeps through it. The
-    least angle is found by steps of 1 degree, then halving.
+    clear by ``margin``, since the edited surface sweeps through it; the
+    samples of its strip (:data:`_BARY`) must stay clear by ``min(g0,
+    margin)``. Each pivot (:func:`_pivots`) gets its least clearing angle
+    (:func:`_least_angle`); the first whose turn leaves every strip triangle
+    of 10 deg or more at 10 deg is taken, else the one that makes the fewest
+    thinner (then the least angle). A limb no pivot clears within
+    ``max_angle`` stays where it is.
     """
     carries = []
     wf = new
@@ -292,70 +390,66 @@ def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None,
         tubes = _tubes(old, new, limb)
         if not tubes:
             continue
-        P0 = limb_points(old, limb)
         P1 = limb_points(new, limb)
+        same = all(new.sections[i] is old.sections[i] for p in parts
+                   for i in range(new.parts[p][0], new.parts[p][1] + 1))
+        P0 = P1 if same else limb_points(old, limb)
         strip = None
         if sweep is not None and STRIP[limb] is not None:
             tri, on = strip_samples(new, sweep, limb)
             C = np.asarray(sweep.vertices, float)[tri]                    # (F, 3, 3)
             S0 = np.einsum("bk,fkd->fbd", _BARY, C).reshape(-1, 3)
-            # its triangles keep their smallest angles (or 10.5 deg)
-            amin = np.minimum(min_angles(C), THIN_DEG + 0.5)
+            # samples on the trunk's side alone do not turn: not the carry's
+            turns = (np.einsum("bk,fk->fb", _BARY, on.astype(float)) > 0).reshape(-1)
+            # its triangles of 10 deg or more keep 10 deg (a little over)
+            amin = np.where(min_angles(C) >= THIN_DEG, THIN_DEG + 0.05, -1.0)
             strip = (C, on, amin)
         need = []
-        for So, Sn, mask in tubes:
+        for So, Sn in tubes:
             lo = np.min([s.centre - s.radius.max() for s in Sn + So], axis=0) - 0.05
             hi = np.max([s.centre + s.radius.max() for s in Sn + So], axis=0) + 0.05
-            near = mask & ((P1 >= lo) & (P1 <= hi)).all(axis=1)
+            near = ((P1 >= lo) & (P1 <= hi)).all(axis=1)
             if near.any():
                 g0 = tube_clearance(So, P0[near])
                 req = np.where(g0 >= 0, np.minimum(g0, margin), margin)
-                need.append(("limb", Sn, near, req))
-            if strip is not None and mask is not None and mask.all():
-                nearS = ((S0 >= lo) & (S0 <= hi)).all(axis=1)
+                need.append(("limb", Tube.of(Sn), near, req))
+            if strip is not None:
+                nearS = turns & ((S0 >= lo) & (S0 <= hi)).all(axis=1)
+                g0 = tube_clearance(So, S0[nearS])
+                # a strip sample already inside the tube (touching thighs)
+                # is the trunk's: no turn takes it out
+                nearS[np.flatnonzero(nearS)[g0 < 0]] = False
                 if nearS.any():
-                    g0 = tube_clearance(So, S0[nearS])
-                    # a strip point already inside stays no deeper
-                    need.append(("strip", Sn, nearS, np.minimum(g0, margin)))
+                    need.append(("strip", Tube.of(Sn), nearS,
+                                 np.minimum(g0[g0 >= 0], margin)))
         if not need:
             continue
-        pivot = np.asarray(joints[root], float)
+        built = None
+        if strip is not None and shapes is not None:
+            from ..sweep import build_sweep
+
+            def built(T, parts=parts, tri=tri):
+                return build_sweep(move_parts(new, parts, T), sweep.resolution,
+                                   shapes=shapes).vertices[tri]
         axis = _outward_axis(wf, limb)
-
-        def ok(deg):
-            T = _rigid(pivot, axis, deg)
-            Rm, t = T[:3, :3], T[:3, 3]
-            Q = P1 @ Rm.T + t
-            QS = None
-            if strip is not None:
-                C, on, amin = strip
-                CT = np.where(on[:, :, None], C @ Rm.T + t, C)
-                if check_angles and (min_angles(CT) < amin - 1e-9).any():
-                    return False
-                QS = np.einsum("bk,fkd->fbd", _BARY, CT).reshape(-1, 3)
-            for kind, Sn, near, req in need:
-                X = Q[near] if kind == "limb" else QS[near]
-                if (tube_clearance(Sn, X) < req - 1e-9).any():
-                    return False
-            return True
-
-        if ok(0.0):
+        if _clear(P1, strip, need, joints[root], axis, 0.0):
             continue
-        lo_a, hi_a = 0.0, None
-        for deg in np.arange(1.0, max_angle + 0.5, 1.0):
-            if ok(deg):
-                hi_a = float(deg)
+        best = None
+        for pivot in _pivots(new, limb, joints[root]):
+            deg = _least_angle(lambda d: _clear(P1, strip, need, pivot, axis, d), max_angle)
+            if deg is None:
+                continue
+            thin = _thin(strip, pivot, axis, deg)
+            if thin == 0 and built is not None:       # confirmed on the sweep itself
+                thin = _thin(strip, pivot, axis, deg, built)
+            if best is None or (thin, deg) < best[:2]:
+                best = (thin, deg, pivot)
+            if thin == 0:
                 break
-            lo_a = float(deg)
-        if hi_a is None:
+        if best is None:
             continue
-        for _ in range(6):
-            mid = 0.5 * (lo_a + hi_a)
-            if ok(mid):
-                hi_a = mid
-            else:
-                lo_a = mid
-        T = _rigid(pivot, axis, hi_a)
+        _, deg, pivot = best
+        T = _rigid(pivot, axis, deg)
         wf = move_parts(wf, parts, T)
-        carries.append(Carry(limb=limb, angle=hi_a, pivot=pivot, axis=axis, transform=T))
+        carries.append(Carry(limb=limb, angle=deg, pivot=pivot, axis=axis, transform=T))
     return wf, carries

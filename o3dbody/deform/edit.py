@@ -212,19 +212,23 @@ _PIVOTS = np.array([(a, b, h) for h in (0.0, -0.5, -1.0, -1.5, -2.0)
                     if a * a + b * b <= 1.0 + 1e-9])
 
 
-def thigh_pivot(wf: WireFrame, index: int, scale: float, sweep):
+#: How many candidate pivots :func:`thigh_pivot` builds the sweep for.
+VERIFY = 4
+
+
+def thigh_pivot(wf: WireFrame, index: int, scale: float, sweep, shapes=None):
     """The point a thigh's top section scales about, so that the crotch strip
     between it and the trunk keeps its triangles' angles.
 
-    :func:`scale_pivot` (the point facing the crotch) always when growing;
-    when shrinking, unless that makes a
-    strip triangle thinner than ``min(THIN_DEG + 0.5, its smallest angle
-    before)``; then, of the points of :data:`_PIVOTS` that keep it, the one
-    nearest the section's plane and the crotch-side point (else the one
-    that keeps the strip's smallest angle largest). Scaled about the
-    crotch-side point by 0.8, m_avg's strip went from 11.9 to 9.4 deg. The strip is checked with
-    the sweep's other vertices where they are (the ring scales exactly
-    about the pivot: arc-length sampling is scale-invariant).
+    Growing: :func:`scale_pivot` (the point facing the crotch). Shrinking:
+    of that point and the points of :data:`_PIVOTS`, those that keep every
+    strip triangle at ``min(THIN_DEG + 0.5, the strip's smallest angle
+    before)`` or more, the one nearest the section's plane, then nearest
+    the crotch-side point (else the one that keeps the smallest angle
+    largest). Scaled about the crotch-side point by 0.8, m_avg's strip went
+    from 11.9 to 9.4 deg. The strip is first checked with the sweep's other
+    vertices where they are (the ring scales exactly about the pivot:
+    arc-length sampling is scale-invariant), then on the sweep built.
 
     Parameters
     ----------
@@ -234,6 +238,11 @@ def thigh_pivot(wf: WireFrame, index: int, scale: float, sweep):
     scale : float
     sweep : SweepSurface
         The unedited sweep on ``wf``.
+    shapes : SweepShapes, optional
+        Its parametric caps and crotch: the first :data:`VERIFY` pivots that
+        pass on the strip alone are then built (the crotch point and seam
+        move with the ring) and the first that makes no strip triangle
+        thinner than 10 deg is taken (else the one that makes fewest).
 
     Returns
     -------
@@ -263,15 +272,25 @@ def thigh_pivot(wf: WireFrame, index: int, scale: float, sweep):
     on = ring[tri][None, :, :, None]
     W = np.where(on, P[:, None, None, :] + scale * (C[None] - P[:, None, None, :]), C[None])
     m = min_angles(W.reshape(-1, 3, 3)).reshape(len(P), -1).min(axis=1)
-    target = min(THIN_DEG + 0.5, float(min_angles(C).min()))
-    if m[0] >= target:
-        return c0
-    good = np.flatnonzero(m >= target)
-    if not len(good):
-        return cands[int(np.argmax(m))]
-    # the least change: nearest the plane, then nearest the crotch-side point
-    cost = np.abs(cands[good, 2]) + 0.25 * np.linalg.norm(cands[good, :2] - c0[:2], axis=1)
-    return cands[good[int(np.argmin(cost))]]
+    a0 = min_angles(C)
+    target = min(THIN_DEG + 0.5, float(a0.min()))
+    # the least change first: nearest the plane, then nearest the crotch-side point
+    cost = np.abs(cands[:, 2]) + 0.25 * np.linalg.norm(cands[:, :2] - c0[:2], axis=1)
+    order = [k for k in np.argsort(cost, kind="stable") if m[k] >= target]
+    if shapes is None:
+        return cands[order[0]] if order else cands[int(np.argmax(m))]
+    # confirmed on the sweep itself (the crotch point and seam are placed
+    # again from the thighs' top rings)
+    best, fewest = None, None
+    for k in (order[:VERIFY] or [int(np.argmax(m))]):
+        e = Edit(f"{S.part}:{S.label}", scale=scale)
+        sw = build_sweep(edit_wireframe(wf, [e], {0: cands[k]}), sweep.resolution, shapes=shapes)
+        thin = int(((min_angles(sw.vertices[tri]) < THIN_DEG) & (a0 >= THIN_DEG)).sum())
+        if fewest is None or thin < fewest:
+            best, fewest = k, thin
+        if thin == 0:
+            break
+    return cands[best]
 
 
 def _names(table: dict, part: str, label: str | None) -> tuple:
@@ -357,7 +376,7 @@ def edit_structure(st: BodyStructure, edits, carry: bool = True) -> BodyStructur
         _check(e)
         if e.scale != 1.0:
             q = thigh_pivot(w0, resolve_section(w0, e.section), float(e.scale),
-                            st.sweeps[st.primary])
+                            st.sweeps[st.primary], st.shapes_of(st.primary))
             if q is not None:
                 pivots[k] = q
     wfs = {d: edit_wireframe(wf, edits, pivots) for d, wf in st.wireframes.items()}
@@ -368,10 +387,10 @@ def edit_structure(st: BodyStructure, edits, carry: bool = True) -> BodyStructur
     if carry:
         # limbs the edit runs into turn out of its way (on the primary wire
         # frame; every density turns them by the same motion)
-        _, carries = carry_limbs(old, new, st.joints, st.sweeps[st.primary])
+        _, carries = carry_limbs(old, new, st.joints, st.sweeps[st.primary],
+                                  st.shapes_of(st.primary))
         for c in carries:
-            parts = LIMBS[c.limb][0]
-            wfs = {d: move_parts(w, parts, c.transform) for d, w in wfs.items()}
+            wfs = {d: move_parts(w, LIMBS[c.limb][0], c.transform) for d, w in wfs.items()}
             joints = _carry_points(joints, c)
             landmarks = _carry_points(landmarks, c)
     sweeps, shapes = {}, {}
@@ -380,6 +399,7 @@ def edit_structure(st: BodyStructure, edits, carry: bool = True) -> BodyStructur
         sweeps[n] = build_sweep(wfs[d], n, shapes=st.shapes_of(n))
     doc = dict(st.doc)
     doc["timings"] = {"edit": time.perf_counter() - t}
-    doc["carried"] = [{"limb": c.limb, "angle": round(c.angle, 3)} for c in carries]
+    doc["carried"] = [{"limb": c.limb, "angle": round(c.angle, 3),
+                       "pivot": [round(float(x), 6) for x in c.pivot]} for c in carries]
     return replace(st, wireframes=wfs, sweeps=sweeps, shapes=shapes, joints=joints,
                    landmarks=landmarks, doc=doc)
