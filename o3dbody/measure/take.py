@@ -434,6 +434,23 @@ def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float):
     return inside
 
 
+def _end_near(S: BodySurface, P: np.ndarray, V: np.ndarray, side: float, top: bool):
+    """A surface path's end: of the hull corners ``V`` on the front (side
+    +1) or back (-1) half of the section, the one nearest the top (or
+    bottom) level within END_BAND of it, the outermost of equals; None
+    without one (a mesh whose mid-line section is broken, a scan's slab, may
+    have no point at the level itself on that side)."""
+    zmid = 0.5 * (P[V, 0].min() + P[V, 0].max())
+    s = 1.0 if top else -1.0
+    lev = s * P[V, 1].max() if top else s * P[V, 1].min()
+    W = V[(side * (P[V, 0] - zmid) > 0) & (s * P[V, 1] >= lev - END_BAND)]
+    if not len(W):
+        return None
+    eps = 1e-6 if S.kind == "mesh" else S.spacing
+    W = W[s * P[W, 1] >= (s * P[W, 1]).max() - eps]
+    return int(W[np.argmax(side * P[W, 0])])
+
+
 def _profile_length(S: BodySurface, A: Anchors, ylo: float, yhi: float, side: float) -> float:
     """Taut path down the front (side +1) or back (-1) of the mid-sagittal
     section between two heights."""
@@ -442,22 +459,10 @@ def _profile_length(S: BodySurface, A: Anchors, ylo: float, yhi: float, side: fl
     if h is None:
         raise Missing("degenerate mid-sagittal section")
     V = h.vertices
-    # the ends: on this side of the section's middle, the hull corner
-    # nearest each level within END_BAND of it (a mesh whose mid-line
-    # section is broken may have no point at the level on that side)
-    zmid = 0.5 * (P[V, 0].min() + P[V, 0].max())
-    ytop, ybot = P[V, 1].max(), P[V, 1].min()
-    W = V[side * (P[V, 0] - zmid) > 0]
-    eps = 1e-6 if S.kind == "mesh" else S.spacing
-    top = W[P[W, 1] >= ytop - END_BAND]
-    bot = W[P[W, 1] <= ybot + END_BAND]
-    if not len(top) or not len(bot):
+    start, end = (_end_near(S, P, V, side, top=t) for t in (True, False))
+    if start is None or end is None:
         raise Missing("the mid-sagittal section has no "
                       + ("front" if side > 0 else "back") + " between the levels")
-    top = top[P[top, 1] >= P[top, 1].max() - eps]
-    bot = bot[P[bot, 1] <= P[bot, 1].min() + eps]
-    start = int(top[np.argmax(side * P[top, 0])])
-    end = int(bot[np.argmax(side * P[bot, 0])])
     # the arc that keeps off the other side's extreme (the most frontal
     # vertex may be an end itself: a child's belly at the waist)
     away = int(V[np.argmin(side * P[V, 0])])
@@ -473,11 +478,9 @@ def _crotch_length(S: BodySurface, A: Anchors, yw: float) -> float:
     if h is None:
         raise Missing("degenerate mid-sagittal section")
     V = h.vertices
-    top = V[P[V, 1] >= P[V, 1].max() - max(END_BAND, 0.0 if S.kind == "mesh" else S.spacing)]
-    front = int(top[np.argmax(P[top, 0])])
-    back = int(top[np.argmin(P[top, 0])])
+    front, back = (_end_near(S, P, V, side, top=True) for side in (1.0, -1.0))
     low = int(V[np.argmin(P[V, 1])])
-    if P[front, 0] - P[back, 0] < END_BAND:
+    if front is None or back is None or P[front, 0] - P[back, 0] < END_BAND:
         raise Missing("the mid-sagittal section has no front and back at the waist")
     return _taut(S, P, h, *_chain_length(P, front, back, low, h))
 
