@@ -116,6 +116,10 @@ RAYPAIR_CONFIDENCE_SCALE = 0.1
 CROTCH_START_LEVELS = (0.25, 0.2, 0.15, 0.12, 0.3, 0.35, 0.4)
 #: ... and followed up to this level.
 CROTCH_HIGHEST = 0.7
+#: The joined loop at the crotch has no front/back ray pairs (the perineum's
+#: front or back unseen): the pairs are sought this many cuts higher (the
+#: landmark keeps the join's height, at half the confidence).
+CROTCH_UNSEEN_CUTS = 8
 #: Inner thighs touching below the crotch: a joined loop that splits again
 #: into a left and a right loop within this height (stature fraction) ...
 CROTCH_RESPLIT_WINDOW = 0.05

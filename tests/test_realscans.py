@@ -208,6 +208,18 @@ def test_touching_thighs_with_the_perineum_unseen():
     assert abs((got - tr["landmarks"]["crotch"]) @ up) * mm < 25.0
 
 
+def test_crotch_whose_front_the_booth_did_not_see():
+    """Apart legs join into a loop whose points at the crotch are all on the
+    buttocks (the booth saw no front there): the ray pairs come from the
+    first cut above with both sides (the run was refused, exit 7)."""
+    sc, tr = _scan("m_muscular", random_config(500, units="mm", floor=True))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    assert tr["units"] == "mm"
+    up = np.asarray(tr["frame"]["up"], float)
+    d = r.frame.to_input(r.landmarks["crotch"].position) - np.asarray(tr["landmarks"]["crotch"])
+    assert abs(d @ up) < 10.0 and np.linalg.norm(d) < 30.0
+
+
 def test_cut_scan_of_a_child_faces_the_way_the_neck_leans():
     """A turntable camera, legs cut below the knee, an 8-year-old: the nose
     alone read her back to front (left and right swapped: shoulders 220 mm

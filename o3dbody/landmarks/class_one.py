@@ -37,6 +37,7 @@ from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREA
                           CONTACT_GAP, CONTACT_JUMP, CONTACT_MEDIAN, CONTACT_SLOPE, CONTACT_TOP,
                           CONTACT_TOP_WINDOW, CONTACT_WINDOW, CROTCH_HIGHEST,
                           CROTCH_RESPLIT_SHARE, CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS,
+                          CROTCH_UNSEEN_CUTS,
                           FOOT_HEIGHT, GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB,
                           NECK_MIN_TOL, NECK_REACH, NECK_TOP_MARGIN, RAYPAIR_CONFIDENCE_SCALE,
                           RULES, SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT)
@@ -307,13 +308,28 @@ def _loop_crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict
     m = GAP_MARGIN_SPACINGS * B.s
     p2 = B.p[jb.idx][:, [0, 2]]
     xs, zb, zf = ray_pairs(p2, B.s, inner_r - m, inner_l + m, B.n[jb.idx][:, 2])
+    shrink = 1.0
+    # a booth that did not see the front (or back) of the perineum leaves
+    # the joined loop one-sided there: take the thinnest column from the
+    # first cut above that has both sides, the height from the join
+    for i in range(1, CROTCH_UNSEEN_CUTS + 1):
+        if len(xs):
+            break
+        lv = B.make_level(jl.y + i * B.step)
+        labs = B.shared(sep, L, lv) & B.shared(sep, R, lv)
+        if not labs:
+            continue
+        jb = max((lv.blobs[j] for j in labs), key=lambda b: b.n)
+        xs, zb, zf = ray_pairs(B.p[jb.idx][:, [0, 2]], B.s, inner_r - m, inner_l + m,
+                               B.n[jb.idx][:, 2])
+        shrink = 0.5
     if len(xs) == 0:
         missing["crotch"] = "no front/back ray pairs at the crotch"
         return
     kk = int(np.argmin(zf - zb))
     x, z = _thinnest(xs, zb, zf, kk)
     lm["crotch"] = Landmark(np.array([x, jl.y, z]), "I",
-                            _raypair_confidence(B, float(zf[kk] - zb[kk])))
+                            shrink * _raypair_confidence(B, float(zf[kk] - zb[kk])))
     levels["crotch"] = jl.y
     gaps["crotch"] = Gap(inner_r - m, inner_l + m, sep.y)
 
