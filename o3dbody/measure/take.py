@@ -57,6 +57,9 @@ END_BAND = 0.02
 #: point.
 CROTCH_FLOOR = 0.01
 
+#: Height bins (m) of the front profile the under-bust fold is sought in.
+PROFILE_BIN = 0.004
+
 #: Least depth (m) of the front profile's dip under the bust for an
 #: under-bust girth: a flatter chest has none (bust and under-bust agree).
 UNDERBUST_FOLD = 0.004
@@ -451,6 +454,41 @@ def _end_near(S: BodySurface, P: np.ndarray, V: np.ndarray, side: float, top: bo
     return int(W[np.argmax(side * P[W, 0])])
 
 
+def _front_profile(S: BodySurface, A: Anchors, bust3: np.ndarray, ylo: float, yhi: float):
+    """The torso's front profile between two heights in the vertical plane
+    through the bust's most frontal point (a breast's apex): the section's
+    front points, highest per PROFILE_BIN of height (the fold under the bust
+    is a feature of the surface, found at its own height whatever the
+    levels of the anchors: a grid of horizontal sections put it up to a
+    grid step off, where the girth changes 3 mm per mm).
+
+    Returns
+    -------
+    ys, zs : (B,) float arrays
+        Bin heights from ``yhi`` down to ``ylo`` and the front there; bins
+        without a point are left out.
+    """
+    if len(bust3) == 0:
+        return np.zeros(0), np.zeros(0)
+    apex = bust3[int(np.argmax(bust3[:, 2]))]
+    zc = float(np.median(bust3[:, 2]))
+    if S.kind == "points":
+        S = S.region([apex[0] - 0.05, ylo - 0.01, zc - 0.01], [apex[0] + 0.05, yhi + 0.01, 2.0])
+    pts = [pc.points for pc in S.section(apex, [1.0, 0.0, 0.0])
+           if pc.labels is None or 2 * np.isin(pc.labels, PARTS_OF["trunk"]).sum() > len(pc.labels)]
+    if not pts:
+        return np.zeros(0), np.zeros(0)
+    q = np.concatenate(pts)
+    q = q[(q[:, 1] >= ylo) & (q[:, 1] <= yhi) & (q[:, 2] > zc)]
+    nb = max(int(np.ceil((yhi - ylo) / PROFILE_BIN)), 1)
+    b = np.clip(((yhi - q[:, 1]) / (yhi - ylo) * nb).astype(np.int64), 0, nb - 1)
+    zs = np.full(nb, -np.inf)
+    np.maximum.at(zs, b, q[:, 2])
+    ok = np.isfinite(zs)
+    ys = yhi - (np.arange(nb) + 0.5) * (yhi - ylo) / nb
+    return ys[ok], zs[ok]
+
+
 def _profile_length(S: BodySurface, A: Anchors, ylo: float, yhi: float, side: float) -> float:
     """Taut path down the front (side +1) or back (-1) of the mid-sagittal
     section between two heights."""
@@ -652,27 +690,22 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         if "bust" not in trunk or "waist" not in trunk:
             raise Missing("needs the bust and waist levels")
         yb, yw = trunk["bust"][0], trunk["waist"][0]
-        ys = np.linspace(yw, yb, 9)
-        fronts = []
-        secs = S.horizontal(ys)
-        for pcs in secs:
-            _, p3 = _points_of(pcs, A, ("trunk",), within_armpits=True)
-            fronts.append(float(p3[:, 2].max()) if len(p3) else np.nan)
-        fz = np.asarray(fronts)
-        if not np.isfinite(fz).all():
+        ys, fz = _front_profile(S, A, trunk["bust"][1], yw, yb)
+        if len(ys) < 3:
             raise Missing("the torso's front is not seen between bust and waist")
         # depth behind the chord from the bust's front to the waist's front
-        chord = fz[0] + (fz[-1] - fz[0]) * (ys - ys[0]) / (ys[-1] - ys[0])
+        chord = fz[-1] + (fz[0] - fz[-1]) * (ys - ys[-1]) / (ys[0] - ys[-1])
         i = int(np.argmax(chord - fz))
         if chord[i] - fz[i] < UNDERBUST_FOLD:
             raise NotApplicable(f"no fold under the bust (the front profile lies within "
                           f"{1000 * UNDERBUST_FOLD:.0f} mm of the bust-to-waist line): "
                           "under-bust and bust do not differ")
-        p2, p3 = _points_of(secs[i], A, ("trunk",), within_armpits=True)
+        y = float(ys[i])
+        p2, p3 = _points_of(S.horizontal([y])[0], A, ("trunk",), within_armpits=True)
         g, band = hull_girth(p2, k)
         if not np.isfinite(g):
             return None
-        return Value(g, V["bust_girth"].confidence, float(ys[i]), band_of(p2))
+        return Value(g, V["bust_girth"].confidence, y, band_of(p2))
 
     run("underbust_girth", underbust)
 
