@@ -537,7 +537,11 @@ def _acromion(S: BodySurface, A: Anchors, side: str) -> np.ndarray:
             m &= ~np.isin(pc.labels, (0,))
         if m.any():
             q = pc.points[m]
-            cand = q[np.argmax(q[:, 1])]
+            cand = q[np.argmax(q[:, 1])].copy()
+            if S.noise_k:  # the highest of a noisy band lies outside the surface
+                from .surface import band_depth
+
+                cand[1] -= S.noise_k * band_depth(pc.points2d)
             if best is None or cand[1] < best[1]:
                 best = cand
     if best is None:
