@@ -166,7 +166,7 @@ def analyse(recs: list[dict]) -> dict:
         if rest and rest in truth and b in mesh and rest in mesh:
             row = {"body": b, "rest": rest}
             for k in TRUNK:
-                if k in mesh[b] and k in mesh[rest]:
+                if all(k in d for d in (mesh[b], mesh[rest], truth[b], truth[rest])):
                     row[k] = (mesh[b][k] - mesh[rest][k], truth[b][k] - truth[rest][k])
             posed.append(row)
     out["posed"] = posed
@@ -250,6 +250,9 @@ def main(argv=None) -> int:
                  or (j - i) % len(scans) < a.per_body]
         with ProcessPoolExecutor(max_workers=a.jobs) as ex:
             recs += list(ex.map(run_case, *zip(*cases)))
+    if a.json:  # the records first: an analysis that fails loses no run
+        with open(a.json, "w") as f:
+            json.dump({"records": recs}, f)
     an = analyse(recs)
     ks = {r["noise_k"] for r in recs if not r.get("fit") and r["variant"] != "mesh"}
     an["k_tables"] = ks.pop() if len(ks) == 1 else float("nan")
