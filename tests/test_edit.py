@@ -195,6 +195,27 @@ def test_chest_grown_into_the_arms_carries_them_clear(close):
     assert np.array_equal(E.sweeps[n].vertices[keep], sw.vertices[keep])
 
 
+def test_tube_clearance_of_a_cylinder():
+    """The in-plane clearance test on an exact cylinder (radius 5 cm, two
+    planes 10 cm apart): radial distance minus radius, inf off the slab."""
+    from o3dbody.wireframe import WireSection
+    from o3dbody.wireframe.model import ANGLES, PLAIN_AXES
+
+    def sec(y, r):
+        return WireSection(name="t", part="torso", key=True, label="x",
+                           origin=np.array([0.0, y, 0.0]), normal=np.array([0.0, 1.0, 0.0]),
+                           u=np.array([0.0, 0.0, 1.0]), v=np.array([1.0, 0.0, 0.0]),
+                           centre=np.array([0.0, y, 0.0]), radius=np.full(ANGLES, r),
+                           axes=PLAIN_AXES.copy())
+
+    tube = [sec(0.0, 0.05), sec(0.1, 0.07)]
+    P = np.array([[0.08, 0.05, 0.0], [0.0, 0.025, 0.03], [0.0, 0.2, 0.0], [0.06, 0.1, 0.0]])
+    g = tube_clearance(tube, P)
+    np.testing.assert_allclose(g[:2], [0.08 - 0.06, 0.03 - 0.055], atol=1e-12)
+    assert np.isinf(g[2])
+    assert g[3] == pytest.approx(0.06 - 0.07, abs=1e-12)
+
+
 def test_shrunk_thigh_keeps_the_crotch_strip_angles(close):
     """m_avg's thigh x0.8 about its crotch-side point made two crotch-strip
     triangles under 10 deg (9.4); the pivot search keeps them above it."""

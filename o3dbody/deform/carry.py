@@ -273,7 +273,7 @@ def _tubes(old: WireFrame, new: WireFrame, limb: str):
 #: makes the turn more a shift outwards (a wider shoulder girdle or pelvis),
 #: one towards the mid-plane is where the girdle turns (about the
 #: sternoclavicular joint, the pubis); both twist the strip less.
-PIVOT_OFFSETS = sorted(((m, h) for m in (0.0, 0.05, 0.1, 0.2) for h in (0.0, 0.1, 0.2, 0.3)),
+PIVOT_OFFSETS = sorted(((m, h) for m in (0.0, 0.05, 0.1) for h in (0.0, 0.1, 0.2)),
                        key=lambda o: (np.hypot(*o), o))
 
 
@@ -307,11 +307,15 @@ def _clear(P1, strip, need, pivot, axis, deg) -> bool:
     """Whether a limb (its points ``P1``, its strip) turned by ``deg`` about
     ``pivot`` keeps every clearance asked."""
     T = _rigid(pivot, axis, deg)
-    Q = P1 @ T[:3, :3].T + T[:3, 3]
-    QS = None if strip is None else \
-        np.einsum("bk,fkd->fbd", _BARY, _strip_turned(strip, T)).reshape(-1, 3)
+    R, t = T[:3, :3], T[:3, 3]
+    QS = None
     for kind, Sn, near, req in need:
-        X = Q[near] if kind == "limb" else QS[near]
+        if kind == "limb":
+            X = P1[near] @ R.T + t
+        else:
+            if QS is None:
+                QS = np.einsum("bk,fkd->fbd", _BARY, _strip_turned(strip, T)).reshape(-1, 3)
+            X = QS[near]
         if (tube_clearance(Sn, X) < req - 1e-9).any():
             return False
     return True
@@ -321,12 +325,11 @@ def _least_angle(ok, max_angle: float):
     """The least angle in (0, max_angle] that ``ok`` accepts (steps of 3
     degrees, then halving to 1/16 degree), None if none does."""
     lo, hi = 0.0, None
-    for deg in np.arange(3.0, max_angle + 2.9, 3.0):
-        deg = min(float(deg), max_angle)
-        if ok(deg):
-            hi = deg
+    for deg in np.minimum(np.arange(3.0, max_angle + 2.9, 3.0), max_angle):
+        if ok(float(deg)):
+            hi = float(deg)
             break
-        lo = deg
+        lo = float(deg)
     if hi is None:
         return None
     while hi - lo > 1.0 / 16:
