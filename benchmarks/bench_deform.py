@@ -5,11 +5,13 @@
 
 1. Edits: every body, key sections of the torso (pelvis, waist, chest),
    arms (elbow, wrist) and legs (thigh, knee), left and right, scaled by
-   0.8 and 1.2: girth ratio of the edited ring (asked: the factor), whether
-   every section outside the edited regions and every other cap is
-   bit-identical, triangles crossing another one (Open3D's exact test) and
-   thin ones (< 10 deg) that the original did not have, watertightness, and
-   the edit's time (wire frame + sweep, after loading).
+   0.8 and 1.2: girth ratio of the edited ring (asked: the factor), the
+   limbs carried clear and by how much, whether every section outside the
+   edited regions and the carried limbs and every other cap is
+   bit-identical (and how many edits change one outside the regions alone),
+   triangles crossing another one (Open3D's exact test) and thin ones
+   (< 10 deg) that the original did not have, watertightness, and the
+   edit's time (wire frame + carry + sweep, after loading).
 2. The hand cap: arm_left:hand moved 10 cm, caps as before this work
    (apply_edit without moving the cap data) and now.
 3. Morphs at t = 0, 0.1 ... 1: child <-> adult, slim <-> heavy, different
