@@ -56,6 +56,18 @@ def _struct(name, cache):
     return cache[name]
 
 
+def _same_outside(E, st, n, skip) -> bool:
+    """Whether every section not in ``skip`` and its sweep vertices are
+    bit-identical in the edited structure ``E``."""
+    sw, esw = st.sweeps[n], E.sweeps[n]
+    vsec = np.asarray(sw.vertex_section)
+    out = ~np.isin(vsec, skip) & (vsec >= 0)
+    ok = bool(np.array_equal(esw.vertices[out], sw.vertices[out]))
+    return ok and all(np.array_equal(a, b) for j, (a, b) in
+                      enumerate(zip(E.wireframe_of(n).sections, st.wireframe_of(n).sections))
+                      if j not in skip)
+
+
 def bench_edits(names, cache, rows):
     from o3dbody.deform import Edit, edit_structure
     from o3dbody.deform.edit import edit_region
@@ -69,7 +81,6 @@ def bench_edits(names, cache, rows):
         st = _struct(name, cache)
         n = st.primary
         wf, sw = st.wireframe_of(n), st.sweeps[n]
-        vsec = np.asarray(sw.vertex_section)
         for sec in EDITS:
             i = wf.index(sec)
             region = edit_region(wf, i)
@@ -84,15 +95,8 @@ def bench_edits(names, cache, rows):
                                  for j in range(wf.parts[p][0], wf.parts[p][1] + 1)], int)
                 g = ring_girth(esw, i) / ring_girth(sw, i)
 
-                def same_outside(skip):
-                    out = ~np.isin(vsec, skip) & (vsec >= 0)
-                    ok = bool(np.array_equal(esw.vertices[out], sw.vertices[out]))
-                    return ok and all(np.array_equal(a, b) for j, (a, b) in
-                                      enumerate(zip(E.wireframe_of(n).sections, wf.sections))
-                                      if j not in skip)
-
-                same = same_outside(np.union1d(region, limb))
-                strict = same_outside(region)
+                same = _same_outside(E, st, n, np.union1d(region, limb))
+                strict = _same_outside(E, st, n, region)
                 moved = (esw.vertices != sw.vertices).any(axis=1)[sw.triangles].any(axis=1)
                 rep = mesh_report(esw.vertices, esw.triangles, near=moved)
                 # what crossed or was thin there before the edit does not count
@@ -215,8 +219,8 @@ def main(argv=None) -> int:
     w = bench_edits(names, cache, rows)
     nedit = len(w["t"])
     print(f"edits: {nedit} ({len(names)} bodies x {len(EDITS)} sections x 0.8/1.2); "
-          f"worst girth error {100 * w['girth']:.4f} %; creating crossing triangles {w['cross']}, thin "
-          f"triangles {w['thin']}; not watertight {w['leak']}; time median "
+          f"worst girth error {100 * w['girth']:.4f} %; creating crossing triangles "
+          f"{w['cross']}, thin triangles {w['thin']}; not watertight {w['leak']}; time median "
           f"{1e3 * float(np.median(w['t'])):.0f} ms, max {1e3 * max(w['t']):.0f} ms")
     ang = w["angles"] or [0.0]
     print(f"edits carrying a limb clear: {w['carried']} (turn median {np.median(ang):.1f}, max "

@@ -23,7 +23,6 @@ import numpy as np
 from ..geometry.vectors import rotvec_to_matrix
 from ..sweep import min_angles
 from ..wireframe import WireFrame
-from ..wireframe.model import contour_points, region_frames
 
 __all__ = ["Carry", "Tube", "LIMBS", "ON_LIMB", "MARGIN", "MAX_ANGLE", "tube_clearance",
            "changed_runs", "limb_points", "carry_limbs", "move_parts", "strip_samples"]
@@ -341,6 +340,24 @@ def _least_angle(ok, max_angle: float):
     return hi
 
 
+def _choose(P1, strip, need, built, pivots, axis, max_angle):
+    """``(thin, angle, pivot)`` of the turn taken (see :func:`carry_limbs`),
+    None if no pivot clears within ``max_angle``."""
+    best = None
+    for pivot in pivots:
+        deg = _least_angle(lambda d, p=pivot: _clear(P1, strip, need, p, axis, d), max_angle)
+        if deg is None:
+            continue
+        thin = _thin(strip, pivot, axis, deg)
+        if thin == 0 and built is not None:       # confirmed on the sweep itself
+            thin = _thin(strip, pivot, axis, deg, built)
+        if best is None or (thin, deg) < best[:2]:
+            best = (thin, deg, pivot)
+        if thin == 0:
+            break
+    return best
+
+
 def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None, shapes=None,
                 margin: float = MARGIN, max_angle: float = MAX_ANGLE):
     """Turn the limbs an edit runs into out of its way.
@@ -437,18 +454,8 @@ def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None, shapes
         axis = _outward_axis(wf, limb)
         if _clear(P1, strip, need, joints[root], axis, 0.0):
             continue
-        best = None
-        for pivot in _pivots(new, limb, joints[root]):
-            deg = _least_angle(lambda d: _clear(P1, strip, need, pivot, axis, d), max_angle)
-            if deg is None:
-                continue
-            thin = _thin(strip, pivot, axis, deg)
-            if thin == 0 and built is not None:       # confirmed on the sweep itself
-                thin = _thin(strip, pivot, axis, deg, built)
-            if best is None or (thin, deg) < best[:2]:
-                best = (thin, deg, pivot)
-            if thin == 0:
-                break
+        best = _choose(P1, strip, need, built, _pivots(new, limb, joints[root]), axis,
+                       max_angle)
         if best is None:
             continue
         _, deg, pivot = best
