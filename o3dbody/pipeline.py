@@ -41,10 +41,10 @@ __all__ = ["process", "intake", "Intake", "load_input", "find_points", "sweep_at
 MESH_SAMPLES = 160_000
 
 #: A scan without a floor: its lowest point lies this many working spacings
-#: above the hidden soles (median over 24 simulated floorless booth scans of
-#: the 8 measurement-calibration bodies, seeds 400-403: 2.0, range 1.0-3.6;
-#: without it their stature read 9.5 mm short).
-SOLE_HIDDEN = 2.0
+#: above the hidden soles (median over 64 simulated floorless booth scans of
+#: the 8 measurement-calibration bodies, seeds 400-409: 1.59, p10-p90
+#: 0.85-2.83; without it their stature read about 7 mm short).
+SOLE_HIDDEN = 1.6
 
 
 def load_input(source) -> InputGeometry:
