@@ -212,11 +212,18 @@ def main(argv=None) -> int:
     ap.add_argument("--bodies", nargs="*", default=None, help="bundled body names (default all)")
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--edits-only", action="store_true", help="skip the morphs and resolutions")
+    ap.add_argument("--per-body", action="store_true",
+                    help="also a line per body (edits creating crossings / thin triangles ...)")
     a = ap.parse_args(argv)
     names = a.bodies or sorted(p.stem for p in (ROOT / "data" / "bodies").glob("*.ply"))
     cache: dict = {}
     rows: list = []
-    w = bench_edits(names, cache, rows)
+    per = {}
+    for name in names:
+        per[name] = bench_edits([name], cache, rows)
+    w = {k: (max(v[k] for v in per.values()) if k == "girth" else
+             sum((v[k] for v in per.values()), [] if k in ("t", "angles") else 0))
+         for k in next(iter(per.values()))}
     nedit = len(w["t"])
     print(f"edits: {nedit} ({len(names)} bodies x {len(EDITS)} sections x 0.8/1.2); "
           f"worst girth error {100 * w['girth']:.4f} %; creating crossing triangles "
@@ -229,6 +236,16 @@ def main(argv=None) -> int:
     if rows:
         print_table(["body", "section", "scale", "girth", "outside same", "carried (deg)",
                      "new crossing", "new thin", "watertight", "ms"], rows, a.markdown)
+    if a.per_body:
+        print()
+        print("per body (of its 22 edits):")
+        print_table(["body", "creating crossings", "creating thin", "worst girth error %",
+                     "outside regions + carried same", "watertight", "carrying", "ms median",
+                     "ms max"],
+                    [[k, str(v["cross"]), str(v["thin"]), f"{100 * v['girth']:.4f}",
+                      str(len(v["t"]) - v["changed"]), str(len(v["t"]) - v["leak"]),
+                      str(v["carried"]), f"{1e3 * float(np.median(v['t'])):.0f}",
+                      f"{1e3 * max(v['t']):.0f}"] for k, v in per.items()], a.markdown)
     print()
     print("hand cap, arm_left:hand moved 10 cm (f_avg):")
     print_table(["caps", "ring 1 radius cm", "pole moved cm", "thin < 10 deg", "crossing"],
