@@ -120,6 +120,29 @@ def bench_edits(names, cache, rows):
     return worst
 
 
+def bench_edit_times(names, cache) -> str:
+    """The edits of :func:`bench_edits` timed alone (no mesh checks in
+    between), after one warm-up edit per body."""
+    from o3dbody.deform import Edit, edit_structure
+
+    ts, tc = [], []
+    for name in names:
+        st = _struct(name, cache)
+        edit_structure(st, [Edit("torso:waist", scale=1.1)])
+        for sec in EDITS:
+            for s in (0.8, 1.2):
+                t = time.perf_counter()
+                E = edit_structure(st, [Edit(sec, scale=s)])
+                dt = 1e3 * (time.perf_counter() - t)
+                ts.append(dt)
+                if E.doc.get("carried"):
+                    tc.append(dt)
+    ts, tc = np.array(ts), np.array(tc or [0.0])
+    return (f"edits timed alone: {len(ts)}, median {np.median(ts):.0f} ms, p95 "
+            f"{np.percentile(ts, 95):.0f}, max {ts.max():.0f}; carrying a limb: median "
+            f"{np.median(tc):.0f}, max {tc.max():.0f}; over 200 ms: {int((ts > 200).sum())}")
+
+
 def bench_hand(cache):
     from o3dbody.deform.quality import mesh_report
     from o3dbody.sweep import build_sweep, sweep_layout
@@ -212,11 +235,16 @@ def main(argv=None) -> int:
     ap.add_argument("--bodies", nargs="*", default=None, help="bundled body names (default all)")
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--edits-only", action="store_true", help="skip the morphs and resolutions")
+    ap.add_argument("--timing", action="store_true",
+                    help="only time the edits (no mesh checks), then stop")
     ap.add_argument("--per-body", action="store_true",
                     help="also a line per body (edits creating crossings / thin triangles ...)")
     a = ap.parse_args(argv)
     names = a.bodies or sorted(p.stem for p in (ROOT / "data" / "bodies").glob("*.ply"))
     cache: dict = {}
+    if a.timing:
+        print(bench_edit_times(names, cache))
+        return 0
     rows: list = []
     per = {}
     for name in names:
