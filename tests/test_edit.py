@@ -339,6 +339,9 @@ def test_cli_edit_writes_a_viewable_bundle(bundle, st, tmp_path, capsys):
     validate(doc)
     assert doc["derived"]["edits"][0] == {"section": "waist", "scale": 1.1,
                                           "offset": [0.0, 0.0, 0.0], "rotate": 0.0, "axis": "u"}
+    for c in doc["derived"]["carried"]:     # limbs turned clear, input frame
+        assert c["limb"].startswith(("arm_", "leg_")) and 0 < c["angle_deg"] <= 30
+        assert len(c["pivot"]) == 3
     assert doc["sweep"]["vertices"] == len(st.sweeps[st.primary].vertices)
     # the files on disk: input frame and units; the waist ring's girth x1.1
     V0, V1 = _ply_vertices(bundle / "sweep.ply"), _ply_vertices(out / "sweep.ply")

@@ -67,6 +67,8 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from ..deform.edit import Edit, edit_structure
     from ..deform.output import write_structure
+    import numpy as np
+
     from ..deform.structure import read_structure
     from ..errors import InputError
     from ..io.bundle import check_targets
@@ -79,7 +81,12 @@ def run(args) -> int:
                              e.get("rotate", 0.0), e.get("axis", "u")) for e in args.edits]
     new = edit_structure(st, edits)
     derived = {"from": [str(args.input)],
-               "edits": [e.to_json(st.frame) for e in edits]}
+               "edits": [e.to_json(st.frame) for e in edits],
+               # limbs the edit turned clear of the edited part (input frame)
+               "carried": [{"limb": c["limb"], "angle_deg": c["angle"],
+                            "pivot": [round(float(x), 6) for x in
+                                      st.frame.to_input(np.asarray(c["pivot"], float))]}
+                           for c in new.doc.get("carried", [])]}
     body = write_structure(new, args.out, derived)
     if not args.quiet:
         print(f"o3dbody: wrote {body}")
