@@ -47,10 +47,10 @@ from ..errors import FeatureError
 from ..geometry.vectors import X, Y, Z, cross3, plane_basis, rotvec_to_matrix, \
     slerp_dirs, unit
 from ..landmarks.model import SIDES
-from ..tolerances import HINGE_DEPTH, HINGE_REACH, INSTEP_REACH, SECTION_REACH
+from ..tolerances import HINGE_DEPTH, HINGE_REACH, INSTEP_REACH, LEG_APART, SECTION_REACH
 from .contours import Clip, PartCloud, cut_band, cut_contour, plain_contours, radial_profiles
-from .model import (ANGLES, PART_LABEL, PLAIN_AXES, Region, WireFrame, WireSection, contour_points,
-                    fit_region)
+from .model import (ANGLES, COS, PART_LABEL, PLAIN_AXES, SIN, Region, WireFrame, WireSection,
+                    contour_points, fit_region)
 from .plan import BASE_INTERVALS, count_sections, section_plan
 
 __all__ = ["build_wireframe"]
@@ -177,9 +177,13 @@ class _Builder:
                          parts=dict(self.partrange), density=self.density,
                          points=dict(self.points), caps=dict(self.caps), spacing=self.s)
 
-    def _add_part(self, part, specs, cloud_for, rlim, foot=False, floor=None, main_from=None):
+    def _add_part(self, part, specs, cloud_for, rlim, foot=False, floor=None, main_from=None,
+                  side_clip=None):
         """specs: list of (label, origin, normal, clips) in plan order;
-        sections from index ``main_from`` on keep only their main loop."""
+        sections from index ``main_from`` on keep only their main loop;
+        ``side_clip``: a contour that crosses this half-space's plane is cut
+        again with it (a thigh whose unseen contact with the other thigh was
+        filled as a circle bulges into that thigh)."""
         first = len(self.sections)
         frames, bands = [], []
         for i, (label, o, n, clips, key) in enumerate(specs):
@@ -204,6 +208,12 @@ class _Builder:
             res = contours.get(i)
             if i in profiles and i not in contours:
                 res = cut_contour(*profiles[i], bands[i][1], o, n, u, v, self.s, clips, floor)
+            if res is not None and side_clip is not None:
+                c0, rr = res[0], res[1]
+                ring = c0 + (rr * COS)[:, None] * u + (rr * SIN)[:, None] * v
+                if ((ring - side_clip.point) @ side_clip.normal > 0).any():
+                    res = cut_contour(*profiles[i], bands[i][1], o, n, u, v, self.s,
+                                      tuple(clips) + (side_clip,), floor) or res
             if res is None:
                 centre, radius, axes, sup = o.copy(), np.full(ANGLES, np.nan), PLAIN_AXES.copy(), 0.0
             else:
@@ -489,7 +499,10 @@ class _Builder:
             if kind in ("clip", "pin"):
                 clips = (Clip(cpt, f, 3, "split" if kind == "clip" else "pin"),)
             rows.append((label, o, n, clips, key))
-        self._add_part(part, rows, lambda i: cl, SECTION_REACH["leg"], floor=None)
+        # the mid-sagittal plane (the crotch's X), a margin to this leg's side
+        mid = np.array([float(self.lmp("crotch")[0]) + s * LEG_APART * self.s, 0.0, 0.0])
+        self._add_part(part, rows, lambda i: cl, SECTION_REACH["leg"], floor=None,
+                       side_clip=Clip(mid, np.array([-s, 0.0, 0.0]), 0, "cut"))
         last = self.partrange[part][1]
         self._cap(f"heel_{side}", last, None, (lab,), clip=(cpt, f))
         return {"cpt": cpt, "f": f, "yt": yt, "ank": ank, "toe": toe, "cl": cl, "lab": lab}
