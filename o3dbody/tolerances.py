@@ -356,8 +356,10 @@ SHOULDER_MIN_DEPTH = 0.04
 #: fit well inside, and a child's only more so.
 SECTION_REACH = {"torso": 0.45, "head": 0.25, "arm": 0.16, "leg": 0.25, "foot": 0.14}
 #: A leg's contour keeps to its side of the mid-sagittal plane, this many
-#: working spacings off it (touching thighs: the two tubes must not cross).
-LEG_APART = 0.1
+#: working spacings off it (touching thighs: the two tubes must not cross,
+#: and an edit that grows one thigh needs a few mm to carry the other clear:
+#: at 0.1 the thigh x1.2 edits of the touching-thigh bodies still crossed).
+LEG_APART = 0.5
 #: The gap under an arm (the arm root's hinge) is looked for in a horizontal
 #: slab within HINGE_REACH of the armpit and HINGE_DEPTH of its depth (m).
 HINGE_REACH, HINGE_DEPTH = 0.12, 0.03
