@@ -49,8 +49,8 @@ MIN_COVERAGE = 0.875
 #: (|cos|) are not on its contour: the inner thighs beside the crotch.
 GRAZING = 0.7
 
-#: A surface path's end is the outermost hull corner within this (m) of its
-#: level.
+#: A surface path's end is the hull corner nearest its level, within this
+#: (m) of it, on the path's side of the section.
 END_BAND = 0.02
 
 #: The crotch path keeps to the section above this (m) below the crotch
@@ -200,7 +200,7 @@ def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None =
         reach = 1.5 * float(np.median(np.linalg.norm(q, axis=1)))
         c = (np.arange(16) + 0.5) * (np.pi / 8)
         dx = np.cos(c) * u[0] + np.sin(c) * v[0]       # X rate along each direction
-        gap = (mid_x - o[0]) * sgn                      # < 0: the plane on the far side
+        gap = (mid_x - o[0]) * sgn                      # < 0: o on the leg's side
         with np.errstate(divide="ignore", invalid="ignore"):
             t = (mid_x - o[0]) / dx
         seen |= (dx * -sgn > 0) & (t > 0) & (t <= reach) & (gap < 0)
@@ -454,7 +454,7 @@ def _end_near(S: BodySurface, P: np.ndarray, V: np.ndarray, side: float, top: bo
     return int(W[np.argmax(side * P[W, 0])])
 
 
-def _front_profile(S: BodySurface, A: Anchors, bust3: np.ndarray, ylo: float, yhi: float):
+def _front_profile(S: BodySurface, bust3: np.ndarray, ylo: float, yhi: float):
     """The torso's front profile between two heights in the vertical plane
     through the bust's most frontal point (a breast's apex): the section's
     front points, highest per PROFILE_BIN of height (the fold under the bust
@@ -694,7 +694,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         if "bust" not in trunk or "waist" not in trunk:
             raise Missing("needs the bust and waist levels")
         yb, yw = trunk["bust"][0], trunk["waist"][0]
-        ys, fz = _front_profile(S, A, trunk["bust"][1], yw, yb)
+        ys, fz = _front_profile(S, trunk["bust"][1], yw, yb)
         if len(ys) < 3:
             raise Missing("the torso's front is not seen between bust and waist")
         # depth behind the chord from the bust's front to the waist's front
