@@ -509,6 +509,11 @@ def sole_height(internal: np.ndarray, clean: CleanCloud, frame: Frame) -> float:
         The cleaned cloud, internal frame.
     clean : CleanCloud
     frame : Frame
+
+    Returns
+    -------
+    float
+        Metres, internal frame.
     """
     if clean.floor_plane is not None:
         return 0.0
