@@ -5,19 +5,20 @@ shows it and ``o3dbody edit`` / ``morph`` take it again.
 
 Only files that describe the new body are written: the source's cleaned
 cloud, raw input, measurements and any exporter's files (GLB ...) belong to
-the source and are not carried over. Every file goes through a temporary
-and a rename; the stale body.json goes first and the new one comes last,
-so a failed write leaves no bundle behind.
+the source and are not carried over. The stale body.json goes first
+(:func:`o3dbody.io.bundle.prepare_output`), then the files and body.json are
+one commit (:func:`o3dbody.io.bundle.commit_files`: temporaries, renames
+with signals held, body.json last), so a failed write leaves no bundle
+behind.
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
-from ..io.bundle import BODY_JSON, atomic_write, prepare_output
+from ..io.bundle import commit_files, prepare_output
 from .files import sweep_file, write_sweep_ply
 from .structure import STRUCTURE_FILE, BodyStructure, structure_to_bytes
 
@@ -118,39 +119,27 @@ def write_structure(st: BodyStructure, out, derived: dict) -> Path:
     OutputError
         The folder or a file in it cannot be written.
     """
-    from ..errors import OutputError
-
     out = Path(out)
     prepare_output(out)
     doc = structure_doc(st, derived)
     f = st.frame
     wf = st.wireframe_of(st.primary)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        jobs = []
-        for n in st.resolutions:
-            sw = st.sweeps[n]
-            V = f.to_input(sw.vertices)
-            if n == st.primary:
-                jobs.append(("sweep.ply", lambda p, V=V, T=sw.triangles: write_sweep_ply(p, V, T)))
-            if len(st.resolutions) > 1:
-                jobs.append((sweep_file(n), lambda p, V=V, T=sw.triangles:
-                             write_sweep_ply(p, V, T)))
-        pts, edges = wf.lines()
-        jobs.append(("wireframe.ply", lambda p: _write_lines(p, f.to_input(pts), edges)))
-        if st.joints:
-            names = list(st.joints)
-            J = f.to_input(np.array([st.joints[k] for k in names]))
-            E = [(names.index(a), names.index(b)) for a, b in st.bones
-                 if a in st.joints and b in st.joints]
-            jobs.append(("skeleton.ply", lambda p: _write_lines(p, J, E)))
-        data = structure_to_bytes(st)
-        jobs.append((STRUCTURE_FILE, lambda p: Path(p).write_bytes(data)))
-        for name, job in jobs:
-            atomic_write(out / name, job)
-        body = out / BODY_JSON
-        atomic_write(body, lambda p: Path(p).write_text(json.dumps(doc, indent=2) + "\n"))
-    except OSError as exc:
-        raise OutputError(f"cannot write to '{out}': {exc.strerror or exc}; "
-                          "choose another --out folder") from None
-    return body
+    jobs = {}
+    for n in st.resolutions:
+        sw = st.sweeps[n]
+        V = f.to_input(sw.vertices)
+        if n == st.primary:
+            jobs["sweep.ply"] = lambda p, V=V, T=sw.triangles: write_sweep_ply(p, V, T)
+        if len(st.resolutions) > 1:
+            jobs[sweep_file(n)] = lambda p, V=V, T=sw.triangles: write_sweep_ply(p, V, T)
+    pts, edges = wf.lines()
+    jobs["wireframe.ply"] = lambda p: _write_lines(p, f.to_input(pts), edges)
+    if st.joints:
+        names = list(st.joints)
+        J = f.to_input(np.array([st.joints[k] for k in names]))
+        E = [(names.index(a), names.index(b)) for a, b in st.bones
+             if a in st.joints and b in st.joints]
+        jobs["skeleton.ply"] = lambda p: _write_lines(p, J, E)
+    data = structure_to_bytes(st)
+    jobs[STRUCTURE_FILE] = lambda p: Path(p).write_bytes(data)
+    return commit_files(out, jobs, doc)
