@@ -20,7 +20,7 @@ import numpy as np
 
 from ..geometry.sections import mesh_section, section_basis
 from .anchors import SIDES, Anchors
-from .surface import BodySurface, Piece, hull, hull_girth
+from .surface import BodySurface, Piece, band_depth, hull, hull_girth
 
 __all__ = ["Value", "take_all", "PARTS_OF"]
 
@@ -397,8 +397,6 @@ def _taut(S: BodySurface, P: np.ndarray, h, length: float, turn: float) -> float
     girths, times the path's turning angle)."""
     if S.noise_k == 0.0:
         return length
-    from .surface import band_depth
-
     return length - S.noise_k * band_depth(P, h) * turn
 
 
@@ -539,8 +537,6 @@ def _acromion(S: BodySurface, A: Anchors, side: str) -> np.ndarray:
             q = pc.points[m]
             cand = q[np.argmax(q[:, 1])].copy()
             if S.noise_k:  # the highest of a noisy band lies outside the surface
-                from .surface import band_depth
-
                 cand[1] -= S.noise_k * band_depth(pc.points2d)
             if best is None or cand[1] < best[1]:
                 best = cand
