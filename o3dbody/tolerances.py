@@ -360,6 +360,12 @@ SECTION_REACH = {"torso": 0.45, "head": 0.25, "arm": 0.16, "leg": 0.25, "foot": 
 #: and an edit that grows one thigh needs a few mm to carry the other clear:
 #: at 0.1 the thigh x1.2 edits of the touching-thigh bodies still crossed).
 LEG_APART = 0.5
+#: A torso ring between the waist and the chest that reaches past an
+#: armpit's sagittal plane this many working spacings outwards is cut again
+#: at that plane (an arm touching the torso there has its inner points
+#: labelled torso: m_muscular_abd20's ring bulged 12 cm into the left arm,
+#: the unedited sweep crossed itself on 94 triangles).
+ARM_APART = 0.5
 #: The gap under an arm (the arm root's hinge) is looked for in a horizontal
 #: slab within HINGE_REACH of the armpit and HINGE_DEPTH of its depth (m).
 HINGE_REACH, HINGE_DEPTH = 0.12, 0.03

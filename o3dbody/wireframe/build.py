@@ -47,7 +47,8 @@ from ..errors import FeatureError
 from ..geometry.vectors import X, Y, Z, cross3, plane_basis, rotvec_to_matrix, \
     slerp_dirs, unit
 from ..landmarks.model import SIDES
-from ..tolerances import HINGE_DEPTH, HINGE_REACH, INSTEP_REACH, LEG_APART, SECTION_REACH
+from ..tolerances import ARM_APART, HINGE_DEPTH, HINGE_REACH, INSTEP_REACH, LEG_APART, \
+    SECTION_REACH
 from .contours import Clip, PartCloud, cut_band, cut_contour, plain_contours, radial_profiles
 from .model import (ANGLES, COS, PART_LABEL, PLAIN_AXES, SIN, Region, WireFrame, WireSection,
                     contour_points, fit_region)
@@ -181,9 +182,11 @@ class _Builder:
                   side_clip=None):
         """specs: list of (label, origin, normal, clips) in plan order;
         sections from index ``main_from`` on keep only their main loop;
-        ``side_clip``: a contour that crosses this half-space's plane is cut
-        again with it (a thigh whose unseen contact with the other thigh was
-        filled as a circle bulges into that thigh)."""
+        ``side_clip``: a Clip, or a function of the section's index giving
+        a tuple of them; a contour that crosses such a half-space's plane is
+        cut again with it (a thigh whose unseen contact with the other thigh
+        was filled as a circle bulges into that thigh; a torso ring whose
+        points include an arm touching it bulges into the arm)."""
         first = len(self.sections)
         frames, bands = [], []
         for i, (label, o, n, clips, key) in enumerate(specs):
@@ -208,12 +211,15 @@ class _Builder:
             res = contours.get(i)
             if i in profiles and i not in contours:
                 res = cut_contour(*profiles[i], bands[i][1], o, n, u, v, self.s, clips, floor)
-            if res is not None and side_clip is not None:
+            extra = () if side_clip is None else \
+                side_clip(i) if callable(side_clip) else (side_clip,)
+            if res is not None and extra:
                 c0, rr = res[0], res[1]
                 ring = c0 + (rr * COS)[:, None] * u + (rr * SIN)[:, None] * v
-                if ((ring - side_clip.point) @ side_clip.normal > 0).any():
+                hit = tuple(c for c in extra if ((ring - c.point) @ c.normal > 0).any())
+                if hit:
                     res = cut_contour(*profiles[i], bands[i][1], o, n, u, v, self.s,
-                                      tuple(clips) + (side_clip,), floor) or res
+                                      tuple(clips) + hit, floor) or res
             if res is None:
                 centre, radius, axes, sup = o.copy(), np.full(ANGLES, np.nan), PLAIN_AXES.copy(), 0.0
             else:
@@ -326,9 +332,18 @@ class _Builder:
                 # just below the armpits: arm points labelled torso are cut off
                 clips = (Clip(clipL[0], clipL[1], 0, "cut"), Clip(clipR[0], clipR[1], 2, "cut"))
             rows.append((label, o, n, clips, key, kind))
+        # between the waist and the chest an arm may touch the torso, its
+        # inner points labelled torso: a ring reaching past the armpits'
+        # sagittal planes (ARM_APART spacings out) is cut at them
+        apart = ARM_APART * self.s * X
+        sides = (Clip(pitL + apart, X, 0, "cut"), Clip(pitR - apart, -X, 2, "cut"))
+
+        def side(i):
+            return sides if ywaist + 1e-9 < rows[i][1][1] < ychest - 1e-9 else ()
+
         self._add_part("torso", [r[:5] for r in rows],
                        lambda i: both if rows[i][5] in ("clip", "pin") else tor,
-                       SECTION_REACH["torso"])
+                       SECTION_REACH["torso"], side_clip=side)
         # head
         hkeys = {"neck": keys["neck"], "head": horiz(yhead)}
         hspecs = self._interp_specs("head", hkeys)[1:]       # the neck ring is the torso's
