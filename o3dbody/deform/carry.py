@@ -23,6 +23,7 @@ import numpy as np
 from ..geometry.vectors import rotvec_to_matrix
 from ..sweep import min_angles
 from ..wireframe import WireFrame
+from .seam import ease_seam
 
 __all__ = ["Carry", "Tube", "LIMBS", "ON_LIMB", "MARGIN", "MAX_ANGLE", "tube_clearance",
            "changed_runs", "limb_points", "carry_limbs", "move_parts", "strip_samples"]
@@ -292,14 +293,18 @@ def _strip_turned(strip, T):
 
 def _thin(strip, pivot, axis, deg, built=None) -> int:
     """How many of a strip's triangles of 10 deg or more a turn makes
-    thinner; ``built(T)``, if given, is the strip's corners in the sweep
-    built with the limb turned by ``T`` (the crotch point and seam follow
-    the thighs' top rings there)."""
+    thinner: on the strip alone, under 10.05 deg (a margin for what the
+    build moves too); ``built(T)``, if given, is the strip's corners in the
+    sweep built with the limb turned by ``T`` (the crotch point and seam
+    follow the thighs' top rings there, the seam re-spaced), and counts
+    those under 10 deg."""
     if strip is None:
         return 0
     T = _rigid(pivot, axis, deg)
-    C = _strip_turned(strip, T) if built is None else built(T)
-    return int((min_angles(C) < strip[2]).sum())
+    if built is None:
+        return int((min_angles(_strip_turned(strip, T)) < strip[2]).sum())
+    # built, exact: 10 deg itself (the margin covers the strip turned alone)
+    return int((min_angles(built(T)) < np.minimum(strip[2], THIN_DEG)).sum())
 
 
 def _clear(P1, strip, need, pivot, axis, deg) -> bool:
@@ -343,7 +348,7 @@ def _least_angle(ok, max_angle: float):
 def _choose(P1, strip, need, built, pivots, axis, max_angle):
     """``(thin, angle, pivot)`` of the turn taken (see :func:`carry_limbs`),
     None if no pivot clears within ``max_angle``."""
-    best = None
+    best, unbuilt = None, []
     for pivot in pivots:
         deg = _least_angle(lambda d, p=pivot: _clear(P1, strip, need, p, axis, d), max_angle)
         if deg is None:
@@ -351,7 +356,17 @@ def _choose(P1, strip, need, built, pivots, axis, max_angle):
         thin = _thin(strip, pivot, axis, deg)
         if thin == 0 and built is not None:       # confirmed on the sweep itself
             thin = _thin(strip, pivot, axis, deg, built)
+        elif built is not None:
+            unbuilt.append((deg, pivot))
         if best is None or (thin, deg) < best[:2]:
+            best = (thin, deg, pivot)
+        if thin == 0:
+            return best
+    # none keeps the strip on its own: built, the crotch seam re-spaced
+    # (:func:`o3dbody.deform.seam.ease_seam`) may keep it
+    for deg, pivot in unbuilt:
+        thin = _thin(strip, pivot, axis, deg, built)
+        if (thin, deg) < best[:2]:
             best = (thin, deg, pivot)
         if thin == 0:
             break
@@ -397,7 +412,11 @@ def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None, shapes
     samples of its strip (:data:`_BARY`) must stay clear by ``min(g0,
     margin)``. Each pivot (:func:`_pivots`) gets its least clearing angle
     (:func:`_least_angle`); the first whose turn leaves every strip triangle
-    of 10 deg or more at 10 deg is taken, else the one that makes the fewest
+    of 10 deg or more at 10 deg (on the strip turned alone, then on the
+    sweep built) is taken; if none does, the pivots the strip alone
+    rejected are built in turn (the sweep's crotch seam is re-spaced after
+    a turn, :func:`o3dbody.deform.seam.ease_seam`, which may keep the
+    strip): the first that keeps it, else the one that makes the fewest
     thinner (then the least angle). A limb no pivot clears within
     ``max_angle`` stays where it is.
     """
@@ -449,8 +468,9 @@ def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None, shapes
             from ..sweep import build_sweep
 
             def built(T, parts=parts, tri=tri):
-                return build_sweep(move_parts(new, parts, T), sweep.resolution,
-                                   shapes=shapes).vertices[tri]
+                w = move_parts(new, parts, T)
+                return ease_seam(w, build_sweep(w, sweep.resolution, shapes=shapes),
+                                 sweep).vertices[tri]
         axis = _outward_axis(wf, limb)
         if _clear(P1, strip, need, joints[root], axis, 0.0):
             continue

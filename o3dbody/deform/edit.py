@@ -18,6 +18,7 @@ from ..sweep import build_sweep
 from ..wireframe import WireFrame, apply_edit
 from ..wireframe.model import contour_points, from_section_frame, to_section_frame
 from .carry import LIMBS, ON_LIMB, carry_limbs, move_parts
+from .seam import ease_seam
 from .structure import BodyStructure
 
 __all__ = ["Edit", "AXES", "key_sections", "resolve_section", "edit_matrix", "edit_wireframe",
@@ -204,31 +205,58 @@ def scale_pivot(wf: WireFrame, index: int):
 
 #: Smallest angle (degrees) a crotch-strip triangle should keep.
 THIN_DEG = 10.0
-#: The pivots a thigh's --scale may take, in its parametric frame
+#: Heights of the pivots a thigh's --scale may take, in mean radii along
+#: the section's normal (negative: above it, towards the trunk).
+_HEIGHTS = (0.0, -0.5, -1.0, -1.5, -2.0)
+#: The pivots a shrinking thigh may take, in its parametric frame
 #: (x / r, y / r, h / rbar): a grid over the contour's inside, in its
 #: plane and up to two mean radii above it (towards the trunk).
-_PIVOTS = np.array([(a, b, h) for h in (0.0, -0.5, -1.0, -1.5, -2.0)
+_PIVOTS = np.array([(a, b, h) for h in _HEIGHTS
                     for a in np.linspace(-1, 1, 9) for b in np.linspace(-1, 1, 9)
                     if a * a + b * b <= 1.0 + 1e-9])
+#: A growing thigh's pivots: contour points (parametric radius 1) at this
+#: many angles, those on its side facing the other thigh (within
+#: :data:`FACING` working spacings of its innermost point), at
+#: :data:`_HEIGHTS`.
+GROW_ANGLES = 32
+FACING = 0.5
 
 
 #: How many candidate pivots :func:`thigh_pivot` builds the sweep for.
 VERIFY = 4
 
 
+def _grow_pivots(S, spacing: float, mid_x: float) -> np.ndarray:
+    """A growing thigh's candidate pivots (parametric frame): the contour
+    points facing the mid-sagittal plane at ``mid_x``; growing about such a
+    point moves no ring point towards the other thigh by more than
+    ``(scale - 1) FACING`` spacings."""
+    t = np.arange(GROW_ANGLES) * (2 * np.pi / GROW_ANGLES)
+    Q = contour_points(S, t)
+    side = np.sign(S.centre[0] - mid_x) or 1.0
+    inner = side * (Q[:, 0] - mid_x)
+    keep = t[inner <= inner.min() + FACING * spacing]
+    return np.array([(np.cos(a), np.sin(a), h) for h in _HEIGHTS for a in keep])
+
+
 def thigh_pivot(wf: WireFrame, index: int, scale: float, sweep, shapes=None):
     """The point a thigh's top section scales about, so that the crotch strip
     between it and the trunk keeps its triangles' angles.
 
-    Growing: :func:`scale_pivot` (the point facing the crotch). Shrinking:
-    of that point and the points of :data:`_PIVOTS`, those that keep every
-    strip triangle at ``min(THIN_DEG + 0.5, the strip's smallest angle
-    before)`` or more, the one nearest the section's plane, then nearest
-    the crotch-side point (else the one that keeps the smallest angle
-    largest). Scaled about the crotch-side point by 0.8, m_avg's strip went
-    from 11.9 to 9.4 deg. The strip is first checked with the sweep's other
-    vertices where they are (the ring scales exactly about the pivot:
-    arc-length sampling is scale-invariant), then on the sweep built.
+    Candidates: the point of the contour facing the crotch
+    (:func:`scale_pivot`) first; then, shrinking, the points of
+    :data:`_PIVOTS`; growing, the contour points facing the other thigh
+    (:func:`_grow_pivots`: another pivot drives the ring into that thigh),
+    in the section's plane and above it. First on the strips alone (the
+    sweep's other vertices where they are: the ring scales exactly about
+    the pivot, arc-length sampling is scale-invariant) a candidate passes
+    when every strip triangle of ``THIN_DEG`` or more keeps ``min(its
+    angle, THIN_DEG + 0.5)``; of those, the one nearest the section's
+    plane, then nearest the crotch-side point (else the ones making the
+    fewest thinner, then keeping the smallest angle largest). Scaled about
+    the crotch-side point by 0.8, m_avg's strip went from 11.9 to 9.4 deg;
+    by 1.2, f_heavy_thighs' from 16.3 to 2.2 (the thigh's flat inner side
+    slid along the seam).
 
     Parameters
     ----------
@@ -239,10 +267,10 @@ def thigh_pivot(wf: WireFrame, index: int, scale: float, sweep, shapes=None):
     sweep : SweepSurface
         The unedited sweep on ``wf``.
     shapes : SweepShapes, optional
-        Its parametric caps and crotch: the first :data:`VERIFY` pivots that
-        pass on the strip alone are then built (the crotch point and seam
-        move with the ring) and the first that makes no strip triangle
-        thinner than 10 deg is taken (else the one that makes fewest).
+        Its parametric caps and crotch: the first :data:`VERIFY` pivots
+        are then built (the crotch point and seam move with the ring) and
+        the first that makes no strip triangle thinner than 10 deg is taken
+        (else the one that makes fewest).
 
     Returns
     -------
@@ -254,38 +282,42 @@ def thigh_pivot(wf: WireFrame, index: int, scale: float, sweep, shapes=None):
     p0 = scale_pivot(wf, index)
     if p0 is None or scale == 1.0:
         return None
-    if scale > 1.0:
-        # a growing thigh keeps its crotch-side point, so it grows away from
-        # the other thigh (another pivot drives it into it)
-        return to_section_frame(wf.sections[index], p0)[0]
     S = wf.sections[index]
-    side = S.part.split("_", 1)[1]
     lay = sweep_layout(sweep.resolution, float(wf.density))
-    a, b = lay.strips[f"crotch_{side}"]["triangles"]
-    tri = np.asarray(lay.triangles[a:b])
+    # both crotch strips (they share the crotch point and seam)
+    tri = np.concatenate([np.asarray(lay.triangles[slice(*lay.strips[f"crotch_{s}"]["triangles"])])
+                          for s in ("left", "right")])
     V = np.asarray(sweep.vertices, float)
     ring = np.asarray(lay.vertex_section) == index
     c0 = to_section_frame(S, p0)[0]
-    cands = np.vstack([c0, _PIVOTS])
+    more = _PIVOTS if scale < 1.0 else \
+        _grow_pivots(S, float(wf.spacing), float(np.asarray(wf.points["crotch"])[0]))
+    cands = np.vstack([c0, more])
     P = from_section_frame(S, cands)                                  # (K, 3)
     C = V[tri]                                                        # (F, 3, 3)
     on = ring[tri][None, :, :, None]
     W = np.where(on, P[:, None, None, :] + scale * (C[None] - P[:, None, None, :]), C[None])
-    m = min_angles(W.reshape(-1, 3, 3)).reshape(len(P), -1).min(axis=1)
     a0 = min_angles(C)
-    target = min(THIN_DEG + 0.5, float(a0.min()))
+    keep = a0 >= THIN_DEG                         # what is thin already does not count
+    # on the strip alone, a margin: a triangle keeps min(its angle, 10.5 deg)
+    need = np.minimum(a0, THIN_DEG + 0.5)
+    A = min_angles(W.reshape(-1, 3, 3)).reshape(len(P), -1)
+    bad = ((A < need - 1e-9) & keep).sum(axis=1)
+    low = np.where(keep, A - need, np.inf).min(axis=1)
     # the least change first: nearest the plane, then nearest the crotch-side point
     cost = np.abs(cands[:, 2]) + 0.25 * np.linalg.norm(cands[:, :2] - c0[:2], axis=1)
-    order = [k for k in np.argsort(cost, kind="stable") if m[k] >= target]
+    order = [int(k) for k in np.argsort(cost, kind="stable") if bad[k] == 0]
     if shapes is None:
-        return cands[order[0]] if order else cands[int(np.argmax(m))]
+        return cands[order[0]] if order else cands[int(np.lexsort((-low, bad))[0])]
     # confirmed on the sweep itself (the crotch point and seam are placed
     # again from the thighs' top rings)
+    trials = order[:VERIFY] or [int(k) for k in np.lexsort((-low, bad))[:VERIFY]]
     best, fewest = None, None
-    for k in (order[:VERIFY] or [int(np.argmax(m))]):
+    for k in trials:
         e = Edit(f"{S.part}:{S.label}", scale=scale)
-        sw = build_sweep(edit_wireframe(wf, [e], {0: cands[k]}), sweep.resolution, shapes=shapes)
-        thin = int(((min_angles(sw.vertices[tri]) < THIN_DEG) & (a0 >= THIN_DEG)).sum())
+        w = edit_wireframe(wf, [e], {0: cands[k]})
+        sw = ease_seam(w, build_sweep(w, sweep.resolution, shapes=shapes), sweep)
+        thin = int(((min_angles(sw.vertices[tri]) < THIN_DEG) & keep).sum())
         if fewest is None or thin < fewest:
             best, fewest = k, thin
         if thin == 0:
@@ -340,9 +372,11 @@ def edit_structure(st: BodyStructure, edits, carry: bool = True) -> BodyStructur
     edits; every sweep is rebuilt on its edited wire frame with its
     parametric caps and crotch (:func:`o3dbody.sweep.build_sweep` with
     ``shapes``), so the vertices of every section outside the edited
-    regions, and of every cap whose base was not edited, are bit-identical.
-    Joints and landmarks on an edited key section (``elbow_left`` on
-    ``arm_left:elbow`` ...) or its cap move with it.
+    regions, and of every cap whose base was not edited, are bit-identical;
+    the crotch seam is re-spaced where the edit thinned a crotch-strip
+    triangle (:func:`o3dbody.deform.seam.ease_seam`). Joints and landmarks
+    on an edited key section (``elbow_left`` on ``arm_left:elbow`` ...) or
+    its cap move with it.
 
     Parameters
     ----------
@@ -396,7 +430,9 @@ def edit_structure(st: BodyStructure, edits, carry: bool = True) -> BodyStructur
     sweeps, shapes = {}, {}
     for n in st.resolutions:
         d = float(st.wireframe_of(n).density)
-        sweeps[n] = build_sweep(wfs[d], n, shapes=st.shapes_of(n))
+        # the crotch seam re-spaced where the edit thinned a strip triangle
+        sweeps[n] = ease_seam(wfs[d], build_sweep(wfs[d], n, shapes=st.shapes_of(n)),
+                              st.sweeps[n])
     doc = dict(st.doc)
     doc["timings"] = {"edit": time.perf_counter() - t}
     doc["carried"] = [{"limb": c.limb, "angle": round(c.angle, 3),
