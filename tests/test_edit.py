@@ -406,3 +406,101 @@ def test_read_structure_of_bundle(bundle, st):
     back = read_structure(bundle)
     assert back.resolutions == st.resolutions
     assert np.array_equal(back.sweeps[st.primary].vertices, st.sweeps[st.primary].vertices)
+
+
+#: Thighs that touch (their contact unseen) and arms that touch the torso.
+TOUCHING_THIGHS = ROOT / "data" / "bodies" / "m_heavy_thighs_abd35_elb2_booth.ply"
+TOUCHING_ARMS = ROOT / "data" / "bodies" / "m_muscular_abd20.ply"
+
+
+@pytest.fixture(scope="module")
+def thighs():
+    return structure_of(o3dbody.process(str(TOUCHING_THIGHS)))
+
+
+@pytest.mark.parametrize("section,scale", [("thigh_right", 1.2), ("thigh_left", 0.8),
+                                           ("knee_left", 1.2), ("thigh_right", 0.8)])
+def test_touching_thighs_keep_the_crotch_strips(thighs, section, scale):
+    """m_heavy_thighs' crotch strips have triangles of 10.01 and 10.07 deg:
+    before the thigh pivot counted per triangle, the growing thigh searched
+    its inner side and the seam was re-spaced, these edits (and the turn of
+    the other leg they carry) took them under 10."""
+    st = thighs
+    n = st.primary
+    wf, sw = st.wireframe_of(n), st.sweeps[n]
+    E = edit_structure(st, [Edit(section, scale=scale)])
+    tight, cross, thin = _new_defects(st, E)
+    assert tight and cross == 0 and thin == 0, (section, scale, E.doc["carried"])
+    i = resolve_section(wf, section)
+    assert ring_girth(E.sweeps[n], i) / ring_girth(sw, i) == pytest.approx(scale, rel=5e-3)
+    skip = np.r_[edit_region(wf, i), _carried(wf, E)]
+    vs = np.asarray(sw.vertex_section)
+    keep = (vs >= 0) & ~np.isin(vs, skip)
+    assert np.array_equal(E.sweeps[n].vertices[keep], sw.vertices[keep])
+
+
+def test_seam_re_spaced_where_a_strip_triangle_thins(st):
+    """f_avg's back half-seam with its last vertex slid to 97 % of its chord
+    (next to the trunk ring's back point): strip triangles go under 10 deg;
+    ease_seam slides the half-seam's vertices along the chord (nothing else
+    moves) until none of those that had 10 deg is under it."""
+    from dataclasses import replace
+
+    from o3dbody.deform.seam import ease_seam
+    from o3dbody.sweep import min_angles
+
+    n = st.primary
+    wf, sw = st.wireframe_of(n), st.sweeps[n]
+    lay = sweep_layout(n, float(wf.density))
+    V = sw.vertices.copy()
+    ks = n // 8
+    c, end = lay.crotch, V[lay.ring_start[wf.parts["torso"][0]] + n // 4]
+    last = c + ks
+    ch = end - V[c]
+    f = (V[last] - V[c]) @ ch / (ch @ ch)
+    V[last] += (0.97 - f) * ch
+    squeezed = replace(sw, vertices=V)
+    a0 = min_angles(sw.vertices[sw.triangles])
+    assert ((min_angles(V[sw.triangles]) < 10) & (a0 >= 10)).any()
+    eased = ease_seam(wf, squeezed, sw)
+    assert not ((min_angles(eased.vertices[sw.triangles]) < 10) & (a0 >= 10)).any()
+    moved = np.flatnonzero((eased.vertices != V).any(axis=1))
+    assert len(moved) and np.all((moved > c) & (moved <= c + ks))      # the back half-seam
+    # each stays on its place off the chord: only its position along it changed
+    for v in moved:
+        d0 = V[v] - V[c] - ((V[v] - V[c]) @ ch / (ch @ ch)) * ch
+        d1 = eased.vertices[v] - V[c] - ((eased.vertices[v] - V[c]) @ ch / (ch @ ch)) * ch
+        np.testing.assert_allclose(d1, d0, atol=1e-12)
+    # nothing thinned: the sweep itself comes back
+    assert ease_seam(wf, sw, sw) is sw
+
+
+def test_arm_touching_the_torso_is_kept_out_of_it():
+    """m_muscular_abd20's left arm touches the torso under the chest, its
+    inner points labelled torso: the torso ring there bulged 12 cm into the
+    arm and the unedited sweep crossed itself on 94 triangles. The rings
+    between the waist and the chest now stop at the armpits' sagittal
+    planes (ARM_APART spacings out); the elbow x0.8 edit that crossed stays
+    clean."""
+    from o3dbody.deform.quality import crossing_triangles
+    from o3dbody.tolerances import ARM_APART
+    from o3dbody.wireframe import contour_points
+    from o3dbody.wireframe.model import THETA
+
+    st = structure_of(o3dbody.process(str(TOUCHING_ARMS)))
+    n = st.primary
+    wf, sw = st.wireframe_of(n), st.sweeps[n]
+    assert not crossing_triangles(sw.vertices, sw.triangles).any()
+    pit = {s: np.asarray(getattr(st.landmarks[f"armpit_{s}"], "position",
+                                 st.landmarks[f"armpit_{s}"]), float) for s in ("left", "right")}
+    a, b = wf.parts["torso"]
+    yw, yc = (wf.sections[wf.index(f"torso:{k}")].origin[1] for k in ("waist", "chest"))
+    between = [s for s in wf.sections[a:b + 1] if yw < s.origin[1] < yc]
+    assert between
+    lim = ARM_APART * wf.spacing + 1e-6
+    for s in between:
+        x = contour_points(s, THETA)[:, 0]                 # its own samples
+        assert x.max() <= pit["left"][0] + lim and x.min() >= pit["right"][0] - lim, s.name
+    E = edit_structure(st, [Edit("elbow_left", scale=0.8)])
+    tight, cross, thin = _new_defects(st, E)
+    assert tight and cross == 0 and thin == 0
