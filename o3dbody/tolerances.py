@@ -158,6 +158,18 @@ APEX_WALL_BAND = 2.0
 #: ... its points linked within this many spacings to the walls at the
 #: bottom of the search.
 APEX_WALL_LINK = 3.0
+#: Where a scan saw no ceiling over the gap in the coronal plane, the gap is
+#: followed up its two walls (points within APEX_VAULT_BAND spacings of the
+#: plane, over the gap widened by APEX_VAULT_PAD spacings), each fitted by a
+#: line over its top APEX_VAULT_FIT spacings; the apex is the vault's
+#: highest downward-facing point in the band, or half the gap's last width
+#: above its top (a half-circle vault), for gaps up to 2 APEX_VAULT_REACH
+#: spacings wide (class_one._vault_top).
+APEX_VAULT_BAND, APEX_VAULT_PAD, APEX_VAULT_FIT, APEX_VAULT_REACH = 5.0, 3.0, 6.0, 5.0
+#: ... the walls climbed in bins of one spacing, up to this many bins in a
+#: row without a point skipped, a wall's edge moving at most
+#: APEX_VAULT_STEP spacings from one bin to the next.
+APEX_VAULT_MISS, APEX_VAULT_STEP = 2, 2.0
 #: Shoulder points: the sagittal cut through the armpit, within this depth
 #: (stature) of the armpit's and this height above it.
 SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT = 0.1, 0.15

@@ -244,3 +244,21 @@ def test_arm_joined_to_an_arc_of_a_broken_torso_ring():
     for k in ("shoulder_right", "elbow_right", "wrist_right"):
         got = r.frame.to_input(r.joints[k])
         assert np.linalg.norm(got - tr["joints"][k]) * mm < 30.0, k
+
+
+def test_armpit_and_crotch_vaults_the_booth_did_not_see():
+    """The sensors saw neither vault (no downward-facing point in the
+    coronal plane): the armpits were the torso wall's top in a thin band,
+    9-15 mm low, the crotch 10 mm low. Now the gap is followed up both walls
+    in a wider band to where it closes, a half-circle vault over its last
+    width."""
+    def up_errors(name, variant, seed, names):
+        sc, tr = _scan(name, variant_config(variant, seed))
+        r = o3dbody.process(geometry_from_arrays(sc.points))
+        mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+        up = np.asarray(tr["frame"]["up"], float)
+        return [float((r.frame.to_input(r.landmarks[n].position)
+                       - np.asarray(tr["landmarks"][n])) @ up) * mm for n in names]
+
+    assert np.abs(up_errors("f_heavy", "nofloor", 310, ["armpit_left", "armpit_right"])).max() < 6.0
+    assert abs(up_errors("f_avg", "booth", 310, ["crotch"])[0]) < 5.0

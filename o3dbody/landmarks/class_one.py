@@ -15,9 +15,10 @@ reported armpit and crotch are the apex of that gap in the coronal plane
 through the shoulder (hip) joints, as docs/body-json.md defines them
 (:func:`gap_apexes`, run once those joints exist): the highest
 downward-facing surface point over the gap, or the top of a closed crease
-where arm and torso touch, or the top of the hollow's walls where a scan
-saw neither; where a scan saw no wall either, the ray-pair point moved onto
-that plane.
+where arm and torso touch, or, where a scan saw no ceiling, the top of the
+gap followed up its two walls in a wider band (with a half-circle vault over
+its last width; :func:`_vault_top`); where a scan saw no wall either, the
+ray-pair point moved onto that plane.
 
 Internal frame: X = subject's left, Y = up, Z = front, metres.
 """
@@ -31,6 +32,8 @@ from ..errors import FeatureError
 from ..geometry.graphs import cluster_labels
 from ..geometry.sections import hull_perimeter
 from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREASE_SPACINGS,
+                          APEX_VAULT_BAND, APEX_VAULT_FIT, APEX_VAULT_MISS, APEX_VAULT_PAD,
+                          APEX_VAULT_REACH, APEX_VAULT_STEP,
                           APEX_WALL_BAND, APEX_WALL_LINK, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS,
                           ARMPIT_LOWEST, ARM_APART_CUTS, CALVARIA_BAND, CALVARIA_CAP,
                           CALVARIA_HOLE, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH, CONTACT_FLAT,
@@ -483,7 +486,7 @@ def _crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> 
     lm["crotch"] = Landmark(c, "I", _raypair_confidence(B, depth))
     levels["crotch"] = float(c[1])
     m = GAP_MARGIN_SPACINGS * B.s
-    gaps["crotch"] = Gap(float(c[0]) - m, float(c[0]) + m, float(c[1]))
+    gaps["crotch"] = Gap(float(c[0]) - m, float(c[0]) + m, float(c[1]), contact=True)
 
 
 def _thinnest(xs: np.ndarray, zb: np.ndarray, zf: np.ndarray, kk: int) -> tuple[float, float]:
@@ -663,18 +666,21 @@ def find_tips(B: BodySlabs, c1: ClassOne, parts: np.ndarray) -> tuple[dict, dict
 
 
 def _apex(B: BodySlabs, z0: float, xlo: float, xhi: float, ylo: float, yhi: float,
-          side: float):
+          side: float, vault: float | None = APEX_VAULT_BAND):
     """Apex of a gap in the coronal section ``|z - z0| < s``, over the gap's
     x range: the highest point of its ceiling (a downward-facing surface
     point) or, where the gap closes into a crease (surfaces closer than the
     link distance), the highest pair of facing walls (normals along +-X
-    pointing at each other, a few spacings apart). `side` is +1 when the
-    outer wall (arm, left leg) lies at larger x. None when the section holds
-    neither."""
+    pointing at each other, a few spacings apart), or the hollow's walls'
+    top; with ``vault`` (a band's half-depth in spacings, or None), where
+    no ceiling was seen, also the top of the gap followed up its walls
+    (:func:`_vault_top`). `side` is +1 when the outer wall (arm, left
+    leg) lies at larger x. None when the section holds neither."""
     p, n = B.p, B.n
     sel = np.flatnonzero((np.abs(p[:, 2] - z0) < B.s) & (p[:, 0] >= min(xlo, xhi))
                          & (p[:, 0] <= max(xlo, xhi)) & (p[:, 1] >= ylo) & (p[:, 1] <= yhi))
     cands = []
+    ceiling = False
     if len(sel) >= 3:
         q, nq = p[sel], n[sel]
         down = q[nq[:, 1] < -APEX_CEILING_NORMAL]
@@ -682,6 +688,7 @@ def _apex(B: BodySlabs, z0: float, xlo: float, xhi: float, ylo: float, yhi: floa
             top = np.sort(down[:, 1])[-2]          # one stray point is not the apex
             near = down[down[:, 1] >= top - B.s]
             cands.append((float(top), float(near[:, 0].mean())))
+            ceiling = True
         inner = q[side * nq[:, 0] > 0.5]           # wall facing outwards (torso, right leg)
         outer = q[side * nq[:, 0] < -0.5]          # wall facing back at it (arm, left leg)
         if len(inner) and len(outer):
@@ -718,14 +725,104 @@ def _apex(B: BodySlabs, z0: float, xlo: float, xhi: float, ylo: float, yhi: floa
         top = float(np.sort(p[band, 1])[-2])          # one stray point is not the wall
         near = band[p[band, 1] >= top - B.s]
         cands.append((top, float(p[near, 0].mean())))
+    if vault is not None and not ceiling:
+        # The vault unseen: the wall tops alone sit below it by the vault's
+        # height, about half the gap's width there.
+        w = _vault_top(p, n, z0, xlo, xhi, ylo, yhi, side, B.s, vault)
+        if w is not None:
+            cands.append(w)
     if not cands:
         return None
     y, x = max(cands)
     return np.array([x, y, z0])
 
 
-def _apex_landmark(B: BodySlabs, raw: Landmark, gap: Gap, z0: float, side: float) -> Landmark:
-    a = _apex(B, z0, gap.x0, gap.x1, gap.y - APEX_BELOW * B.H, gap.y + APEX_ABOVE * B.H, side)
+def _climb(valid: np.ndarray, edge: np.ndarray | None = None, step: float = np.inf) -> list:
+    """Bins climbed from the first valid one, up to APEX_VAULT_MISS invalid
+    bins in a row skipped (a thin band of a sparse scan); with ``edge``, a
+    bin whose edge lies more than ``step`` from the last one climbed is not
+    on the same wall."""
+    first = np.flatnonzero(valid)
+    rows, miss = [], 0
+    for k in range(int(first[0]) if len(first) else len(valid), len(valid)):
+        if valid[k] and (edge is None or not rows or abs(edge[k] - edge[rows[-1]]) <= step):
+            rows.append(k)
+            miss = 0
+        else:
+            miss += 1
+            if miss > APEX_VAULT_MISS:
+                break
+    return rows
+
+
+def _vault_top(p: np.ndarray, n: np.ndarray, z0: float, xlo: float, xhi: float, ylo: float,
+               yhi: float, side: float, s: float, band: float = APEX_VAULT_BAND):
+    """The top of a gap whose vault a scan did not see.
+
+    The gap's two walls are the points within ``band`` spacings of the
+    coronal plane (APEX_VAULT_BAND under an arm, whose hollow falls to its
+    front and back folds; APEX_WALL_BAND at the crotch, a saddle that
+    rises to the pubis and the buttocks), over its x range widened by APEX_VAULT_PAD
+    spacings, facing each other (inner wall: torso or right leg; outer: arm
+    or left leg). Climbing in bins of one spacing from APEX_VAULT_FIT
+    spacings below the search, the gap is followed while both walls are
+    seen apart (a bin missed at most); each wall's inner edge is fitted by
+    a line over the last APEX_VAULT_FIT bins, and at the top bin the gap is
+    ``w`` wide: the vault's highest downward-facing point where the band
+    holds some (up to 2 APEX_VAULT_REACH spacings above), else, closing it
+    in a half circle, ``w / 2`` above (for a gap 0 to 2 APEX_VAULT_REACH
+    spacings wide there). The gap also
+    reaches each wall's top, climbed from the bottom (where one wall is in
+    the sensors' shadow, the other's top is all there is).
+
+    Returns
+    -------
+    (y, x) or None
+        The highest of these; None when neither wall is seen.
+    """
+    pad = APEX_VAULT_PAD * s
+    y0 = ylo - APEX_VAULT_FIT * s
+    sel = np.flatnonzero((np.abs(p[:, 2] - z0) < band * s)
+                         & (p[:, 0] >= min(xlo, xhi) - pad) & (p[:, 0] <= max(xlo, xhi) + pad)
+                         & (p[:, 1] >= y0) & (p[:, 1] <= yhi))
+    q, nq = p[sel], n[sel]
+    nb = max(int(np.ceil((yhi - y0) / s)), 1)
+    b = np.clip(((q[:, 1] - y0) / s).astype(np.int64), 0, nb - 1)
+    u = side * q[:, 0]                      # across the gap, outwards
+    inner = np.full(nb, -np.inf)            # the inner wall's edge facing the gap
+    outer = np.full(nb, np.inf)             # the outer wall's
+    mi, mo = side * nq[:, 0] > 0.5, side * nq[:, 0] < -0.5
+    np.maximum.at(inner, b[mi], u[mi])
+    np.minimum.at(outer, b[mo], u[mo])
+    # each wall's top, climbed from the bottom: the gap reaches that high
+    # (one wall may be in the sensors' shadow)
+    cands = [(y0 + (r[-1] + 0.5) * s, float(side * e[r[-1]])) for e in (inner, outer)
+             for r in [_climb(np.isfinite(e), e, APEX_VAULT_STEP * s)] if len(r) >= 4]
+    rows = _climb(np.isfinite(inner) & np.isfinite(outer) & (outer > inner))
+    if len(rows) >= 4:
+        k = np.array(rows[-int(APEX_VAULT_FIT):])
+        yk = y0 + (k + 0.5) * s
+        top = float(yk[-1])
+        ei, eo = (np.polyval(np.polyfit(yk, e[k], 1), top) for e in (inner, outer))
+        w = float(eo - ei)
+        if 0.0 < w <= 2.0 * APEX_VAULT_REACH * s:
+            # the vault's own points, where the band saw some: facing down
+            # (not a wall), over the gap, above the top bin
+            m = ((nq[:, 1] < -APEX_CEILING_NORMAL) & (np.abs(nq[:, 0]) <= 0.5)
+                 & (q[:, 1] > top - s) & (q[:, 1] <= top + 2.0 * APEX_VAULT_REACH * s)
+                 & (u > ei - s) & (u < eo + s))
+            y = float(q[m, 1].max()) if m.any() else top + 0.5 * w
+            cands.append((y, float(side * 0.5 * (ei + eo))))
+    if not cands:
+        return None
+    y, x = max(cands)
+    return float(y), float(x)
+
+
+def _apex_landmark(B: BodySlabs, raw: Landmark, gap: Gap, z0: float, side: float,
+                   vault: float | None) -> Landmark:
+    a = _apex(B, z0, gap.x0, gap.x1, gap.y - APEX_BELOW * B.H, gap.y + APEX_ABOVE * B.H, side,
+              vault)
     conf = raw.confidence
     if a is None:       # apex unseen (a scan's shadow): the ray pair on that plane
         a = np.array([raw.position[0], raw.position[1], z0])
@@ -758,8 +855,12 @@ def gap_apexes(B: BodySlabs, c1: ClassOne, shoulder_depth: dict, hips: dict) -> 
         z0 = shoulder_depth.get(name)
         if key not in c1.landmarks or z0 is None or key not in c1.gaps:
             continue
-        out[key] = _apex_landmark(B, c1.landmarks[key], c1.gaps[key], z0, s)
+        out[key] = _apex_landmark(B, c1.landmarks[key], c1.gaps[key], z0, s, APEX_VAULT_BAND)
     if "crotch" in c1.landmarks and "crotch" in c1.gaps and all(n in hips for n, _ in SIDES):
         z0 = 0.5 * (hips["left"][2] + hips["right"][2])
-        out["crotch"] = _apex_landmark(B, c1.landmarks["crotch"], c1.gaps["crotch"], z0, 1.0)
+        # thighs in contact: the crotch is where the grooves between them
+        # meet the pelvis, no vault
+        gap = c1.gaps["crotch"]
+        out["crotch"] = _apex_landmark(B, c1.landmarks["crotch"], gap, z0, 1.0,
+                                       None if gap.contact else APEX_WALL_BAND)
     return out

@@ -48,11 +48,15 @@ class Gap:
         The x range the ray pairs scanned (the gap, widened by a margin).
     y : float
         Height of the last section where its two sides were apart.
+    contact : bool
+        The two sides touch below it (thighs in contact: the crotch is where
+        the grooves between them meet the pelvis, not a vault's top).
     """
 
     x0: float
     x1: float
     y: float
+    contact: bool = False
 
 
 @dataclass(frozen=True)
