@@ -286,13 +286,19 @@ class _Builder:
             y = float(J[name][1]) if name in J else lo + frac * (hi - lo)
             return float(np.clip(y, lo + g, hi - g))
 
-        ychest = lvl("chest", yb + 2 * g, ypit, 0.8)
+        # the armpit plane through both armpits is lowest at the lower one: the
+        # chest stays g under that, so the rings between keep their spacing
+        # on that side too (armpits 3 cm apart in height left the chest ring
+        # 6 mm under the lower one, its neighbour 3 mm, and a grown chest
+        # thinned the triangles there)
+        ylow = min(float(pitL[1]), float(pitR[1]))
+        ychest = lvl("chest", yb + 2 * g, ylow, 0.8)
         ywaist = lvl("waist", yb + g, ychest, 0.6)
         ypelvis = lvl("pelvis", yb, ywaist, 0.35)
         # every region keeps at least half its share of the crotch-armpit
         # height (section spacing, hence triangle shapes, stay sane when a
         # class II point is off)
-        ys = [yb, ypelvis, ywaist, ychest, ypit]
+        ys = [yb, ypelvis, ywaist, ychest, ylow]
         share = np.array([n for _, _, n in BASE_INTERVALS["torso"][:4]], float)
         gmin = 0.5 * share / share.sum() * (ypit - yb)
         for k in range(1, 4):
