@@ -287,18 +287,18 @@ class _Builder:
             return float(np.clip(y, lo + g, hi - g))
 
         # the armpit plane through both armpits is lowest at the lower one: the
-        # chest stays g under that, so the rings between keep their spacing
-        # on that side too (armpits 3 cm apart in height left the chest ring
-        # 6 mm under the lower one, its neighbour 3 mm, and a grown chest
-        # thinned the triangles there)
+        # chest stays half a g under that too, so the rings between keep
+        # their spacing on that side (armpits 3 cm apart in height left the
+        # chest ring 6 mm under the lower one, its neighbour 3 mm, and a grown
+        # chest thinned the triangles there); armpits level within g: no change
         ylow = min(float(pitL[1]), float(pitR[1]))
-        ychest = lvl("chest", yb + 2 * g, ylow, 0.8)
+        ychest = min(lvl("chest", yb + 2 * g, ypit, 0.8), ylow - 0.75 * g)
         ywaist = lvl("waist", yb + g, ychest, 0.6)
         ypelvis = lvl("pelvis", yb, ywaist, 0.35)
         # every region keeps at least half its share of the crotch-armpit
         # height (section spacing, hence triangle shapes, stay sane when a
         # class II point is off)
-        ys = [yb, ypelvis, ywaist, ychest, ylow]
+        ys = [yb, ypelvis, ywaist, ychest, ypit]
         share = np.array([n for _, _, n in BASE_INTERVALS["torso"][:4]], float)
         gmin = 0.5 * share / share.sum() * (ypit - yb)
         for k in range(1, 4):
