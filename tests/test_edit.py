@@ -504,3 +504,27 @@ def test_arm_touching_the_torso_is_kept_out_of_it():
     E = edit_structure(st, [Edit("elbow_left", scale=0.8)])
     tight, cross, thin = _new_defects(st, E)
     assert tight and cross == 0 and thin == 0
+
+
+#: A body whose armpits were found 3 cm apart in height (the left one low).
+TILTED_PITS = ROOT / "data" / "bodies" / "m_muscular_abd15_elb8_remesh.ply"
+
+
+def test_chest_grown_under_tilted_armpits_stays_clean():
+    """m_muscular_abd15's armpits differ by about 3 cm in height: the chest
+    ring sat 6 mm under the lower one, the ring between 3 mm, and chest
+    x1.2 made 3 triangles under 10 deg there. The chest now keeps 0.75 g
+    under the lower armpit (o3dbody.wireframe.build)."""
+    st = structure_of(o3dbody.process(str(TILTED_PITS)))
+    n = st.primary
+    wf, sw = st.wireframe_of(n), st.sweeps[n]
+    i = wf.index("torso:chest")
+    for scale in (1.2, 0.8):
+        E = edit_structure(st, [Edit("torso:chest", scale=scale)])
+        tight, cross, thin = _new_defects(st, E)
+        assert tight and cross == 0 and thin == 0, (scale, E.doc["carried"])
+        assert ring_girth(E.sweeps[n], i) / ring_girth(sw, i) == pytest.approx(scale, rel=5e-3)
+        skip = np.r_[edit_region(wf, i), _carried(wf, E)]
+        vs = np.asarray(sw.vertex_section)
+        keep = (vs >= 0) & ~np.isin(vs, skip)
+        assert np.array_equal(E.sweeps[n].vertices[keep], sw.vertices[keep])

@@ -191,3 +191,40 @@ def test_bad_arguments(body):
         build_wireframe(r.points, r.normals, r.landmarks, r.parts, r.joints, 0.0)
     with pytest.raises(ValueError, match="points"):
         build_wireframe(r.points[:10], r.normals[:10], r.landmarks, r.parts, r.joints, spacing)
+
+
+def test_chest_keeps_its_spacing_under_the_lower_armpit(body, wf):
+    """The armpit plane through both armpits is lowest at the lower one:
+    armpits 3 cm apart in height (a landmark off on one side) once left the
+    chest ring 6 mm under the lower armpit, the ring between 3 mm, and a
+    grown chest thinned the triangles there. The chest stays 0.75 g under
+    the lower armpit (g = 1.2 % of the stature); level armpits keep it at
+    the armpits' mean height - g (m_avg's wire frame unchanged)."""
+    from dataclasses import replace
+
+    from o3dbody.wireframe.model import THETA
+
+    r, spacing = body
+    pit = {s: np.asarray(getattr(r.landmarks[f"armpit_{s}"], "position",
+                                 r.landmarks[f"armpit_{s}"]), float) for s in ("left", "right")}
+    chest0 = wf.sections[wf.index("torso:chest")]
+    lm = dict(r.landmarks)
+    low = pit["left"] - [0.0, 0.03, 0.0]
+    v = lm["armpit_left"]
+    lm["armpit_left"] = replace(v, position=low) if hasattr(v, "position") else low
+    tilted = build_wireframe(r.points, r.normals, lm, r.parts, r.joints, spacing)
+    top = np.asarray(getattr(r.landmarks["calvaria"], "position", r.landmarks["calvaria"]))[1]
+    g = 0.012 * (top - np.percentile(r.points[:, 1], 0.05))       # the builder's g
+    ylow = min(low[1], pit["right"][1])
+    c = tilted.index("torso:chest")
+    chest = tilted.sections[c]
+    assert chest.origin[1] < chest0.origin[1] - 0.005          # it did move down
+    assert chest.origin[1] <= ylow - 0.75 * g + 1e-9
+    # every ring between the chest and the armpit stays under the armpit
+    # ring on the low side, by more than a quarter of g
+    a = tilted.index("torso:armpit")
+    for j in range(c, a):
+        s = tilted.sections[j]
+        x = contour_points(s, THETA)
+        lat = x[np.argmax(x[:, 0])]
+        assert lat[1] <= low[1] - 0.25 * g, s.name
