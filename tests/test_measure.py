@@ -201,3 +201,20 @@ def test_a_raw_scan_agrees_with_its_mesh(f_avg):
                                                                      mesh[k].value)
         if k.endswith("_girth") or "_girth_" in k:
             assert doc["measurement_details"][k]["band_mm"] > 0
+
+
+def test_a_flat_hip_maximum_takes_the_middle_of_its_plateau():
+    """m_slim_tall's hip girth stays within 1 mm of its maximum for 30 mm
+    down to the search's lower end: a raw scan's noise picked any level on
+    that plateau (22 mm from the truth's); the middle of the heights within
+    0.3 % of the maximum is the same on both."""
+    import o3dbody
+    from o3dbody.testing.evaluate import truth_measurements
+    from o3dbody.testing.simulate import random_config, simulate_scan
+    from tools.makehuman import load_body
+
+    v, t, truth = load_body("m_slim_tall_abd30_elb0_hand15_booth")
+    sc = simulate_scan(v, t, random_config(301, units="mm", floor=True))
+    r = o3dbody.process(o3dbody.io.read.geometry_from_arrays(sc.points))
+    got = r.measurement_set.values["hip_height"].value * 1000.0
+    assert abs(got - truth_measurements(v, t, truth)["hip_height"]) < 12.0

@@ -9,7 +9,7 @@ mesh), so the two differ only by where the levels are and by the surface.
 Levels in fractions of ``T`` (armpits above crotch) and ``h`` (head top
 above the neck joint). A maximum or minimum girth is searched over its
 interval: 7 planes, then twice the vertex of the parabola through the best
-and its neighbours.
+and its neighbours (the hip's flat maximum: the middle of its plateau).
 """
 
 from __future__ import annotations
@@ -31,6 +31,9 @@ PARTS_OF = {"head": (0, 1), "trunk": (0, 1, 4, 5, -1), "arm_left": (2,), "arm_ri
 #: Search planes: the grid, then parabola refinements (trunk; limbs, whose
 #: girth profiles are shorter and smoother).
 COARSE, REFINE = 7, 2
+#: The hip girth's maximum is often a plateau (down to the interval's end):
+#: its level is the middle of the heights within this share of the maximum.
+HIP_PLATEAU = 0.003
 LIMB_COARSE, LIMB_REFINE = 5, 1
 
 #: A limb section whose points reach beyond FUSED_REACH times the lower
@@ -227,12 +230,16 @@ def _leg_side(pcs: list, mid_x: float, sgn: float) -> list:
 
 # ---------------------------------------------------------------- searches
 def _search(f, lo: float, hi: float, mode: str, first=None, coarse: int = COARSE,
-            refine: int = REFINE):
+            refine: int = REFINE, plateau: float = 0.0):
     """Best ``f(x)`` (max or min) for x in [lo, hi]: a grid of
     :data:`COARSE`, then the vertex of the parabola through the best and its
     neighbours, twice (the girth profile is smooth near its extremum).
     ``f`` returns (girth, payload), NaN girth for none; ``first`` the
-    grid's values when they come cheaper in one go."""
+    grid's values when they come cheaper in one go. With ``plateau`` (a
+    share of the best girth) the answer is taken at the middle of the run
+    of heights, around the best, whose girth (linear between the planes
+    evaluated) is within that share of the best: on a flat extremum noise
+    would otherwise pick any height of it."""
     sgn = 1.0 if mode == "max" else -1.0
     xs = np.linspace(lo, hi, coarse)
     vals = first if first is not None else [f(x) for x in xs]
@@ -260,12 +267,33 @@ def _search(f, lo: float, hi: float, mode: str, first=None, coarse: int = COARSE
         if np.isfinite(g):
             pts.append((x, g, pay))
     best = max(pts, key=lambda q: sgn * q[1])
+    if plateau > 0 and len(pts) >= 3:
+        # a flat extremum: the middle of the run of heights whose girth
+        # (linear between the planes) is within `plateau` of the best
+        pts.sort(key=lambda q: q[0])
+        x = np.array([q[0] for q in pts])
+        g = sgn * np.array([q[1] for q in pts])
+        fx = np.linspace(x[0], x[-1], 8 * len(x))
+        fg = np.interp(fx, x, g)
+        inside = fg >= sgn * best[1] - plateau * abs(best[1])
+        i = int(np.argmin(np.abs(fx - best[0])))
+        a = i
+        while a > 0 and inside[a - 1]:
+            a -= 1
+        b = i
+        while b < len(fx) - 1 and inside[b + 1]:
+            b += 1
+        xc = float(0.5 * (fx[a] + fx[b]))
+        if abs(xc - best[0]) > 1e-9:
+            gc, pay = f(xc)
+            if np.isfinite(gc):
+                return gc, xc, pay
     return best[1], best[0], best[2]
 
 
 def _hsearch(S: BodySurface, A: Anchors, lo: float, hi: float, mode: str, chains: tuple,
              side_half: float | None = None, cache: dict | None = None,
-             within_armpits: bool = False):
+             within_armpits: bool = False, plateau: float = 0.0):
     """Max / min horizontal hull girth of the selected pieces over heights
     (``cache``: height -> pieces, shared by searches over the same planes)."""
     cache = {} if cache is None else cache
@@ -282,7 +310,8 @@ def _hsearch(S: BodySurface, A: Anchors, lo: float, hi: float, mode: str, chains
         return g, (p2, p3, band)
 
     first = [girth(pcs) for pcs in pieces([float(y) for y in np.linspace(lo, hi, COARSE)])]
-    return _search(lambda y: girth(pieces([float(y)])[0]), lo, hi, mode, first)
+    return _search(lambda y: girth(pieces([float(y)])[0]), lo, hi, mode, first,
+                   plateau=plateau)
 
 
 def _half(pc: Piece, mid_x: float, sgn: float) -> Piece | None:
@@ -660,7 +689,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
                             within_armpits=True)
         else:
             best = _hsearch(S, A, cy + 0.02 * T, cy + 0.40 * T, "max",
-                            ("trunk", "leg_left", "leg_right"))
+                            ("trunk", "leg_left", "leg_right"), plateau=HIP_PLATEAU)
         if best is None:
             raise Missing(f"no torso section at the {kind} level")
         g, y, (p2, p3, band) = best
