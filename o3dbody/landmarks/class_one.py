@@ -761,19 +761,21 @@ def _vault_top(p: np.ndarray, n: np.ndarray, z0: float, xlo: float, xhi: float, 
 
     The gap's two walls are the points within ``band`` spacings of the
     coronal plane (APEX_VAULT_BAND under an arm, whose hollow falls to its
-    front and back folds; APEX_WALL_BAND at the crotch, a saddle that
-    rises to the pubis and the buttocks), over its x range widened by APEX_VAULT_PAD
-    spacings, facing each other (inner wall: torso or right leg; outer: arm
-    or left leg). Climbing in bins of one spacing from APEX_VAULT_FIT
-    spacings below the search, the gap is followed while both walls are
-    seen apart (a bin missed at most); each wall's inner edge is fitted by
-    a line over the last APEX_VAULT_FIT bins, and at the top bin the gap is
-    ``w`` wide: the vault's highest downward-facing point where the band
-    holds some (up to 2 APEX_VAULT_REACH spacings above), else, closing it
-    in a half circle, ``w / 2`` above (for a gap 0 to 2 APEX_VAULT_REACH
-    spacings wide there). The gap also
-    reaches each wall's top, climbed from the bottom (where one wall is in
-    the sensors' shadow, the other's top is all there is).
+    front and back folds; APEX_WALL_BAND at the crotch, a saddle that rises
+    to the pubis and the buttocks), over its x range widened by
+    APEX_VAULT_PAD spacings, facing each other (inner wall: torso or right
+    leg; outer: arm or left leg). Climbing in bins of one spacing from
+    APEX_VAULT_FIT spacings below the search (up to APEX_VAULT_MISS empty
+    bins in a row skipped), the gap is followed while both walls are seen
+    apart; each wall's inner edge is fitted by a line over the last
+    APEX_VAULT_FIT bins, and at the top bin the gap is ``w`` wide. Its apex
+    is the vault's highest downward-facing point where the band holds some
+    (up to 2 APEX_VAULT_REACH spacings above), else, closing it in a half
+    circle, ``w / 2`` above (for a gap 0 to 2 APEX_VAULT_REACH spacings
+    wide there). The gap also reaches each wall's own top, climbed from the
+    bottom with its edge moving at most APEX_VAULT_STEP spacings a bin
+    (where one wall is in the sensors' shadow, the other's top is all there
+    is).
 
     Returns
     -------
@@ -796,8 +798,11 @@ def _vault_top(p: np.ndarray, n: np.ndarray, z0: float, xlo: float, xhi: float, 
     np.minimum.at(outer, b[mo], u[mo])
     # each wall's top, climbed from the bottom: the gap reaches that high
     # (one wall may be in the sensors' shadow)
-    cands = [(y0 + (r[-1] + 0.5) * s, float(side * e[r[-1]])) for e in (inner, outer)
-             for r in [_climb(np.isfinite(e), e, APEX_VAULT_STEP * s)] if len(r) >= 4]
+    cands = []
+    for e in (inner, outer):
+        r = _climb(np.isfinite(e), e, APEX_VAULT_STEP * s)
+        if len(r) >= 4:
+            cands.append((y0 + (r[-1] + 0.5) * s, float(side * e[r[-1]])))
     rows = _climb(np.isfinite(inner) & np.isfinite(outer) & (outer > inner))
     if len(rows) >= 4:
         k = np.array(rows[-int(APEX_VAULT_FIT):])
