@@ -218,3 +218,20 @@ def test_a_flat_hip_maximum_takes_the_middle_of_its_plateau():
     r = o3dbody.process(o3dbody.io.read.geometry_from_arrays(sc.points))
     got = r.measurement_set.values["hip_height"].value * 1000.0
     assert abs(got - truth_measurements(v, t, truth)["hip_height"]) < 12.0
+
+
+def test_a_back_fused_with_the_arms_stays_in_the_chest():
+    """The clothed remesh's booth scan (no floor): at the chest level the
+    back is one piece with each arm, nearer the arms' chains, and the chest
+    section kept the front alone (depth 145 mm for 268, girth 234 mm
+    short); its torso-labelled points between the armpits count now."""
+    import o3dbody
+    from o3dbody.testing.evaluate import truth_measurements
+    from o3dbody.testing.simulate import random_config, simulate_scan
+    from tools.makehuman import load_body
+
+    v, t, truth = load_body("m_avg_clothed_abd30_elb5_remesh")
+    sc = simulate_scan(v, t, random_config(318, units="mm", floor=False))
+    r = o3dbody.process(o3dbody.io.read.geometry_from_arrays(sc.points))
+    got = r.measurement_set.values["chest_depth"].value * 1000.0
+    assert abs(got - truth_measurements(v, t, truth)["chest_depth"]) < 20.0

@@ -127,7 +127,8 @@ def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float 
     ``side_half`` (+1 left / -1 right) all pieces but the arms', cut at the
     mid-sagittal plane to that side; ``within_armpits``: only the points
     between the armpits' left-right positions (an arm a remeshed model or a
-    scan fused to the chest lies outside them)."""
+    scan fused to the chest lies outside them), and on a scan those of any
+    piece there whose labels are the chains' (the back fused with an arm)."""
     keep = []
     lim = None
     if within_armpits and A.has("armpit_left", "armpit_right"):
@@ -140,7 +141,10 @@ def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float 
                 continue
             m = (pc.points[:, 0] - A.mid_x) * side_half > 0
         else:
-            if ch not in chains:
+            # a scan's piece that fused the back with an arm lies nearer the
+            # arm's chain; between the armpits its labels tell the torso's
+            # points apart
+            if ch not in chains and not (lim is not None and pc.labels is not None):
                 continue
             m = np.ones(len(pc.points), bool)
         if pc.labels is not None:
