@@ -287,10 +287,11 @@ class _Builder:
             return float(np.clip(y, lo + g, hi - g))
 
         # the armpit plane through both armpits is lowest at the lower one: the
-        # chest stays half a g under that too, so the rings between keep
-        # their spacing on that side (armpits 3 cm apart in height left the
-        # chest ring 6 mm under the lower one, its neighbour 3 mm, and a grown
-        # chest thinned the triangles there); armpits level within g: no change
+        # chest stays 0.75 g under that too, so the rings between keep their
+        # spacing on that side (armpits 3 cm apart in height left the chest
+        # ring 6 mm under the lower one, its neighbour 3 mm, and a grown chest
+        # thinned the triangles there); armpits level within half a g: no
+        # change (the chest is at most g under their mean)
         ylow = min(float(pitL[1]), float(pitR[1]))
         ychest = min(lvl("chest", yb + 2 * g, ypit, 0.8), ylow - 0.75 * g)
         ywaist = lvl("waist", yb + g, ychest, 0.6)
