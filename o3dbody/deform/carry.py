@@ -23,7 +23,7 @@ import numpy as np
 from ..geometry.vectors import rotvec_to_matrix
 from ..sweep import min_angles
 from ..wireframe import WireFrame
-from .seam import ease_seam
+from .seam import THIN_DEG, ease_seam
 
 __all__ = ["Carry", "Tube", "LIMBS", "ON_LIMB", "MARGIN", "MAX_ANGLE", "tube_clearance",
            "changed_runs", "limb_points", "carry_limbs", "move_parts", "strip_samples"]
@@ -48,8 +48,6 @@ MARGIN = 0.004
 #: The largest turn a carry may make, degrees (beyond it the limb is left
 #: where it is: the edit is not what a body can take).
 MAX_ANGLE = 30.0
-#: Smallest angle (degrees) a strip triangle should keep when its limb turns.
-THIN_DEG = 10.0
 #: Contour samples per limb section in the test.
 SAMPLES = 64
 
@@ -122,8 +120,7 @@ def tube_clearance(sections, points) -> np.ndarray:
     """
     P = np.asarray(points, float).reshape(-1, 3)
     out = np.full(len(P), np.inf)
-    if isinstance(sections, Tube) and len(sections.C) < 2 or \
-            not isinstance(sections, Tube) and len(sections) < 2 or not len(P):
+    if len(sections.C if isinstance(sections, Tube) else sections) < 2 or not len(P):
         return out
     t = Tube.of(sections)
     C, N, U, W, R = t.C, t.N, t.U, t.W, t.R
@@ -192,10 +189,9 @@ _BARY = np.array([[2, 2, 2], [4, 1, 1], [1, 4, 1], [1, 1, 4], [3, 3, 0], [0, 3, 
 
 
 def strip_samples(wf: WireFrame, sweep, limb: str):
-    """Points on the strip joining a limb to the trunk, (M, 3) for each of its
-    triangles' samples, and (M, 3, 3) their barycentric weights on (M, 3)
-    corner ids with (M, 3) bool: which corners are on the limb (they turn
-    with it; the others stay)."""
+    """The strip joining a limb to the trunk: its triangles' corner ids
+    (F, 3) in the sweep, and (F, 3) bool, which corners are on the limb's
+    sections (they turn with it; the others stay)."""
     from ..sweep import sweep_layout
 
     lay = sweep_layout(sweep.resolution, float(wf.density))
@@ -207,7 +203,7 @@ def strip_samples(wf: WireFrame, sweep, limb: str):
     return tri, on
 
 
-def _outward_axis(wf: WireFrame, limb: str) -> np.ndarray:
+def _outward_axis(limb: str) -> np.ndarray:
     """The abduction axis of a limb: the body's front (internal Z), signed
     so that a positive turn takes the limb's far end away from the mid-plane
     (internal X is left)."""
@@ -277,7 +273,7 @@ PIVOT_OFFSETS = sorted(((m, h) for m in (0.0, 0.05, 0.1) for h in (0.0, 0.1, 0.2
                        key=lambda o: (np.hypot(*o), o))
 
 
-def _pivots(wf: WireFrame, limb: str, root) -> list:
+def _pivots(limb: str, root) -> list:
     """The points a limb may turn about, in the order tried: its root joint
     first, then :data:`PIVOT_OFFSETS` from it."""
     root = np.asarray(root, float)
@@ -434,7 +430,7 @@ def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None, shapes
                    for i in range(new.parts[p][0], new.parts[p][1] + 1))
         P0 = P1 if same else limb_points(old, limb)
         strip = None
-        if sweep is not None and STRIP[limb] is not None:
+        if sweep is not None:
             tri, on = strip_samples(new, sweep, limb)
             C = np.asarray(sweep.vertices, float)[tri]                    # (F, 3, 3)
             S0 = np.einsum("bk,fkd->fbd", _BARY, C).reshape(-1, 3)
@@ -471,10 +467,10 @@ def carry_limbs(old: WireFrame, new: WireFrame, joints: dict, sweep=None, shapes
                 w = move_parts(new, parts, T)
                 return ease_seam(w, build_sweep(w, sweep.resolution, shapes=shapes),
                                  sweep).vertices[tri]
-        axis = _outward_axis(wf, limb)
+        axis = _outward_axis(limb)
         if _clear(P1, strip, need, joints[root], axis, 0.0):
             continue
-        best = _choose(P1, strip, need, built, _pivots(new, limb, joints[root]), axis,
+        best = _choose(P1, strip, need, built, _pivots(limb, joints[root]), axis,
                        max_angle)
         if best is None:
             continue

@@ -18,7 +18,7 @@ from ..sweep import build_sweep
 from ..wireframe import WireFrame, apply_edit
 from ..wireframe.model import contour_points, from_section_frame, to_section_frame
 from .carry import LIMBS, ON_LIMB, carry_limbs, move_parts
-from .seam import ease_seam
+from .seam import THIN_DEG, crotch_strip_triangles, ease_seam
 from .structure import BodyStructure
 
 __all__ = ["Edit", "AXES", "key_sections", "resolve_section", "edit_matrix", "edit_wireframe",
@@ -203,8 +203,6 @@ def scale_pivot(wf: WireFrame, index: int):
     return contour_points(S, [np.arctan2(d @ S.v, d @ S.u)])[0]
 
 
-#: Smallest angle (degrees) a crotch-strip triangle should keep.
-THIN_DEG = 10.0
 #: Heights of the pivots a thigh's --scale may take, in mean radii along
 #: the section's normal (negative: above it, towards the trunk).
 _HEIGHTS = (0.0, -0.5, -1.0, -1.5, -2.0)
@@ -284,9 +282,7 @@ def thigh_pivot(wf: WireFrame, index: int, scale: float, sweep, shapes=None):
         return None
     S = wf.sections[index]
     lay = sweep_layout(sweep.resolution, float(wf.density))
-    # both crotch strips (they share the crotch point and seam)
-    tri = np.concatenate([np.asarray(lay.triangles[slice(*lay.strips[f"crotch_{s}"]["triangles"])])
-                          for s in ("left", "right")])
+    tri = crotch_strip_triangles(lay)
     V = np.asarray(sweep.vertices, float)
     ring = np.asarray(lay.vertex_section) == index
     c0 = to_section_frame(S, p0)[0]

@@ -24,7 +24,7 @@ from ..sweep import min_angles, sweep_layout
 from ..sweep.layout import seam_count
 from ..wireframe import WireFrame
 
-__all__ = ["ease_seam", "THIN_DEG", "STEPS", "PASSES"]
+__all__ = ["ease_seam", "crotch_strip_triangles", "THIN_DEG", "STEPS", "PASSES"]
 
 #: Triangles of at least this smallest angle (degrees) should keep it.
 THIN_DEG = 10.0
@@ -34,7 +34,9 @@ STEPS = 24
 PASSES = 6
 
 
-def _strip_triangles(lay) -> np.ndarray:
+def crotch_strip_triangles(lay) -> np.ndarray:
+    """Both crotch strips' triangles (they share the crotch point and seam)
+    of a sweep layout, (F, 3) vertex ids."""
     return np.concatenate([np.asarray(lay.triangles[slice(*lay.strips[f"crotch_{s}"]["triangles"])])
                            for s in ("left", "right")])
 
@@ -64,7 +66,7 @@ def ease_seam(wf: WireFrame, sweep, base):
         improves on where it was (:data:`PASSES` sweeps).
     """
     lay = sweep_layout(sweep.resolution, float(wf.density))
-    tri = _strip_triangles(lay)
+    tri = crotch_strip_triangles(lay)
     V = np.asarray(sweep.vertices, float)
     keep = min_angles(np.asarray(base.vertices, float)[tri]) >= THIN_DEG
     a1 = min_angles(V[tri])
