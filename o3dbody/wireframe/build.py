@@ -182,9 +182,9 @@ class _Builder:
                   side_clip=None):
         """specs: list of (label, origin, normal, clips) in plan order;
         sections from index ``main_from`` on keep only their main loop;
-        ``side_clip``: a Clip, or a function of the section's index giving
-        a tuple of them; a contour that crosses such a half-space's plane is
-        cut again with it (a thigh whose unseen contact with the other thigh
+        ``side_clip``: a function of the section's index giving a tuple of
+        Clips; a contour that crosses such a half-space's plane is cut again
+        with it (a thigh whose unseen contact with the other thigh
         was filled as a circle bulges into that thigh; a torso ring whose
         points include an arm touching it bulges into the arm)."""
         first = len(self.sections)
@@ -211,8 +211,7 @@ class _Builder:
             res = contours.get(i)
             if i in profiles and i not in contours:
                 res = cut_contour(*profiles[i], bands[i][1], o, n, u, v, self.s, clips, floor)
-            extra = () if side_clip is None else \
-                side_clip(i) if callable(side_clip) else (side_clip,)
+            extra = () if side_clip is None else side_clip(i)
             if res is not None and extra:
                 c0, rr = res[0], res[1]
                 ring = c0 + (rr * COS)[:, None] * u + (rr * SIN)[:, None] * v
@@ -523,8 +522,9 @@ class _Builder:
             rows.append((label, o, n, clips, key))
         # the mid-sagittal plane (the crotch's X), a margin to this leg's side
         mid = np.array([float(self.lmp("crotch")[0]) + s * LEG_APART * self.s, 0.0, 0.0])
+        apart = (Clip(mid, np.array([-s, 0.0, 0.0]), 0, "cut"),)
         self._add_part(part, rows, lambda i: cl, SECTION_REACH["leg"], floor=None,
-                       side_clip=Clip(mid, np.array([-s, 0.0, 0.0]), 0, "cut"))
+                       side_clip=lambda i: apart)
         last = self.partrange[part][1]
         self._cap(f"heel_{side}", last, None, (lab,), clip=(cpt, f))
         return {"cpt": cpt, "f": f, "yt": yt, "ank": ank, "toe": toe, "cl": cl, "lab": lab}
