@@ -31,7 +31,7 @@ from .result import BodyResult
 from .skeleton import (Joints, build_skeleton, estimate_joints, initial_skeleton, limb_joints,
                        trunk_joints)
 from .sweep import DEFAULT_RESOLUTION, build_sweep, check_resolution
-from .tolerances import ARMPIT_HEIGHT
+from .tolerances import ARMPIT_HEIGHT, SOLE_HIDDEN
 from .wireframe import build_wireframe, default_density
 
 __all__ = ["process", "intake", "Intake", "load_input", "find_points", "sweep_at",
@@ -39,12 +39,6 @@ __all__ = ["process", "intake", "Intake", "load_input", "find_points", "sweep_at
 
 #: Points sampled on a mesh for the point path (about 2 per working voxel).
 MESH_SAMPLES = 160_000
-
-#: A scan without a floor: its lowest point lies this many working spacings
-#: above the hidden soles (median over 64 simulated floorless booth scans of
-#: the 8 measurement-calibration bodies, seeds 400-409: 1.59, p10-p90
-#: 0.85-2.83; without it their stature read about 7 mm short).
-SOLE_HIDDEN = 1.6
 
 
 def load_input(source) -> InputGeometry:

@@ -160,7 +160,8 @@ APEX_WALL_BAND = 2.0
 APEX_WALL_LINK = 3.0
 #: Where a scan saw no ceiling over the gap in the coronal plane, the gap is
 #: followed up its two walls (points within APEX_VAULT_BAND spacings of the
-#: plane, over the gap widened by APEX_VAULT_PAD spacings), each fitted by a
+#: plane under an arm, APEX_WALL_BAND at the crotch, over the gap widened by
+#: APEX_VAULT_PAD spacings), each fitted by a
 #: line over its top APEX_VAULT_FIT spacings; the apex is the vault's
 #: highest downward-facing point in the band, or half the gap's last width
 #: above its top (a half-circle vault), for gaps up to 2 APEX_VAULT_REACH
@@ -367,6 +368,11 @@ SHOULDER_MIN_DEPTH = 0.04
 #: the other foot). Absolute, not stature-relative: every adult's sections
 #: fit well inside, and a child's only more so.
 SECTION_REACH = {"torso": 0.45, "head": 0.25, "arm": 0.16, "leg": 0.25, "foot": 0.14}
+#: A scan without a floor: its lowest point lies this many working spacings
+#: above the hidden soles (median over 64 simulated floorless booth scans of
+#: the 8 measurement-calibration bodies, seeds 400-409: 1.59, p10-p90
+#: 0.85-2.83; without it their stature read about 7 mm short).
+SOLE_HIDDEN = 1.6
 #: A leg's contour keeps to its side of the mid-sagittal plane, this many
 #: working spacings off it (touching thighs: the two tubes must not cross,
 #: and an edit that grows one thigh needs a few mm to carry the other clear:
