@@ -369,10 +369,13 @@ SHOULDER_MIN_DEPTH = 0.04
 #: fit well inside, and a child's only more so.
 SECTION_REACH = {"torso": 0.45, "head": 0.25, "arm": 0.16, "leg": 0.25, "foot": 0.14}
 #: A scan without a floor: its lowest point lies this many working spacings
-#: above the hidden soles (median over 64 simulated floorless booth scans of
-#: the 8 measurement-calibration bodies, seeds 400-409: 1.59, p10-p90
-#: 0.85-2.83; without it their stature read about 7 mm short).
-SOLE_HIDDEN = 1.6
+#: above the hidden soles. Calibrated so that a floorless scan's heights
+#: agree with the same scan's from its floor (24 pairs: the 8
+#: measurement-calibration bodies, seeds 400-407 / 410-417 in mm, 420-427 in
+#: m): at 1.6 (fitted earlier to the stature, which buried the scans' ~1.5 mm
+#: low head top in the sole) floorless heights read ~2.2 mm high, the
+#: statures 2.6-3.3; at 1.0 the statures differ by 0.3-0.95 mm.
+SOLE_HIDDEN = 1.0
 #: A leg's contour keeps to its side of the mid-sagittal plane, this many
 #: working spacings off it (touching thighs: the two tubes must not cross,
 #: and an edit that grows one thigh needs a few mm to carry the other clear:

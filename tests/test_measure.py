@@ -203,19 +203,26 @@ def test_a_raw_scan_agrees_with_its_mesh(f_avg):
             assert doc["measurement_details"][k]["band_mm"] > 0
 
 
+
+def _scan_run(body: str, seed: int, floor: bool = True):
+    """o3dbody's run on a simulated booth scan (mm) of a bundled body, and
+    the body's (vertices, triangles, truth)."""
+    import o3dbody
+    from o3dbody.testing.simulate import random_config, simulate_scan
+    from tools.makehuman import load_body
+
+    v, t, truth = load_body(body)
+    sc = simulate_scan(v, t, random_config(seed, units="mm", floor=floor))
+    return o3dbody.process(o3dbody.io.read.geometry_from_arrays(sc.points)), (v, t, truth)
+
 def test_a_flat_hip_maximum_takes_the_middle_of_its_plateau():
     """m_slim_tall's hip girth stays within 1 mm of its maximum for 30 mm
     down to the search's lower end: a raw scan's noise picked any level on
     that plateau (22 mm from the truth's); the middle of the heights within
     0.3 % of the maximum is the same on both."""
-    import o3dbody
     from o3dbody.testing.evaluate import truth_measurements
-    from o3dbody.testing.simulate import random_config, simulate_scan
-    from tools.makehuman import load_body
 
-    v, t, truth = load_body("m_slim_tall_abd30_elb0_hand15_booth")
-    sc = simulate_scan(v, t, random_config(301, units="mm", floor=True))
-    r = o3dbody.process(o3dbody.io.read.geometry_from_arrays(sc.points))
+    r, (v, t, truth) = _scan_run("m_slim_tall_abd30_elb0_hand15_booth", 301)
     got = r.measurement_set.values["hip_height"].value * 1000.0
     assert abs(got - truth_measurements(v, t, truth)["hip_height"]) < 12.0
 
@@ -225,13 +232,55 @@ def test_a_back_fused_with_the_arms_stays_in_the_chest():
     back is one piece with each arm, nearer the arms' chains, and the chest
     section kept the front alone (depth 145 mm for 268, girth 234 mm
     short); its torso-labelled points between the armpits count now."""
-    import o3dbody
     from o3dbody.testing.evaluate import truth_measurements
-    from o3dbody.testing.simulate import random_config, simulate_scan
-    from tools.makehuman import load_body
 
-    v, t, truth = load_body("m_avg_clothed_abd30_elb5_remesh")
-    sc = simulate_scan(v, t, random_config(318, units="mm", floor=False))
-    r = o3dbody.process(o3dbody.io.read.geometry_from_arrays(sc.points))
+    r, (v, t, truth) = _scan_run("m_avg_clothed_abd30_elb5_remesh", 318, floor=False)
     got = r.measurement_set.values["chest_depth"].value * 1000.0
     assert abs(got - truth_measurements(v, t, truth)["chest_depth"]) < 20.0
+
+
+def test_band_depth_ignores_a_concave_stretch():
+    """A section's concave stretch (the gluteal cleft, between the breasts)
+    lies deep inside the hull for want of shape, not of noise: the trimmed
+    band is the noisy ring's alone, where the plain median of all depths
+    read it 1.8 times too deep and the trunk girths 6-7 mm short."""
+    rng = np.random.default_rng(5)
+    a = rng.uniform(0, 2 * np.pi, 1100)
+    r = 0.15 - rng.uniform(0, 0.002, len(a))    # a band 2 mm deep inside the hull
+    ring = np.c_[r * np.cos(a), r * np.sin(a)]
+    b = rng.uniform(-0.4, 0.4, 900)              # a groove 12-30 mm deep
+    groove = np.c_[(0.15 - 0.012 - 0.018 * np.cos(b * np.pi / 0.8)) * np.cos(b),
+                   (0.15 - 0.012 - 0.018 * np.cos(b * np.pi / 0.8)) * np.sin(b)]
+    pts = np.r_[ring, groove]
+    alone = band_depth(ring)
+    assert 0.0005 < alone < 0.0011
+    assert abs(band_depth(pts) - alone) < 0.1 * alone
+    from scipy.spatial import ConvexHull
+
+    eq = ConvexHull(pts).equations                 # the plain median of all depths
+    plain = np.median((-(pts @ eq[:, :2].T + eq[:, 2])).min(axis=1))
+    assert plain > 1.8 * alone
+
+
+def test_a_flat_waist_minimum_takes_the_middle_of_its_plateau():
+    """The waist's minimum is flat (a few tenths of a mm of girth over 10 mm
+    of height): a raw scan's noise moved the lowest girth 5.8 mm from the
+    truth's on this scan; the middle of the heights within 0.3 % of the
+    minimum is the same on both."""
+    from o3dbody.testing.evaluate import truth_measurements
+
+    r, (v, t, truth) = _scan_run("m_slim_tall_abd25_leg4", 359)
+    got = r.measurement_set.values["waist_height"].value * 1000.0
+    assert abs(got - truth_measurements(v, t, truth)["waist_height"]) < 4.5
+
+
+def test_a_floorless_scan_stands_on_the_sole_its_floor_shows():
+    """The same booth scan with and without its floor: the hidden soles'
+    allowance (SOLE_HIDDEN) puts the floorless stature where the floor puts
+    it (it read 3.1 mm higher at the earlier 1.6 spacings)."""
+    got = []
+    for floor in (True, False):
+        r, _ = _scan_run("m_avg", 406, floor=floor)
+        assert (r.clean.floor_plane is not None) == floor
+        got.append(r.measurement_set.values["stature"].value * 1000.0)
+    assert abs(got[1] - got[0]) < 1.5, got

@@ -38,13 +38,13 @@ from ..tolerances import GAP_FACTOR, MIN_LOOP_POINTS, THICKNESS_FACTOR
 __all__ = ["NOISE_K", "Piece", "BodySurface", "mesh_pieces", "mesh_pieces_many", "hull",
            "hull_girth", "band_depth"]
 
-#: Share of the band depth (median depth of a scan section's points inside
-#: their hull) by which the hull sits outside the true contour, fitted by
-#: the median, over the calibration bodies' scans' girths, of (scan hull
+#: Share of the band depth (trimmed median depth of a scan section's points
+#: inside their hull) by which the hull sits outside the true contour, fitted
+#: by the median, over the calibration bodies' scans' girths, of (scan hull
 #: girth - mesh girth) / (2 pi band) (benchmarks/bench_measure: 16 scans,
-#: 391 girths, 1.08; a least-squares fit is dragged to -0.09 by a few
+#: 395 girths, 1.125; a least-squares fit is dragged to 0.93 by a few
 #: girths whose mesh section had an arm fused to the torso).
-NOISE_K = 1.08
+NOISE_K = 1.125
 
 
 @dataclass(frozen=True)
@@ -172,16 +172,35 @@ def hull(points2d: np.ndarray):
         return None
 
 
+#: The band depth keeps the points within this many times its running
+#: value (an iterated trimmed median): the points of a concave stretch (the
+#: gluteal cleft, the spine's groove, between the breasts) lie far inside
+#: the hull for want of shape, not of noise.
+BAND_TRIM = 6.0
+
+
 def band_depth(points2d: np.ndarray, h=None) -> float:
-    """Median distance of planar points inside their convex hull (0 for
-    points on a convex curve; about the noise's outward reach on a noisy
-    band). NaN without a hull."""
+    """Trimmed median distance of planar points inside their convex hull
+    (0 for points on a convex curve; about the noise's outward reach on a
+    noisy band): the median, then the median of the distances within
+    :data:`BAND_TRIM` times it, until it settles (a concave stretch's deep
+    points do not count). NaN without a hull."""
     h = hull(points2d) if h is None else h
     if h is None:
         return float("nan")
     eq = h.equations                                  # (E, 3): n . x + c <= 0 inside
     d = -(points2d @ eq[:, :2].T + eq[:, 2])          # distance to every edge's line
-    return float(np.median(d.min(axis=1)))
+    d = d.min(axis=1)
+    m = float(np.median(d))
+    for _ in range(8):
+        keep = d <= BAND_TRIM * m
+        if keep.all() or not keep.any():
+            break
+        m2 = float(np.median(d[keep]))
+        if m2 >= m:
+            break
+        d, m = d[keep], m2
+    return m
 
 
 def hull_girth(points2d: np.ndarray, noise_k: float = 0.0) -> tuple[float, float]:

@@ -9,7 +9,8 @@ mesh), so the two differ only by where the levels are and by the surface.
 Levels in fractions of ``T`` (armpits above crotch) and ``h`` (head top
 above the neck joint). A maximum or minimum girth is searched over its
 interval: 7 planes, then twice the vertex of the parabola through the best
-and its neighbours (the hip's flat maximum: the middle of its plateau).
+and its neighbours (the hip's flat maximum and the waist's flat minimum: the
+middle of the plateau).
 """
 
 from __future__ import annotations
@@ -34,6 +35,10 @@ COARSE, REFINE = 7, 2
 #: The hip girth's maximum is often a plateau (down to the interval's end):
 #: its level is the middle of the heights within this share of the maximum.
 HIP_PLATEAU = 0.003
+#: The waist's minimum is as flat (m_old_short: 9 mm of height within
+#: 0.6 mm of girth), where a scan's noise moved the lowest girth's height
+#: by 5-10 mm: the middle of the heights within this share of the minimum.
+WAIST_PLATEAU = 0.003
 LIMB_COARSE, LIMB_REFINE = 5, 1
 
 #: A limb section whose points reach beyond FUSED_REACH times the lower
@@ -690,7 +695,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
                             within_armpits=True)
         elif kind == "waist":
             best = _hsearch(S, A, cy + 0.45 * T, cy + 0.80 * T, "min", ("trunk",),
-                            within_armpits=True)
+                            within_armpits=True, plateau=WAIST_PLATEAU)
         else:
             best = _hsearch(S, A, cy + 0.02 * T, cy + 0.40 * T, "max",
                             ("trunk", "leg_left", "leg_right"), plateau=HIP_PLATEAU)
