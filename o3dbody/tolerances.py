@@ -306,6 +306,10 @@ RULES = {
     # Wrist: the distal end of the forearm's plateau of near-minimal girth
     # (girth within WRIST_PLATEAU of the minimum) before the hand widens.
     "wrist_plateau": 1.06,
+    # ... moved back towards the elbow by WRIST_BACK of the stature: the
+    # plateau ends a few mm beyond the rig's wrist (the calibration bodies'
+    # meshes: 3.6 mm, 0.0023 of the stature, on every one of their arms).
+    "wrist_back": 0.0023,
     # Knee: height between the hip and ankle joints (MakeHuman 0.49).
     "knee_fraction": 0.49,
     # ... and in depth at KNEE_DEPTH of that section from its back

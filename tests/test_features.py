@@ -64,6 +64,18 @@ def test_every_joint_and_class_one_point(processed):
     assert "pelvis" not in children
 
 
+def test_the_wrist_is_the_rigs_not_the_plateaus_end(processed):
+    """The forearm's plateau of near-minimal girth ends 3.5-6 mm beyond the
+    rig's wrist on every bundled body (m_avg +5.8, f_heavy_abd50_leg8 +3.5
+    mm along the forearm): the wrist is moved back by RULES['wrist_back']."""
+    name, r, truth = processed
+    fr = r.frame
+    for s in SIDES:
+        e, w = (np.asarray(truth["joints"][f"{k}_{s}"]) for k in ("elbow", "wrist"))
+        ax = (w - e) / np.linalg.norm(w - e)
+        along = float((fr.to_input(r.joints[f"wrist_{s}"]) - w) @ ax) * 1000.0
+        assert abs(along) < 2.5, (name, s, along)
+
 def test_joints_near_truth(processed):
     name, r, truth = processed
     err = _errors(r, truth)

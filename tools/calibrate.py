@@ -65,6 +65,11 @@ def measure(name: str) -> dict:
             bis /= np.linalg.norm(bis)
             # elbow_c = bend - ELBOW_BACK * H * bis: the truth's offset from the bend
             add("elbow_back", RULES["elbow_back"] - (tj[f"elbow_{n}"] - c[f"elbow_{n}"]) @ bis / H)
+        if f"wrist_{n}" in c and f"elbow_{n}" in c:
+            ax = c[f"wrist_{n}"] - c[f"elbow_{n}"]
+            ax /= np.linalg.norm(ax)
+            # wrist_c = plateau end - WRIST_BACK * H * ax (the forearm's axis)
+            add("wrist_back", RULES["wrist_back"] + (c[f"wrist_{n}"] - tj[f"wrist_{n}"]) @ ax / H)
         pit = raypairs.get(f"armpit_{n}")
         top = lm.get(f"shoulder_{n}")
         if pit is not None and top is not None:

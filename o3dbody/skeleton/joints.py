@@ -322,8 +322,10 @@ def _wrist_on(pts, origin, axis, ts, B: BodySlabs):
     that ends where the hand widens; the wrist is the plateau's distal end (a
     noisy cut inside the plateau does not end it: the hand begins where the
     girth passes HAND_WIDENS of the minimum). Sections a scan saw only part
-    of (SECTION_COVERAGE) do not count. The centre of that section, or None
-    with fewer than 5 sections."""
+    of (SECTION_COVERAGE) do not count. The centre of that section moved
+    back along ``axis`` by ``RULES['wrist_back']`` of the stature (the rig's
+    wrist lies a few mm short of the plateau's end), or None with fewer than
+    5 sections."""
     g, cen = slab_girths(pts, origin, axis, ts, 2.0 * B.s, FOREARM_RADIUS * B.H,
                          min_coverage=SECTION_COVERAGE)
     ok = np.isfinite(g)
@@ -349,7 +351,7 @@ def _wrist_on(pts, origin, axis, ts, B: BodySlabs):
         if rise > 0 and np.all(np.isfinite(cen[j])) and np.all(np.isfinite(cen[iw])):
             f = float(np.clip((RULES["wrist_plateau"] * gmin - g[iw]) / rise, 0.0, 1.0))
             wrist = cen[iw] + f * (cen[j] - cen[iw])
-    return wrist
+    return wrist - RULES["wrist_back"] * B.H * axis
 
 
 def _shoulder_on(shoulder: tuple | None, m: np.ndarray, e: np.ndarray, raypair: np.ndarray):
