@@ -331,6 +331,12 @@ def _wrist_on(pts, origin, axis, ts, B: BodySlabs):
     ok = np.isfinite(g)
     if ok.sum() < 5:
         return None
+    # a running median of 3 (over the sections seen): one noisy cut sets
+    # neither the minimum nor the plateau's end
+    fi = np.flatnonzero(ok)
+    gs = g.copy()
+    gs[fi[1:-1]] = np.median(np.stack([g[fi[:-2]], g[fi[1:-1]], g[fi[2:]]]), axis=0)
+    g = gs
     iw = int(np.flatnonzero(ok)[np.argmin(g[ok])])
     gmin = g[iw]
     for i in range(iw + 1, len(g)):
