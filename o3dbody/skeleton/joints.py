@@ -337,7 +337,7 @@ def _wrist_on(pts, origin, axis, ts, B: BodySlabs):
     gs = g.copy()
     gs[fi[1:-1]] = np.median(np.stack([g[fi[:-2]], g[fi[1:-1]], g[fi[2:]]]), axis=0)
     g = gs
-    iw = int(np.flatnonzero(ok)[np.argmin(g[ok])])
+    iw = int(fi[np.argmin(g[fi])])
     gmin = g[iw]
     for i in range(iw + 1, len(g)):
         if not ok[i]:
