@@ -284,3 +284,17 @@ def test_a_floorless_scan_stands_on_the_sole_its_floor_shows():
         assert (r.clean.floor_plane is not None) == floor
         got.append(r.measurement_set.values["stature"].value * 1000.0)
     assert abs(got[1] - got[0]) < 1.5, got
+
+
+def test_a_scans_acromion_is_not_its_noisiest_point():
+    """The highest point of a noisy band lies further out than the hull's
+    mean offset that corrects the girths: this booth scan's acromions read
+    7.7 / 8.6 mm high with the girths' correction; TOP_GAIN times it brings
+    them within the heights' target."""
+    from o3dbody.testing.evaluate import truth_measurements
+
+    r, (v, t, truth) = _scan_run("c_boy_9y_abd20_elb0_hand10_booth", 356)
+    want = truth_measurements(v, t, truth)
+    for side in ("left", "right"):
+        got = r.measurement_set.values[f"acromion_height_{side}"].value * 1000.0
+        assert abs(got - want[f"acromion_height_{side}"]) < 4.0, (side, got)

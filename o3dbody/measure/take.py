@@ -65,6 +65,17 @@ END_BAND = 0.02
 #: point.
 CROTCH_FLOOR = 0.01
 
+#: A scan's single highest point (the acromion) lies this many times the
+#: girths' noise offset (NOISE_K band) above the surface: the hull's
+#: vertices are its most outlying points, its edges sag back between them.
+#: Fitted on the calibration bodies' scans (seeds 1400-1407, mm with a floor
+#: and m without): acromion scan - mesh median +1.7 mm at 1, +0.9 at 2,
+#: -0.2 / +0.4 (left / right) at 3. Held-out scans (seeds 356-376): |error|
+#: median / p90 2.9-5.0 / 6.7-10.1 mm at 1, 1.4-3.4 / 4.4-7.9 at 3; the
+#: band of the shoulder's sagittal section can hold some shape, and a few
+#: scans now read 5-14 mm low.
+TOP_GAIN = 3.0
+
 #: Height bins (m) of the front profile the under-bust fold is sought in.
 PROFILE_BIN = 0.004
 
@@ -575,7 +586,7 @@ def _acromion(S: BodySurface, A: Anchors, side: str) -> np.ndarray:
             q = pc.points[m]
             cand = q[np.argmax(q[:, 1])].copy()
             if S.noise_k:  # the highest of a noisy band lies outside the surface
-                cand[1] -= S.noise_k * band_depth(pc.points2d)
+                cand[1] -= S.noise_k * TOP_GAIN * band_depth(pc.points2d)
             if best is None or cand[1] < best[1]:
                 best = cand
     if best is None:
