@@ -182,13 +182,10 @@ def test_measure_cli_rows_for_good_and_bad_inputs(tmp_path, capsys):
 def test_a_raw_scan_agrees_with_its_mesh(f_avg):
     """The same body as a raw booth scan (mm, floor): point-slab girths with
     the noise correction against the exact mesh sections."""
-    import o3dbody
     from o3dbody.testing.evaluate import measure_target
-    from o3dbody.testing.simulate import random_config, simulate_scan
 
-    result, _, (v, t, _) = f_avg
-    sc = simulate_scan(v, t, random_config(1, units="mm", floor=True))
-    r = o3dbody.process(o3dbody.io.read.geometry_from_arrays(sc.points))
+    result = f_avg[0]
+    r, _ = _scan_run("f_avg", 1)
     doc = r.to_json()
     assert doc["units"] == "mm" and doc["measurement_details"]["waist_girth"]["surface"].startswith(
         "point slabs")
