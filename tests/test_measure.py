@@ -74,6 +74,43 @@ def test_noise_correction_recovers_a_noisy_circle():
     assert band_depth(np.c_[np.cos(a), np.sin(a)]) < 1e-9
 
 
+def test_cached_horizontal_sections_are_the_sections_cut_alone():
+    """The surface caches its horizontal sections (the trunk's searches
+    share planes): a batch, a repeat and a plane cut on its own give the
+    same pieces, on a mesh and on a noisy point surface."""
+    rng = np.random.default_rng(5)
+    v1, t1 = _cylinder(x0=-0.3)
+    v2, t2 = _cylinder(r=0.05, x0=0.3)
+    v, t = np.vstack([v1, v2]), np.vstack([t1, t2 + len(v1)])
+    a = rng.uniform(0, 2 * np.pi, 20000)
+    y = rng.uniform(0.0, 0.4, len(a))
+    pts = np.c_[0.1 * np.cos(a), y, 0.1 * np.sin(a)] + rng.normal(0, 0.001, (len(a), 3))
+    nrm = np.c_[np.cos(a), np.zeros(len(a)), np.sin(a)]
+    for make in (lambda: BodySurface(v, t),
+                 lambda: BodySurface(pts, normals=nrm, spacing=0.004)):
+        ys = [0.11, 0.2, 0.27]
+        S = make()
+        batch = S.horizontal(ys)
+        again = S.horizontal([0.2, 0.11])
+        for y0, got in zip(ys, batch):
+            alone = make().parallel([0.0, 1.0, 0.0], [y0])[0]
+            assert len(got) == len(alone) > 0
+            for p, q in zip(got, alone):
+                assert np.array_equal(p.points, q.points)
+        assert again[0] is batch[1] and again[1] is batch[0]
+
+
+def test_the_band_median_is_numpys():
+    from o3dbody.measure.surface import median
+
+    rng = np.random.default_rng(2)
+    for n in (1, 2, 3, 10, 11, 1000, 1001):
+        x = rng.normal(size=n)
+        x0 = x.copy()
+        assert median(x) == float(np.median(x0))
+        assert np.array_equal(x, x0)                          # x left as it was
+
+
 def test_area_and_volume_of_a_closed_cylinder():
     v, t = _cylinder(n=256)
     assert is_closed(t) and not is_closed(t[:-1])

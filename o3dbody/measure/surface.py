@@ -179,6 +179,18 @@ def hull(points2d: np.ndarray):
 BAND_TRIM = 6.0
 
 
+def median(a: np.ndarray) -> float:
+    """``np.median`` of a non-empty 1-D float array, bit for bit, without its
+    generic machinery (the band depth takes a few per section, hundreds per
+    run)."""
+    n = len(a)
+    k = n // 2
+    if n % 2:
+        return float(np.partition(a, k)[k])
+    p = np.partition(a, (k - 1, k))
+    return float((p[k - 1] + p[k]) / 2.0)
+
+
 def band_depth(points2d: np.ndarray, h=None) -> float:
     """Trimmed median distance of planar points inside their convex hull
     (0 for points on a convex curve; about the noise's outward reach on a
@@ -191,30 +203,40 @@ def band_depth(points2d: np.ndarray, h=None) -> float:
     eq = h.equations                                  # (E, 3): n . x + c <= 0 inside
     d = -(points2d @ eq[:, :2].T + eq[:, 2])          # distance to every edge's line
     d = d.min(axis=1)
-    m = float(np.median(d))
+    m = median(d)
     for _ in range(8):
         keep = d <= BAND_TRIM * m
         if keep.all() or not keep.any():
             break
-        m2 = float(np.median(d[keep]))
+        m2 = median(d[keep])
         if m2 >= m:
             break
         d, m = d[keep], m2
     return m
 
 
-def hull_girth(points2d: np.ndarray, noise_k: float = 0.0) -> tuple[float, float]:
+def hull_girth(points2d: np.ndarray, noise_k: float = 0.0,
+               band: bool = False) -> tuple[float, float]:
     """Hull perimeter of planar points, less ``2 pi noise_k band_depth``.
+
+    Parameters
+    ----------
+    points2d : (M, 2) float array
+    noise_k : float
+    band : bool
+        Measure the band depth even where ``noise_k`` is 0 (a scan's
+        reported band, and the noise fit's runs at k = 0).
 
     Returns
     -------
     girth, band : float
-        NaN for fewer than 4 points or a degenerate set.
+        NaN for fewer than 4 points or a degenerate set; band 0 when not
+        measured.
     """
     h = hull(points2d)
     if h is None:
         return float("nan"), float("nan")
-    band = band_depth(points2d, h) if noise_k else 0.0
+    band = band_depth(points2d, h) if (noise_k or band) else 0.0
     return float(h.area) - 2.0 * np.pi * noise_k * band, band
 
 
@@ -252,6 +274,7 @@ class BodySurface:
         self.noise_k = 0.0 if self.kind == "mesh" else NOISE_K
         self._stacks = {}
         self._regions = {}
+        self._hcache = {}
         self._cols = None
         self._by_height = None
         if self.kind == "mesh":  # on-plane tolerance, as mesh_section's
@@ -335,8 +358,14 @@ class BodySurface:
         return self._point_pieces_many([np.flatnonzero(m)], o[None], n, u, v, t)[0]
 
     def horizontal(self, heights) -> list[list[Piece]]:
-        """Sections by the horizontal planes ``y = heights[i]``."""
-        return self.parallel([0.0, 1.0, 0.0], heights)
+        """Sections by the horizontal planes ``y = heights[i]`` (cached per
+        height: the trunk's searches share their planes; a slab's pieces do
+        not depend on which others are cut with it)."""
+        ys = [float(y) for y in np.asarray(heights, float).reshape(-1)]
+        new = list(dict.fromkeys(y for y in ys if y not in self._hcache))
+        for y, pcs in zip(new, self.parallel(_Y, new) if new else ()):
+            self._hcache[y] = pcs
+        return [self._hcache[y] for y in ys]
 
     def parallel(self, normal, offsets) -> list[list[Piece]]:
         """Sections by the planes ``x . n = offsets[i]``; one sort along the

@@ -136,6 +136,14 @@ def _chain(pc: Piece, A: Anchors) -> str | None:
     return ch
 
 
+def _in_parts(labels: np.ndarray, parts) -> np.ndarray:
+    """``np.isin(labels, parts)`` for part labels (-1 .. 5) by a lookup
+    table: a run asks it of a few hundred small pieces."""
+    lut = np.zeros(8, bool)
+    lut[np.asarray(parts, np.int64) + 1] = True
+    return lut[np.asarray(labels, np.int64) + 1]
+
+
 def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float | None = None,
                within_armpits: bool = False):
     """2-D points of the pieces whose nearest chain is one of ``chains``
@@ -166,7 +174,7 @@ def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float 
         if pc.labels is not None:
             ok = np.zeros(len(pc.points), bool)
             for c in chains:
-                ok |= np.isin(pc.labels, PARTS_OF[c])
+                ok |= _in_parts(pc.labels, PARTS_OF[c])
             m &= ok
         if lim is not None:
             m &= (pc.points[:, 0] >= lim[0]) & (pc.points[:, 0] <= lim[1])
@@ -189,7 +197,7 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple) -> Pie
         return None
     m = np.ones(len(out.points), bool)
     if out.labels is not None:
-        m = np.isin(out.labels, parts)
+        m = _in_parts(out.labels, parts)
     # a limb fused to the torso (a remeshed model, a scan) makes one piece
     # of both: keep what lies within LIMB_REACH x the limb's own radius (its
     # points' lower-quartile distance from the axis point)
@@ -246,6 +254,13 @@ def _leg_side(pcs: list, mid_x: float, sgn: float) -> list:
     p3 = np.concatenate([pc.points for pc in cross])
     lab = None if cross[0].labels is None else np.concatenate([pc.labels for pc in cross])
     return [Piece(p3, np.concatenate([pc.points2d for pc in cross]), p3.mean(axis=0), lab)] + rest
+
+
+def _girth(S: BodySurface, p2: np.ndarray) -> tuple[float, float]:
+    """Hull girth of a section's 2-D points on ``S``, noise-corrected on a
+    scan, and its band depth (measured on every scan, reported in the
+    measurement's details)."""
+    return hull_girth(p2, S.noise_k, band=S.kind == "points")
 
 
 # ---------------------------------------------------------------- searches
@@ -312,21 +327,16 @@ def _search(f, lo: float, hi: float, mode: str, first=None, coarse: int = COARSE
 
 
 def _hsearch(S: BodySurface, A: Anchors, lo: float, hi: float, mode: str, chains: tuple,
-             side_half: float | None = None, cache: dict | None = None,
-             within_armpits: bool = False, plateau: float = 0.0):
+             side_half: float | None = None, within_armpits: bool = False,
+             plateau: float = 0.0):
     """Max / min horizontal hull girth of the selected pieces over heights
-    (``cache``: height -> pieces, shared by searches over the same planes)."""
-    cache = {} if cache is None else cache
-
-    def pieces(ys):
-        new = [y for y in ys if y not in cache]
-        for y, pcs in zip(new, S.horizontal(new)):
-            cache[y] = pcs
-        return [cache[y] for y in ys]
+    (the surface caches its horizontal sections: searches over the same
+    planes share them)."""
+    pieces = S.horizontal
 
     def girth(pcs):
         p2, p3 = _points_of(pcs, A, chains, side_half, within_armpits)
-        g, band = hull_girth(p2, S.noise_k)
+        g, band = _girth(S, p2)
         return g, (p2, p3, band)
 
     first = [girth(pcs) for pcs in pieces([float(y) for y in np.linspace(lo, hi, COARSE)])]
@@ -375,7 +385,7 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
         if _coverage(pc.points, o, n, side) < MIN_COVERAGE:
             partial.append(f)
             return float("nan"), None
-        g, band = hull_girth(pc.points2d, S.noise_k)
+        g, band = _girth(S, pc.points2d)
         return g, (pc.points2d, pc.points, band, o)
 
     def at(f):
@@ -473,7 +483,7 @@ def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float):
             continue
         m = (pc.points[:, 1] >= ylo) & (pc.points[:, 1] <= yhi)
         if pc.labels is not None:
-            m &= ~np.isin(pc.labels, (2, 3))
+            m &= ~_in_parts(pc.labels, (2, 3))
         zy = pc.points[:, [2, 1]]
         keep.append(zy[m])
         if S.kind == "mesh":
@@ -522,7 +532,7 @@ def _front_profile(S: BodySurface, bust3: np.ndarray, ylo: float, yhi: float):
     if S.kind == "points":
         S = S.region([apex[0] - 0.05, ylo - 0.01, zc - 0.01], [apex[0] + 0.05, yhi + 0.01, 2.0])
     pts = [pc.points for pc in S.section(apex, [1.0, 0.0, 0.0])
-           if pc.labels is None or 2 * np.isin(pc.labels, PARTS_OF["trunk"]).sum() > len(pc.labels)]
+           if pc.labels is None or 2 * _in_parts(pc.labels, PARTS_OF["trunk"]).sum() > len(pc.labels)]
     if not pts:
         return np.zeros(0), np.zeros(0)
     q = np.concatenate(pts)
@@ -581,7 +591,7 @@ def _acromion(S: BodySurface, A: Anchors, side: str) -> np.ndarray:
     for pc in pcs:  # of the pieces' tops, the lowest: the shoulder's, not the head's
         m = (np.abs(pc.points[:, 2] - s[2]) < r) & (pc.points[:, 1] > s[1])
         if pc.labels is not None:
-            m &= ~np.isin(pc.labels, (0,))
+            m &= ~_in_parts(pc.labels, (0,))
         if m.any():
             q = pc.points[m]
             cand = q[np.argmax(q[:, 1])].copy()
@@ -649,8 +659,8 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             V[name] = out
         return out
 
-    def band_of(p2):
-        return {"band_mm": round(1000 * hull_girth(p2, 1.0)[1], 2)} if S.kind == "points" else {}
+    def band_of(band):
+        return {"band_mm": round(1000 * float(band), 2)} if S.kind == "points" else {}
 
     fl = A.floor
     V["stature"] = Value(float(stature if stature is not None else A.top - fl), 1.0, A.top)
@@ -672,7 +682,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             best = _limb_search(S, b, c, 0.0, 0.0, None, parts, n / np.linalg.norm(n), side)
             if best is None:
                 return None
-            return Value(best[0], A.conf(joint), float(b[1]), band_of(best[2][0]))
+            return Value(best[0], A.conf(joint), float(b[1]), band_of(best[2][2]))
         run(name, f)
 
     height("cervicale_height", "neck")
@@ -699,7 +709,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         if kind == "chest":
             y = ay - 0.04 * T
             p2, p3 = _points_of(S.horizontal([y])[0], A, ("trunk",), within_armpits=True)
-            g, band = hull_girth(p2, k)
+            g, band = _girth(S, p2)
             best = None if not np.isfinite(g) else (g, y, (p2, p3, band))
         elif kind == "bust":
             best = _hsearch(S, A, ay - 0.35 * T, ay - 0.04 * T, "max", ("trunk",),
@@ -714,7 +724,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             raise Missing(f"no torso section at the {kind} level")
         g, y, (p2, p3, band) = best
         trunk[kind] = (y, p3, band)
-        return Value(g, c, y, band_of(p2))
+        return Value(g, c, y, band_of(band))
 
     for kind, gname in (("chest", "chest_girth"), ("bust", "bust_girth"),
                         ("waist", "waist_girth"), ("hip", "hip_girth")):
@@ -751,10 +761,10 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
                           "under-bust and bust do not differ")
         y = float(ys[i])
         p2, p3 = _points_of(S.horizontal([y])[0], A, ("trunk",), within_armpits=True)
-        g, band = hull_girth(p2, k)
+        g, band = _girth(S, p2)
         if not np.isfinite(g):
             return None
-        return Value(g, V["bust_girth"].confidence, y, band_of(p2))
+        return Value(g, V["bust_girth"].confidence, y, band_of(band))
 
     run("underbust_girth", underbust)
 
@@ -781,17 +791,16 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             axis = nk + (top - nk) * (y - nk[1]) / max(top[1] - nk[1], 1e-6)
             r = 1.5 * V["neck_girth"].value / (2 * np.pi)
             m = np.hypot(p3[:, 0] - axis[0], p3[:, 2] - axis[2]) < r
-            g, band = hull_girth(p2[m], k)
+            g, band = _girth(S, p2[m])
             best = None if not np.isfinite(g) else (g, y, (p2[m], None, band))
         if best is None:
             return None
-        return Value(best[0], c, best[1], band_of(best[2][0]))
+        return Value(best[0], c, best[1], band_of(best[2][2]))
 
     for kind in ("head", "neck", "neck_base"):
         run(f"{kind}_girth", lambda kind=kind: head_neck(kind))
 
     # ---------------- legs
-    thigh_cache: dict = {}      # both thighs from the same sections
     for side, sgn in SIDES:
         leg_parts = (4 if side == "left" else 5, 1, -1)
         # touching legs: the side of the mid-sagittal plane (the crotch's X)
@@ -801,10 +810,10 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             need("armpit_left", "armpit_right", "crotch")
             T = A.trunk_span
             best = _hsearch(S, A, A.crotch_y - 0.15 * T, A.crotch_y - 0.04 * T, "max",
-                            (f"leg_{side}", "trunk"), side_half=sgn, cache=thigh_cache)
+                            (f"leg_{side}", "trunk"), side_half=sgn)
             if best is None:
                 return None
-            return Value(best[0], A.conf("crotch"), best[1], band_of(best[2][0]))
+            return Value(best[0], A.conf("crotch"), best[1], band_of(best[2][2]))
 
         run(f"thigh_girth_{side}", thigh)
 
@@ -817,7 +826,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             if best is None:
                 return None
             return Value(best[0], A.conf("crotch", f"hip_{side}", f"knee_{side}"), y,
-                         band_of(best[2][0]))
+                         band_of(best[2][2]))
 
         run(f"mid_thigh_girth_{side}", mid_thigh)
 
@@ -835,7 +844,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             g, f, pay = best
             c = A.conf(f"knee_{side}", f"ankle_{side}")
             return {f"{kind}_girth_{side}": Value(g, c, float(pay[1][:, 1].mean()),
-                                                  band_of(pay[0]))}
+                                                  band_of(pay[2]))}
 
         run(f"calf_girth_{side}", lambda side=side: shank("calf", side))
         run(f"ankle_girth_{side}", lambda side=side: shank("ankle", side))
@@ -859,7 +868,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             if best is None:
                 return None
             return Value(best[0], A.conf(f"shoulder_{side}", f"elbow_{side}"),
-                         float(mid[1]), band_of(best[2][0]))
+                         float(mid[1]), band_of(best[2][2]))
 
         run(f"upper_arm_girth_{side}", upper)
 
@@ -874,7 +883,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             if best is None:
                 return None
             return Value(best[0], A.conf(f"elbow_{side}", f"wrist_{side}"),
-                         float(best[2][3][1]), band_of(best[2][0]))
+                         float(best[2][3][1]), band_of(best[2][2]))
 
         run(f"forearm_girth_{side}", lambda side=side: forearm("forearm", side))
         run(f"wrist_girth_{side}", lambda side=side: forearm("wrist", side))
