@@ -569,6 +569,11 @@ def _crotch_length(S: BodySurface, A: Anchors, yw: float) -> float:
     over the mid-sagittal section above CROTCH_FLOOR below the crotch point
     (touching thighs put their contact, down to the knees, in that plane)."""
     P = _sagittal(S, A, A.crotch_y - CROTCH_FLOOR, yw)
+    # the crotch point itself (the gap's apex, on the surface): a scan does
+    # not see the perineum, and its hull would bridge the section's lowest
+    # seen points front to back, above it
+    c = A.p("crotch")
+    P = np.vstack([P, [[float(c[2]), float(c[1])]]])
     h = hull(P)
     if h is None:
         raise Missing("degenerate mid-sagittal section")
