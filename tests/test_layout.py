@@ -120,3 +120,18 @@ def test_tooling_is_not_in_the_wheel():
     cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())
     assert cfg["tool"]["setuptools"]["packages"]["find"]["include"] == ["o3dbody*"]
     assert not (PKG / "makehuman.py").exists()
+
+
+def test_every_data_file_the_package_reads_is_in_the_wheel():
+    """A data file left out of ``package-data`` is missing from a wheel
+    install (``pip install .``), where ``import o3dbody`` then fails:
+    o3dbody/measure/definitions.json was, until it was listed."""
+    import tomllib
+
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    declared = {(pkg, name) for pkg, names in cfg["tool"]["setuptools"]["package-data"].items()
+                for name in names}
+    found = {(".".join(p.parent.relative_to(ROOT).parts), p.name) for p in PKG.rglob("*")
+             if p.is_file() and p.suffix not in (".py", ".pyc") and "__pycache__" not in p.parts}
+    assert found, "no data files found: the test looks in the wrong place"
+    assert found <= declared, f"not in pyproject.toml's package-data: {sorted(found - declared)}"
