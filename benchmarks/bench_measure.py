@@ -5,6 +5,7 @@ scan-versus-mesh agreement, posed bodies, and the measurement stage's time.
     python -m benchmarks.bench_measure [--set cal|held|all] [--bodies NAMES]
         [--variants mm,m,mm_nofloor,m_nofloor] [--per-body 2] [--jobs 2]
         [--seed0 S] [--json OUT] [--markdown] [--from-json IN]
+        [--write-accuracy [PATH]]
 
 Truth: each bundled body's measurements by o3dbody's own definitions taken
 on its ground-truth mesh at the rig's levels
@@ -29,6 +30,11 @@ about equally often). Printed:
 - posed bodies (arms 20-70 degrees, legs apart): trunk girths minus those of
   the same body at rest, o3dbody and truth;
 - seconds of the measurement stage per run (``timings.measure``).
+
+``--write-accuracy`` stores the held-out bodies' median / p90 |error| per
+measurement, meshes and scans apart, as the package's accuracy table
+(``o3dbody/measure/accuracy.json``, default path), which every run's
+body.json quotes in ``measurement_details.<name>.accuracy``.
 """
 
 from __future__ import annotations
@@ -45,6 +51,8 @@ import numpy as np
 CAL = ("f_avg", "m_avg", "f_heavy", "m_muscular", "c_boy_9y",
        "f_avg_abd20_elb3_booth", "f_heavy_thighs_abd30_elb6_booth", "m_muscular_abd15_elb8_remesh")
 VARIANTS = ("mesh", "mm", "m", "mm_nofloor", "m_nofloor")
+#: Where --write-accuracy puts the table body.json quotes.
+ACCURACY_PATH = "o3dbody/measure/accuracy.json"
 TRUNK = ("chest_girth", "bust_girth", "underbust_girth", "waist_girth", "hip_girth")
 
 
@@ -177,6 +185,34 @@ def analyse(recs: list[dict]) -> dict:
     return out
 
 
+def accuracy_table(a: dict, command: str) -> dict:
+    """The package's accuracy table from an analysis: per measurement, the
+    held-out bodies' median / p90 |error| against truth (mm; % for area and
+    volume) and the run count, for meshes (``mesh``) and raw scans
+    (``points``, the surface a scan is measured on)."""
+    from o3dbody.measure.definitions import DEFINITIONS
+
+    held = a["held"]
+    out = {}
+    for name in DEFINITIONS:
+        e = {}
+        for surface, key in (("mesh", "mesh"), ("points", "scan")):
+            s = held[key].get(name)
+            if s and s["count"]:
+                e[surface] = {"median": round(float(s["median"]), 1),
+                              "p90": round(float(s["p90"]), 1), "runs": int(s["count"])}
+        if e:
+            out[name] = e
+    return {"schema": "o3dbody.accuracy/1",
+            "basis": (f"held-out MakeHuman bodies never used in a calibration: "
+                      f"{held['runs']['mesh']} meshes and {held['runs']['scan']} simulated raw "
+                      "scans (mm and m, with and without floor), |o3dbody - truth| by the same "
+                      "definitions at the rig's levels"),
+            "units": "mm (percent for body_surface_area and body_volume)",
+            "command": command,
+            "measurements": out}
+
+
 def report(a: dict, markdown: bool = False) -> str:
     from o3dbody.testing.evaluate import format_measurement_table
 
@@ -222,6 +258,9 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write the records and the analysis here")
     ap.add_argument("--from-json", help="re-analyse the records of an earlier --json")
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--write-accuracy", nargs="?", const=ACCURACY_PATH, metavar="PATH",
+                    help="write the held-out accuracy table the package ships "
+                         f"(default {ACCURACY_PATH}); needs --set all or held")
     a = ap.parse_args(argv)
     if a.from_json:
         recs = json.load(open(a.from_json))["records"]
@@ -260,6 +299,20 @@ def main(argv=None) -> int:
     if a.json:
         with open(a.json, "w") as f:
             json.dump({"records": recs, "analysis": an}, f, indent=1, default=float)
+    if a.write_accuracy:
+        if not an["held"]["runs"]["mesh"]:
+            print("--write-accuracy: no held-out body in this run", file=sys.stderr)
+            return 2
+        # what reproduces the table (output paths left out)
+        cmd = ("python -m benchmarks.bench_measure "
+               + (f"--from-json {a.from_json}" if a.from_json else
+                  (f"--bodies {a.bodies}" if a.bodies else f"--set {a.set}")
+                  + f" --variants {a.variants} --seed0 {a.seed0} --per-body {a.per_body}")
+               + " --write-accuracy")
+        with open(a.write_accuracy, "w") as f:
+            json.dump(accuracy_table(an, cmd), f, indent=1)
+            f.write("\n")
+        print(f"accuracy table written to {a.write_accuracy}")
     return 0
 
 

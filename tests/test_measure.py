@@ -175,6 +175,32 @@ def test_body_json_keeps_the_contract_and_details_each_measurement(f_avg):
     assert 0.5 < m["waist_girth"] / m["hip_girth"] < 0.9
 
 
+def test_each_measurement_quotes_its_benchmark_accuracy(f_avg):
+    """measurement_details.<name>.accuracy: the benchmark's held-out |error|
+    for the input's kind (a mesh here), in the input's units (this body is
+    in metres; the table in mm), percent for volumes; the table covers every
+    measurement for meshes and scans."""
+    from o3dbody.measure.definitions import ACCURACY, ACCURACY_BASIS
+
+    assert "held-out" in ACCURACY_BASIS
+    assert set(ACCURACY) == set(NAMES)
+    for name, e in ACCURACY.items():
+        assert set(e) == {"mesh", "points"}, name
+        for s in e.values():
+            assert 0 <= s["median"] <= s["p90"] and s["runs"] >= 1, name
+    result, _, _ = f_avg
+    det = result.to_json()["measurement_details"]
+    for name, d in det.items():
+        acc, ref = d["accuracy"], ACCURACY[name]["mesh"]
+        if DEFINITIONS[name].power == 1:
+            assert acc["units"] == "m"
+            assert acc["median_error"] == pytest.approx(ref["median"] / 1000.0, rel=1e-2)
+            assert acc["p90_error"] == pytest.approx(ref["p90"] / 1000.0, rel=1e-2)
+        else:
+            assert acc["units"] == "%" and acc["median_error"] == pytest.approx(ref["median"])
+        assert acc["runs"] == ref["runs"]
+
+
 def test_a_missing_landmark_leaves_its_measurements_missing(f_avg):
     _, _, (v, t, truth) = f_avg
     pts = {**truth["joints"], **truth["landmarks"]}
@@ -235,6 +261,11 @@ def test_a_raw_scan_agrees_with_its_mesh(f_avg):
                                                                      mesh[k].value)
         if k.endswith("_girth") or "_girth_" in k:
             assert doc["measurement_details"][k]["band_mm"] > 0
+    # a scan quotes the scans' accuracy (in mm, this scan's units)
+    from o3dbody.measure.definitions import ACCURACY
+
+    acc = doc["measurement_details"]["waist_girth"]["accuracy"]
+    assert acc["units"] == "mm" and acc["median_error"] == ACCURACY["waist_girth"]["points"]["median"]
 
 
 

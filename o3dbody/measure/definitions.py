@@ -10,7 +10,8 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Definition", "DEFINITIONS", "NAMES", "STANDARD", "CLAUSE_NOTE", "KINDS"]
+__all__ = ["Definition", "DEFINITIONS", "NAMES", "STANDARD", "CLAUSE_NOTE", "KINDS", "ACCURACY",
+           "ACCURACY_BASIS"]
 
 #: Measurement kinds and the power of length their value has.
 KINDS = {"height": 1, "girth": 1, "length": 1, "area": 2, "volume": 3}
@@ -88,3 +89,18 @@ DEFINITIONS: dict[str, Definition] = {d.name: d for d in _DEFS}
 
 #: Every measurement name in order.
 NAMES: tuple = tuple(DEFINITIONS)
+
+
+def _load_accuracy() -> tuple[dict, str]:
+    path = Path(__file__).with_name("accuracy.json")
+    if not path.exists():
+        return {}, ""
+    doc = json.loads(path.read_text())
+    return doc["measurements"], doc["basis"]
+
+
+#: Measured accuracy per measurement and surface, from the benchmark
+#: (``python -m benchmarks.bench_measure --set all --write-accuracy``):
+#: name -> {'mesh' | 'points': {'median', 'p90' (mm; % for area and
+#: volume), 'runs'}}; what it was measured on is :data:`ACCURACY_BASIS`.
+ACCURACY, ACCURACY_BASIS = _load_accuracy()

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .anchors import Anchors
-from .definitions import DEFINITIONS
+from .definitions import ACCURACY, DEFINITIONS
 from .surface import BodySurface
 from .take import Value, take_all
 
@@ -70,6 +70,12 @@ class MeasurementSet:
                 e["surface"] = v.extra.get("surface", "")
             if v.level is not None and d.kind != "height":
                 e["level_height"] = _sig(float(v.level - self.floor) * scale)
+            acc = ACCURACY.get(k, {}).get(self.surface)
+            if acc:  # the benchmark's |error| on held-out bodies, in these units
+                f = 1.0 if p > 1 else scale / 1000.0
+                e["accuracy"] = {"median_error": _sig(acc["median"] * f, 3),
+                                 "p90_error": _sig(acc["p90"] * f, 3),
+                                 "units": "%" if p > 1 else units, "runs": acc["runs"]}
             for kk, vv in v.extra.items():
                 if kk != "surface":
                     e[kk] = vv
