@@ -363,3 +363,25 @@ def test_a_scans_acromion_is_not_its_noisiest_point():
     for side in ("left", "right"):
         got = r.measurement_set.values[f"acromion_height_{side}"].value * 1000.0
         assert abs(got - want[f"acromion_height_{side}"]) < 4.0, (side, got)
+
+
+def test_a_raised_arms_unseen_shoulder_top_is_bridged():
+    """m_avg_abd70's booth scan (seed 332) saw its raised arms' tops only at
+    grazing angles: no surface right above the shoulder joints, and the
+    acromion with the five measurements that hang on it (shoulder breadth,
+    arm and upper arm lengths, upper arm girth) went missing. The top is now
+    bridged over the gap (the section's hull raised to the parabola of its
+    upper corners: 0.9 / 1.3 mm from the truth; the chord alone 2.4 / 2.8
+    low), flagged, with half the confidence."""
+    from o3dbody.testing.evaluate import truth_measurements
+
+    r, (v, t, truth) = _scan_run("m_avg_abd70", 332)
+    want = truth_measurements(v, t, truth)
+    vals = r.measurement_set.values
+    for side in ("left", "right"):
+        a = vals[f"acromion_height_{side}"]
+        assert "bridged" in a.extra.get("note", ""), side
+        assert a.confidence <= 0.5
+        assert abs(a.value * 1000.0 - want[f"acromion_height_{side}"]) < 3.0, (side, a.value)
+        assert vals[f"arm_length_{side}"].confidence <= 0.5
+    assert "shoulder_breadth" in vals

@@ -76,6 +76,11 @@ CROTCH_FLOOR = 0.01
 #: scans now read 5-14 mm low.
 TOP_GAIN = 3.0
 
+#: Confidence factor of an acromion taken over an unseen gap, and how far
+#: (m) from the joint's vertical the seen surface must reach on both sides.
+BRIDGED_CONFIDENCE = 0.5
+BRIDGE_REACH = 0.04
+
 #: Height bins (m) of the front profile the under-bust fold is sought in.
 PROFILE_BIN = 0.004
 
@@ -585,8 +590,10 @@ def _crotch_length(S: BodySurface, A: Anchors, yw: float) -> float:
     return _taut(S, P, h, *_chain_length(P, front, back, low, h))
 
 
-def _acromion(S: BodySurface, A: Anchors, side: str) -> np.ndarray:
-    """Highest surface point on the vertical through the shoulder joint."""
+def _acromion(S: BodySurface, A: Anchors, side: str) -> tuple[np.ndarray, bool]:
+    """Highest surface point on the vertical through the shoulder joint, and
+    whether it was bridged (:func:`_bridged_top`: the scan saw no surface
+    right above the joint)."""
     s = A.p(f"shoulder_{side}")
     top = A.top
     sub = S.region([s[0] - 0.03, s[1] - 0.02, s[2] - 0.2], [s[0] + 0.03, top, s[2] + 0.2])
@@ -604,9 +611,54 @@ def _acromion(S: BodySurface, A: Anchors, side: str) -> np.ndarray:
                 cand[1] -= S.noise_k * TOP_GAIN * band_depth(pc.points2d)
             if best is None or cand[1] < best[1]:
                 best = cand
+    bridged = best is None
+    if bridged:
+        best = _bridged_top(S, pcs, s)
     if best is None:
         raise Missing(f"no surface above the {side} shoulder joint")
-    return np.array([s[0], best[1], s[2]])
+    return np.array([s[0], best[1], s[2]]), bridged
+
+
+def _bridged_top(S: BodySurface, pcs: list, s: np.ndarray) -> np.ndarray | None:
+    """The shoulder's top over a gap in a scan (a raised arm's top seen at
+    grazing angles leaves the sagittal section as a front and a back arc):
+    where the section's hull, as a tape would, crosses the vertical through
+    the joint, raised to the parabola through the hull's upper corners on
+    both sides (the top's curvature); from the points above the joint, None
+    when they do not come within BRIDGE_REACH of it on both sides."""
+    keep = []
+    for pc in pcs:
+        m = pc.points[:, 1] > s[1]
+        if pc.labels is not None:
+            m &= ~_in_parts(pc.labels, (0,))
+        keep.append(pc.points[m][:, [2, 1]])
+    P = np.concatenate(keep) if keep else np.zeros((0, 2))
+    dz = P[:, 0] - s[2]
+    before, after = -dz[dz < 0], dz[dz > 0]
+    if not (len(before) and len(after) and before.min() < BRIDGE_REACH
+            and after.min() < BRIDGE_REACH):
+        return None
+    h = hull(P)
+    if h is None:
+        return None
+    ys = []
+    for a, b in h.simplices:                      # hull edges crossing z = s_z
+        (za, ya), (zb, yb) = P[a], P[b]
+        if (za - s[2]) * (zb - s[2]) <= 0 and za != zb:
+            ys.append(ya + (yb - ya) * (s[2] - za) / (zb - za))
+    if not ys:
+        return None
+    y = max(ys)
+    # the top's curvature over the gap: a parabola through the hull's upper
+    # corners near it (the chord alone lies under the top: 2-6 mm on
+    # m_avg_abd70's scans, 0.1-1.3 with the parabola), at most 10 mm above
+    V = P[h.vertices]
+    up = V[(np.abs(V[:, 0] - s[2]) < 2 * BRIDGE_REACH) & (V[:, 1] >= y - 0.03)]
+    if len(up) >= 3 and (up[:, 0] < s[2]).any() and (up[:, 0] > s[2]).any():
+        c = np.polyfit(up[:, 0] - s[2], up[:, 1], 2)
+        if c[0] < 0:
+            y = float(np.clip(c[2], y, y + 0.01))
+    return np.array([s[0], y, s[2]])
 
 
 # ---------------------------------------------------------------- all
@@ -692,13 +744,19 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
 
     height("cervicale_height", "neck")
     height("crotch_height", "crotch")
-    acro = {}
+    acro, acro_c = {}, {}     # acromion points; their confidence factor (bridged)
     for side, _ in SIDES:
         def f(side=side):
             need(f"shoulder_{side}")
-            p = _acromion(S, A, side)
+            p, bridged = _acromion(S, A, side)
             acro[side] = p
-            return Value(float(p[1] - fl), A.conf(f"shoulder_{side}", "floor"), float(p[1]))
+            acro_c[side] = BRIDGED_CONFIDENCE if bridged else 1.0
+            c = A.conf(f"shoulder_{side}", "floor")
+            if bridged:
+                return Value(float(p[1] - fl), BRIDGED_CONFIDENCE * c, float(p[1]),
+                             {"note": "no surface seen right above the shoulder joint: "
+                                      "the top bridged over the gap"})
+            return Value(float(p[1] - fl), c, float(p[1]))
         run(f"acromion_height_{side}", f)
 
     # ---------------- trunk, horizontal
@@ -872,7 +930,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             best = _limb_search(S, sh, el, f, f, None, arm_parts)
             if best is None:
                 return None
-            return Value(best[0], A.conf(f"shoulder_{side}", f"elbow_{side}"),
+            return Value(best[0], acro_c[side] * A.conf(f"shoulder_{side}", f"elbow_{side}"),
                          float(mid[1]), band_of(best[2][2]))
 
         run(f"upper_arm_girth_{side}", upper)
@@ -899,7 +957,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
                 raise Missing(f"needs the {side} acromion")
             el, wr = A.p(f"elbow_{side}"), A.p(f"wrist_{side}")
             up = float(np.linalg.norm(el - acro[side]))
-            c = A.conf(f"shoulder_{side}", f"elbow_{side}", f"wrist_{side}")
+            c = acro_c[side] * A.conf(f"shoulder_{side}", f"elbow_{side}", f"wrist_{side}")
             return {f"upper_arm_length_{side}": Value(up, c),
                     f"arm_length_{side}": Value(up + float(np.linalg.norm(wr - el)), c)}
 
@@ -909,7 +967,8 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
 
     if "left" in acro and "right" in acro:
         V["shoulder_breadth"] = Value(float(np.linalg.norm(acro["left"] - acro["right"])),
-                                      A.conf("shoulder_left", "shoulder_right"))
+                                      min(acro_c.values())
+                                      * A.conf("shoulder_left", "shoulder_right"))
     else:
         miss["shoulder_breadth"] = "needs both acromion points"
 
