@@ -385,3 +385,21 @@ def test_a_raised_arms_unseen_shoulder_top_is_bridged():
         assert abs(a.value * 1000.0 - want[f"acromion_height_{side}"]) < 3.0, (side, a.value)
         assert vals[f"arm_length_{side}"].confidence <= 0.5
     assert "shoulder_breadth" in vals
+
+
+def test_an_upper_arm_seen_on_three_sides_is_measured_and_flagged():
+    """f_avg_abd20_elb3_booth's booth scan (seed 303) did not see the inner
+    side of its upper arms, which hang by the torso (75 % and 81 % of the
+    directions about the axis): the girths went missing. At one level (no
+    search for an extremum a one-sided section could fake) the hull bridges
+    the unseen side: 4.7 / 3.4 mm short of the truth, flagged, half the
+    confidence. A mesh's section never is: short coverage there means a
+    limb fused to the torso."""
+    from o3dbody.testing.evaluate import truth_measurements
+
+    r, (v, t, truth) = _scan_run("f_avg_abd20_elb3_booth", 303)
+    want = truth_measurements(v, t, truth)
+    for side in ("left", "right"):
+        g = r.measurement_set.values[f"upper_arm_girth_{side}"]
+        assert "bridges" in g.extra.get("note", "") and g.confidence <= 0.5, side
+        assert abs(g.value * 1000.0 - want[f"upper_arm_girth_{side}"]) < 8.0, (side, g.value)

@@ -50,8 +50,17 @@ FUSED_REACH, LIMB_REACH = 3.0, 2.2
 #: armpits' left-right positions.
 ARMPIT_MARGIN = 0.005
 
-#: Share of directions about its axis a limb section must cover.
+#: Share of directions about its axis a limb section must cover. On a
+#: scan, a girth at one level (no search whose extremum a one-sided section
+#: would fake) is still taken down to PARTIAL_COVERAGE, where the hull
+#: bridges the unseen side (an arm hanging by the torso hides its inner
+#: side), with PARTIAL_CONFIDENCE times the confidence and a note; not
+#: where the limb's piece was cut out of one fused with the torso (then it
+#: is a sliver of the limb, not an arc about its axis). A mesh section short
+#: of MIN_COVERAGE is a fused limb, never an unseen side.
 MIN_COVERAGE = 0.875
+PARTIAL_COVERAGE = 0.75
+PARTIAL_CONFIDENCE = 0.5
 
 #: Scan points whose normal is this close to the mid-sagittal plane's
 #: (|cos|) are not on its contour: the inner thighs beside the crotch.
@@ -190,8 +199,10 @@ def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float 
     return np.concatenate([k[0] for k in keep]), np.concatenate([k[1] for k in keep])
 
 
-def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple) -> Piece | None:
-    """The piece nearest the limb's axis point (its labelled points only)."""
+def _nearest_piece(pieces: list[Piece], origin: np.ndarray,
+                   parts: tuple) -> tuple[Piece | None, bool]:
+    """The piece nearest the limb's axis point (its labelled points only),
+    and whether it was cut out of a fused one (FUSED_REACH)."""
     best, out = np.inf, None
     for pc in pieces:
         d = float(np.min(np.linalg.norm(pc.points - origin, axis=1)))
@@ -199,7 +210,7 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple) -> Pie
         if min(d, dc) < best:
             best, out = min(d, dc), pc
     if out is None:
-        return None
+        return None, False
     m = np.ones(len(out.points), bool)
     if out.labels is not None:
         m = _in_parts(out.labels, parts)
@@ -207,14 +218,16 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple) -> Pie
     # of both: keep what lies within LIMB_REACH x the limb's own radius (its
     # points' lower-quartile distance from the axis point)
     r = np.linalg.norm(out.points - origin, axis=1)
+    fused = False
     if m.sum() >= 8:
         q = np.percentile(r[m], 25)
         if r[m].max() > FUSED_REACH * q:      # a limb alone never reaches that far
             m &= r <= LIMB_REACH * q
+            fused = True
     if m.sum() < 8:
-        return None
+        return None, fused
     return Piece(out.points[m], out.points2d[m], out.points[m].mean(axis=0),
-                 None if out.labels is None else out.labels[m])
+                 None if out.labels is None else out.labels[m]), fused
 
 
 def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None = None) -> float:
@@ -379,19 +392,24 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
     sub = S.region(np.minimum(a, b) - pad, np.maximum(a, b) + pad)
 
     partial = []
+    # a one-level girth on a scan may bridge an unseen side (PARTIAL_COVERAGE)
+    one_level = mode is None and S.kind == "points"
 
     def girth(f, pcs):
         o = a + f * d
         if side is not None:
             pcs = _leg_side(pcs, *side)
-        pc = _nearest_piece(pcs, o, parts)
+        pc, fused = _nearest_piece(pcs, o, parts)
         if pc is None:
             return float("nan"), None
-        if _coverage(pc.points, o, n, side) < MIN_COVERAGE:
+        cov = _coverage(pc.points, o, n, side)
+        # a partial section of a limb fused to the torso is a sliver of it,
+        # not an arc with an unseen side
+        if cov < (PARTIAL_COVERAGE if one_level and not fused else MIN_COVERAGE):
             partial.append(f)
             return float("nan"), None
         g, band = _girth(S, pc.points2d)
-        return g, (pc.points2d, pc.points, band, o)
+        return g, (pc.points2d, pc.points, band, o, cov)
 
     def at(f):
         return girth(f, sub.parallel(n, [float((a + f * d) @ n)])[0])
@@ -404,8 +422,9 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
         first = [girth(f, pcs) for f, pcs in zip(fs, sub.parallel(n, (a + fs[:, None] * d) @ n))]
         best = _search(at, f0, f1, mode, first, LIMB_COARSE, LIMB_REFINE)
     if best is None and partial:
+        lim = PARTIAL_COVERAGE if one_level else MIN_COVERAGE
         raise Missing("the scan did not see all around the limb there "
-                      f"(less than {MIN_COVERAGE:.0%} of the directions about its axis)")
+                      f"(less than {lim:.0%} of the directions about its axis)")
     return best
 
 
@@ -719,6 +738,17 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
     def band_of(band):
         return {"band_mm": round(1000 * float(band), 2)} if S.kind == "points" else {}
 
+    def limb_value(best, conf, level):
+        """A one-level limb girth; a section the scan saw partly (down to
+        PARTIAL_COVERAGE) gets PARTIAL_CONFIDENCE times ``conf`` and a note."""
+        pay = best[2]
+        extra = band_of(pay[2])
+        if pay[4] < MIN_COVERAGE:
+            conf *= PARTIAL_CONFIDENCE
+            extra["note"] = (f"the scan saw {pay[4]:.0%} of the directions about the limb's "
+                             "axis there: the hull bridges the rest")
+        return Value(best[0], conf, level, extra)
+
     fl = A.floor
     V["stature"] = Value(float(stature if stature is not None else A.top - fl), 1.0, A.top)
 
@@ -739,7 +769,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             best = _limb_search(S, b, c, 0.0, 0.0, None, parts, n / np.linalg.norm(n), side)
             if best is None:
                 return None
-            return Value(best[0], A.conf(joint), float(b[1]), band_of(best[2][2]))
+            return limb_value(best, A.conf(joint), float(b[1]))
         run(name, f)
 
     height("cervicale_height", "neck")
@@ -888,8 +918,7 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             best = _limb_search(S, hp, kn, f, f, None, leg_parts, side=leg_side)
             if best is None:
                 return None
-            return Value(best[0], A.conf("crotch", f"hip_{side}", f"knee_{side}"), y,
-                         band_of(best[2][2]))
+            return limb_value(best, A.conf("crotch", f"hip_{side}", f"knee_{side}"), y)
 
         run(f"mid_thigh_girth_{side}", mid_thigh)
 
@@ -930,8 +959,8 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             best = _limb_search(S, sh, el, f, f, None, arm_parts)
             if best is None:
                 return None
-            return Value(best[0], acro_c[side] * A.conf(f"shoulder_{side}", f"elbow_{side}"),
-                         float(mid[1]), band_of(best[2][2]))
+            return limb_value(best, acro_c[side] * A.conf(f"shoulder_{side}", f"elbow_{side}"),
+                              float(mid[1]))
 
         run(f"upper_arm_girth_{side}", upper)
 
