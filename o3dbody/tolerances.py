@@ -182,6 +182,13 @@ NECK_TOP_MARGIN = 0.04
 #: NECK_MIN_TOL of its fall to its minimum there (chosen on the 18 rest and
 #: posed bodies: errors within 15 mm of the neck joint's height).
 NECK_REACH, NECK_MIN_TOL = 0.10, 0.15
+#: The cuts have left the neck for the head once the perimeter (median of
+#: 3 cuts) has risen this share above its lowest so far (the jaw): a
+#: settling found later
+#: would be the head's (c_girl_8y_abd25 booth scan seed 354: a cut that
+#: caught part of the head, 0.133 m, passed the drop test 112 mm above the
+#: neck); then the fallback above takes the neck.
+NECK_RISE = 0.15
 #: Toe tips: among the leg points this low (stature).
 FOOT_HEIGHT = 0.06
 

@@ -42,7 +42,8 @@ from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREA
                           CROTCH_RESPLIT_SHARE, CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS,
                           CROTCH_UNSEEN_CUTS,
                           FOOT_HEIGHT, GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB,
-                          NECK_MIN_TOL, NECK_REACH, NECK_TOP_MARGIN, RAYPAIR_CONFIDENCE_SCALE,
+                          NECK_MIN_TOL, NECK_REACH, NECK_RISE, NECK_TOP_MARGIN,
+                          RAYPAIR_CONFIDENCE_SCALE,
                           RULES, SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT)
 from .model import PARTS, SIDES, ClassOne, Gap, Landmark
 from .slabs import BodySlabs, lateral_blob, lies_beside
@@ -551,7 +552,7 @@ def _neck(B: BodySlabs, lm: dict, missing: dict, levels: dict):
         return None
     k = B.k_of(float(np.mean(sh)))
     k_end = B.k_of(B.top - NECK_TOP_MARGIN * B.H)
-    ys, per, blobs = [], [], []
+    ys, per, blobs, med = [], [], [], []
     found = None
     p0 = None
     while k < k_end:
@@ -569,6 +570,12 @@ def _neck(B: BodySlabs, lm: dict, missing: dict, levels: dict):
         if p0 is None:
             p0 = P
         n = len(per)
+        # past the neck, into the head (medians of 3 cuts: one cut that
+        # caught a part of the section is not a rise, nor the lowest)
+        if n >= 3:
+            med.append(float(np.median(per[n - 3:n])))
+            if med[-1] > (1.0 + NECK_RISE) * min(med):
+                break
         # slope at n-3 over +-2 cuts (one bumpy cut does not settle it)
         if n >= 5 and per[n - 3] < RULES["neck_drop"] * p0:
             slope = (per[n - 1] - per[n - 5]) / (ys[n - 1] - ys[n - 5])
