@@ -13,7 +13,7 @@ on its ground-truth mesh at the rig's levels
 mesh itself, and raw scans simulated from it (``o3dbody.testing.simulate``:
 a booth with a floor in mm and in m, and without a floor in mm and in m;
 ``--per-body`` of these per body, rotating so that every variant is run
-about equally often). Printed:
+about equally often; each body and variant its own seed). Printed:
 
 - per measurement, median / p90 / max |error| (mm; % for area and volume)
   against truth, for the mesh runs and the scan runs, with the issue's
@@ -51,6 +51,8 @@ import numpy as np
 CAL = ("f_avg", "m_avg", "f_heavy", "m_muscular", "c_boy_9y",
        "f_avg_abd20_elb3_booth", "f_heavy_thighs_abd30_elb6_booth", "m_muscular_abd15_elb8_remesh")
 VARIANTS = ("mesh", "mm", "m", "mm_nofloor", "m_nofloor")
+#: Table scans use seed0 + body index + SEED_STRIDE * variant index.
+SEED_STRIDE = 50
 #: Where --write-accuracy puts the table body.json quotes.
 ACCURACY_PATH = "o3dbody/measure/accuracy.json"
 TRUNK = ("chest_girth", "bust_girth", "underbust_girth", "waist_girth", "hip_girth")
@@ -284,7 +286,9 @@ def main(argv=None) -> int:
         # 2. the tables: every body's scans with the fitted k (held-out
         #    bodies never entered the fit); --per-body variants each
         k = None if k is None or not np.isfinite(k) else round(k, 3)
-        cases = [(b, v, a.seed0 + i, k) for i, b in enumerate(names)
+        # a seed per body and variant: mm and m of one seed are the same
+        # scan in other units (the same errors twice)
+        cases = [(b, v, a.seed0 + i + SEED_STRIDE * j, k) for i, b in enumerate(names)
                  for j, v in enumerate(scans) if a.per_body >= len(scans)
                  or (j - i) % len(scans) < a.per_body]
         with ProcessPoolExecutor(max_workers=a.jobs) as ex:
