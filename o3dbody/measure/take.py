@@ -632,13 +632,13 @@ def _acromion(S: BodySurface, A: Anchors, side: str) -> tuple[np.ndarray, bool]:
                 best = cand
     bridged = best is None
     if bridged:
-        best = _bridged_top(S, pcs, s)
+        best = _bridged_top(pcs, s)
     if best is None:
         raise Missing(f"no surface above the {side} shoulder joint")
     return np.array([s[0], best[1], s[2]]), bridged
 
 
-def _bridged_top(S: BodySurface, pcs: list, s: np.ndarray) -> np.ndarray | None:
+def _bridged_top(pcs: list, s: np.ndarray) -> np.ndarray | None:
     """The shoulder's top over a gap in a scan (a raised arm's top seen at
     grazing angles leaves the sagittal section as a front and a back arc):
     where the section's hull, as a tape would, crosses the vertical through
