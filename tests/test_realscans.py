@@ -269,9 +269,10 @@ def test_a_head_cut_that_caught_part_of_the_section_is_not_the_neck():
     never fell to 0.6 of the shoulders', so the cuts went on up the head,
     where one cut caught only part of the section (0.133 m) and passed the
     drop test: the neck sat 112 mm above the rig's, in the head, and every
-    neck measurement with it. The cuts now stop once the perimeter (median
-    of 3) has risen 15 % above its lowest (the jaw), and the short neck's
-    rule finds it."""
-    sc, tr = _scan("c_girl_8y_abd25_elb5_booth", random_config(354, units="m"))
-    r = o3dbody.process(geometry_from_arrays(sc.points))
-    assert _mm(r, tr["joints"]["neck"], r.joints["neck"]) < 25.0
+    neck measurement with it (the same body's tilted scan, seed 344: 150 mm
+    off). The cuts now stop once the perimeter (median of 3) has risen 15 %
+    above its lowest (the jaw), and the short neck's rule finds it."""
+    for cfg in (random_config(354, units="m"), variant_config("tilted", 344, units="m")):
+        sc, tr = _scan("c_girl_8y_abd25_elb5_booth", cfg)     # 137 and 150 mm before
+        r = o3dbody.process(geometry_from_arrays(sc.points))
+        assert _mm(r, tr["joints"]["neck"], r.joints["neck"]) < 25.0, cfg.seed
