@@ -619,39 +619,36 @@ def _acromion(S: BodySurface, A: Anchors, side: str) -> tuple[np.ndarray, bool]:
     pcs = sub.section(s, [1.0, 0.0, 0.0])
     r = 0.012
     best = None
+    above = []      # (z, y) of every piece's points above the joint, head aside
     for pc in pcs:  # of the pieces' tops, the lowest: the shoulder's, not the head's
-        m = (np.abs(pc.points[:, 2] - s[2]) < r) & (pc.points[:, 1] > s[1])
+        up = pc.points[:, 1] > s[1]
         if pc.labels is not None:
-            m &= ~_in_parts(pc.labels, (0,))
+            up &= ~_in_parts(pc.labels, (0,))
+        above.append(pc.points[up][:, [2, 1]])
+        m = up & (np.abs(pc.points[:, 2] - s[2]) < r)
         if m.any():
             q = pc.points[m]
-            cand = q[np.argmax(q[:, 1])].copy()
+            y = float(q[:, 1].max())
             if S.noise_k:  # the highest of a noisy band lies outside the surface
-                cand[1] -= S.noise_k * TOP_GAIN * band_depth(pc.points2d)
-            if best is None or cand[1] < best[1]:
-                best = cand
+                y -= S.noise_k * TOP_GAIN * band_depth(pc.points2d)
+            if best is None or y < best:
+                best = y
     bridged = best is None
     if bridged:
-        best = _bridged_top(pcs, s)
+        best = _bridged_top(np.concatenate(above) if above else np.zeros((0, 2)), s)
     if best is None:
         raise Missing(f"no surface above the {side} shoulder joint")
-    return np.array([s[0], best[1], s[2]]), bridged
+    return np.array([s[0], best, s[2]]), bridged
 
 
-def _bridged_top(pcs: list, s: np.ndarray) -> np.ndarray | None:
-    """The shoulder's top over a gap in a scan (a raised arm's top seen at
-    grazing angles leaves the sagittal section as a front and a back arc):
-    where the section's hull, as a tape would, crosses the vertical through
-    the joint, raised to the parabola through the hull's upper corners on
-    both sides (the top's curvature); from the points above the joint, None
-    when they do not come within BRIDGE_REACH of it on both sides."""
-    keep = []
-    for pc in pcs:
-        m = pc.points[:, 1] > s[1]
-        if pc.labels is not None:
-            m &= ~_in_parts(pc.labels, (0,))
-        keep.append(pc.points[m][:, [2, 1]])
-    P = np.concatenate(keep) if keep else np.zeros((0, 2))
+def _bridged_top(P: np.ndarray, s: np.ndarray) -> float | None:
+    """The shoulder's top height over a gap in a scan (a raised arm's top
+    seen at grazing angles leaves the sagittal section as a front and a back
+    arc): where the hull of the section's points above the joint ``P``
+    ((K, 2) as (z, y)), as a tape would, crosses the vertical through the
+    joint ``s``, raised to the parabola through the hull's upper corners on
+    both sides (the top's curvature); None when they do not come within
+    BRIDGE_REACH of it on both sides."""
     dz = P[:, 0] - s[2]
     before, after = -dz[dz < 0], dz[dz > 0]
     if not (len(before) and len(after) and before.min() < BRIDGE_REACH
@@ -677,7 +674,7 @@ def _bridged_top(pcs: list, s: np.ndarray) -> np.ndarray | None:
         c = np.polyfit(up[:, 0] - s[2], up[:, 1], 2)
         if c[0] < 0:
             y = float(np.clip(c[2], y, y + 0.01))
-    return np.array([s[0], y, s[2]])
+    return float(y)
 
 
 # ---------------------------------------------------------------- all
