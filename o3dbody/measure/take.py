@@ -391,7 +391,7 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
     # ankle, forearm, wrist and elbow) share it and its sorts (cached)
     sub = S.region(np.minimum(a, b) - pad, np.maximum(a, b) + pad)
 
-    partial = []
+    partial = []    # the coverage each section without a girth needed
     # a one-level girth on a scan may bridge an unseen side (PARTIAL_COVERAGE)
     one_level = mode is None and S.kind == "points"
 
@@ -405,8 +405,9 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
         cov = _coverage(pc.points, o, n, side)
         # a partial section of a limb fused to the torso is a sliver of it,
         # not an arc with an unseen side
-        if cov < (PARTIAL_COVERAGE if one_level and not fused else MIN_COVERAGE):
-            partial.append(f)
+        need = PARTIAL_COVERAGE if one_level and not fused else MIN_COVERAGE
+        if cov < need:
+            partial.append(need)          # the share this section fell short of
             return float("nan"), None
         g, band = _girth(S, pc.points2d)
         return g, (pc.points2d, pc.points, band, o, cov)
@@ -422,9 +423,8 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
         first = [girth(f, pcs) for f, pcs in zip(fs, sub.parallel(n, (a + fs[:, None] * d) @ n))]
         best = _search(at, f0, f1, mode, first, LIMB_COARSE, LIMB_REFINE)
     if best is None and partial:
-        lim = PARTIAL_COVERAGE if one_level else MIN_COVERAGE
         raise Missing("the scan did not see all around the limb there "
-                      f"(less than {lim:.0%} of the directions about its axis)")
+                      f"(less than {max(partial):.0%} of the directions about its axis)")
     return best
 
 
