@@ -403,3 +403,45 @@ def test_an_upper_arm_seen_on_three_sides_is_measured_and_flagged():
         g = r.measurement_set.values[f"upper_arm_girth_{side}"]
         assert "bridges" in g.extra.get("note", "") and g.confidence <= 0.5, side
         assert abs(g.value * 1000.0 - want[f"upper_arm_girth_{side}"]) < 8.0, (side, g.value)
+
+
+def _truth_anchored(body: str, moved: dict | None = None):
+    """measure_body on a bundled body's truth mesh at its rig's points,
+    some of them moved (name -> (3,) offset, m), and those points."""
+    from o3dbody.testing.evaluate import truth_anchors
+    from tools.makehuman import load_body
+
+    v, t, truth = load_body(body)
+    A = truth_anchors(v, t, truth, moved)
+    return measure_body(BodySurface(v, t), A).values, A
+
+
+def test_shoulder_breadth_is_the_shoulders_corner_not_the_joints():
+    """The biacromial breadth is taken between the corners of the shoulders'
+    coronal outline: moving both shoulder joints 8 mm outwards and the
+    elbows 6 mm (16 mm more between the joints, which the breadth between
+    the shoulder tops above them followed one for one) moves it by under
+    2 mm. m_heavy is not in any calibration."""
+    base, A = _truth_anchored("m_heavy")
+    x = np.array([1.0, 0.0, 0.0])
+    moved, _ = _truth_anchored("m_heavy", {"shoulder_left": 0.008 * x, "shoulder_right": -0.008 * x,
+                                        "elbow_left": 0.006 * x, "elbow_right": -0.006 * x})
+    b0, b1 = base["shoulder_breadth"].value, moved["shoulder_breadth"].value
+    assert abs(b1 - b0) < 0.002, (b0, b1)
+    assert "note" not in base["shoulder_breadth"].extra
+    # the shoulder points lie outside the joints and above them, as the
+    # acromion does: a breadth 60-100 mm more than the joints'
+    joints = np.linalg.norm(A.p("shoulder_left") - A.p("shoulder_right"))
+    assert 0.06 < b0 - joints < 0.10, (b0, joints)
+
+
+def test_a_raised_arms_shoulder_has_no_corner_and_says_so():
+    """m_avg_abd70's arms are raised 70 degrees: the shoulder's top runs on
+    into the arm's with no corner, so the breadth falls back to the
+    acromion points above the joints, flagged, with half the confidence."""
+    vals, A = _truth_anchored("m_avg_abd70")
+    sb = vals["shoulder_breadth"]
+    assert "no corner" in sb.extra.get("note", "") and sb.confidence <= 0.5
+    # the shoulder tops stand over the joints: the joints' breadth
+    d = A.p("shoulder_left") - A.p("shoulder_right")
+    assert abs(sb.value - np.hypot(d[0], d[2])) < 0.003, (sb.value, d)

@@ -90,6 +90,28 @@ TOP_GAIN = 3.0
 BRIDGED_CONFIDENCE = 0.5
 BRIDGE_REACH = 0.04
 
+#: The lateral shoulder point (biacromial breadth) is sought along the
+#: chord from the neck joint to the elbow joint between the points half-way
+#: from the neck to the shoulder joint and half-way from the shoulder joint
+#: to the elbow, and at most SHOULDER_ABOVE (m) above the neck joint (the
+#: head and neck lie medial and above, the forearm beyond).
+SHOULDER_FROM, SHOULDER_TO, SHOULDER_ABOVE = 0.5, 0.5, 0.02
+#: The corner is the vertex of the parabola fitted (distance outside the
+#: chord against position along it) to the outline points within this (m)
+#: of the farthest: a broad shoulder's outline is flat for 20 mm within 1
+#: mm of its farthest, where the farthest point alone jumps along it.
+SHOULDER_FIT = 0.008
+#: An outline whose parabola bends less than this (1/m: distance over
+#: squared position) has no corner: an arm raised 70 degrees carries the
+#: shoulder's top straight on into its own (0.5-0.7 there; hanging and
+#: A-pose arms 2.8-7.5 on the bundled meshes). The breadth is then taken
+#: between the acromion points above the joints, with NO_CORNER_CONFIDENCE
+#: times the confidence and a note.
+SHOULDER_CURVE = 1.5
+NO_CORNER_CONFIDENCE = 0.5
+#: Spacing (m) of the hull outline a scan's corner falls back to.
+SHOULDER_STEP = 0.002
+
 #: Height bins (m) of the front profile the under-bust fold is sought in.
 PROFILE_BIN = 0.004
 
@@ -641,6 +663,107 @@ def _acromion(S: BodySurface, A: Anchors, side: str) -> tuple[np.ndarray, bool]:
     return np.array([s[0], best, s[2]]), bridged
 
 
+def _shoulder_point(S: BodySurface, A: Anchors, side: str) -> np.ndarray | None:
+    """The lateral shoulder point (ISO's lateral edge of the acromion): in
+    the coronal section through the shoulder joint, the corner where the
+    shoulder's top turns down into the arm's side, as the farthest point
+    outside the chord from the neck joint to the elbow joint (the vertex of
+    :func:`_corner`'s parabola). The joints only set the chord and the
+    window: the corner is the surface's, so it moves far less than they do
+    (a joint a few mm off tilts the chord by a degree or two). On a scan
+    the parabola runs through the noisy band's middle, not its outer edge;
+    where a hole leaves no corner, the hull of the window's points bridges
+    it, less the band's outward reach.
+
+    Returns
+    -------
+    (3,) float array, or None where the outline has no corner
+    (:data:`SHOULDER_CURVE`)
+    """
+    a, s, e = A.p("neck"), A.p(f"shoulder_{side}"), A.p(f"elbow_{side}")
+    sgn = 1.0 if side == "left" else -1.0
+    # (X, Y) in the coronal plane about the neck joint (the internal frame's
+    # front is the body's: a line through two joints is less sure)
+
+    def xy(p):
+        return (np.atleast_2d(p) - a)[:, :2]
+
+    se = xy(np.stack([s, e]))
+    c = se[1]
+    L2 = float(c @ c)
+    ts = float(se[0] @ c) / L2
+    t0, t1 = SHOULDER_FROM * ts, ts + SHOULDER_TO * (1.0 - ts)
+    d = c / np.sqrt(L2)
+    box = np.stack([a, s, e])
+    hi = box.max(0) + 0.12
+    hi[1] = a[1] + SHOULDER_ABOVE
+    sub = S.region(box.min(0) - [0.12, 0.05, 0.12], hi)
+    best = None
+    for pc in sub.section(s, [0.0, 0.0, 1.0]):
+        q = xy(pc.points)
+        t = (q @ c) / L2
+        m = (t >= t0) & (t <= t1) & (q[:, 1] <= SHOULDER_ABOVE) & (sgn * q[:, 0] > 0)
+        if pc.labels is not None:
+            m &= ~_in_parts(pc.labels, (0,))
+        if not m.any():
+            continue
+        out = sgn * (d[0] * q[:, 1] - d[1] * q[:, 0])
+        i = int(np.flatnonzero(m)[np.argmax(out[m])])
+        if best is None or out[i] > best[0]:
+            best = (out[i], pc, q[m])
+    if best is None:
+        raise Missing(f"no surface beside the {side} shoulder")
+    _, pc, qm = best
+    nrm = sgn * np.array([-d[1], d[0]])
+    frame = np.stack([d, nrm])                   # (along the chord, outside it)
+    uo = qm @ frame.T
+    vertex = _corner(uo)
+    hulled = False
+    if vertex is None and S.kind == "points":
+        # a scan's hole at the shoulder's top: the outline bridged by the
+        # hull of the window's points, as a tape would
+        h = hull(uo)
+        if h is not None:
+            vertex = _corner(_resample(uo[h.vertices], SHOULDER_STEP))
+            hulled = vertex is not None
+    if vertex is None:
+        return None
+    X, Y = vertex @ frame
+    if hulled and S.noise_k:  # the hull's corners are the band's outermost points
+        X, Y = np.array([X, Y]) - S.noise_k * TOP_GAIN * band_depth(pc.points2d) * nrm
+    return np.array([a[0] + X, a[1] + Y, s[2]])
+
+
+def _corner(uo: np.ndarray) -> np.ndarray | None:
+    """Vertex (u, o) of the parabola o(u) fitted to the points within
+    SHOULDER_FIT of the farthest (largest o); None where it bends less than
+    SHOULDER_CURVE or its vertex lies outside them."""
+    if len(uo) < 5:
+        return None
+    w = uo[:, 1] >= uo[:, 1].max() - SHOULDER_FIT
+    u, o = uo[w, 0], uo[w, 1]
+    if len(u) < 5 or not np.ptp(u) > 0:
+        return None
+    um = float(u.mean())
+    k2, k1, k0 = np.polyfit(u - um, o, 2)
+    if not k2 < -SHOULDER_CURVE:
+        return None
+    uv = -k1 / (2 * k2)
+    if abs(uv) > 0.5 * np.ptp(u):
+        return None
+    return np.array([uv + um, k0 - k1 * k1 / (4 * k2)])
+
+
+def _resample(V: np.ndarray, step: float) -> np.ndarray:
+    """Points every ``step`` along the closed polygon ``V`` ((K, 2), in
+    order)."""
+    W = np.vstack([V, V[:1]])
+    seg = np.linalg.norm(np.diff(W, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    t = np.arange(0.0, cum[-1], step)
+    return np.column_stack([np.interp(t, cum, W[:, 0]), np.interp(t, cum, W[:, 1])])
+
+
 def _bridged_top(P: np.ndarray, s: np.ndarray) -> float | None:
     """The shoulder's top height over a gap in a scan (a raised arm's top
     seen at grazing angles leaves the sagittal section as a front and a back
@@ -991,12 +1114,21 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             miss[f"upper_arm_length_{side}"] = miss.pop(f"arm_length_{side}")
             miss[f"arm_length_{side}"] = miss[f"upper_arm_length_{side}"]
 
-    if "left" in acro and "right" in acro:
-        V["shoulder_breadth"] = Value(float(np.linalg.norm(acro["left"] - acro["right"])),
-                                      min(acro_c.values())
-                                      * A.conf("shoulder_left", "shoulder_right"))
-    else:
-        miss["shoulder_breadth"] = "needs both acromion points"
+    def breadth():
+        need("neck", "shoulder_left", "shoulder_right", "elbow_left", "elbow_right")
+        pts = [_shoulder_point(S, A, side) for side, _ in SIDES]
+        c = A.conf("neck", "shoulder_left", "shoulder_right", "elbow_left", "elbow_right")
+        if all(p is not None for p in pts):
+            return Value(float(np.linalg.norm(pts[0] - pts[1])), c)
+        # a raised arm: no corner, the acromion points above the joints
+        if "left" not in acro or "right" not in acro:
+            raise Missing("no shoulder corner (a raised arm) and no acromion point")
+        return Value(float(np.linalg.norm(acro["left"] - acro["right"])),
+                     NO_CORNER_CONFIDENCE * min(acro_c.values()) * c,
+                     extra={"note": "the shoulder's outline has no corner (a raised arm): "
+                                    "between the acromion points above the shoulder joints"})
+
+    run("shoulder_breadth", breadth)
 
     # ---------------- surface paths
     def paths(name):

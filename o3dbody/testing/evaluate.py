@@ -48,6 +48,7 @@ __all__ = [
     "format_table",
     "MEASURE_GROUPS",
     "measure_target",
+    "truth_anchors",
     "truth_measurements",
     "compare_measurements",
     "summarize_measurements",
@@ -622,6 +623,30 @@ def measure_target(name: str) -> tuple[str, float]:
     return "other", float("nan")
 
 
+def truth_anchors(vertices: np.ndarray, triangles: np.ndarray, truth: Mapping[str, Any],
+                  moved: Mapping[str, np.ndarray] | None = None):
+    """The measurement anchors of a MakeHuman body from its truth: the rig's
+    joints and landmarks, floor and head top from the mesh; ``moved``
+    (name -> (3,) offset, the truth's units) shifts some points (how much a
+    measurement follows a point).
+
+    Returns
+    -------
+    o3dbody.measure.Anchors
+    """
+    from ..measure import anchors_from_points
+
+    pts = {}
+    for section in ("joints", "landmarks"):
+        for k, v in (truth.get(section) or {}).items():
+            p = _position(v)
+            if p is not None:
+                pts[k] = p + np.asarray((moved or {}).get(k, 0.0), float)
+    used = np.unique(np.asarray(triangles))
+    y = np.asarray(vertices, float)[used, 1]
+    return anchors_from_points(pts, float(y.min()), float(y.max()))
+
+
 def truth_measurements(vertices: np.ndarray, triangles: np.ndarray,
                        truth: Mapping[str, Any]) -> dict[str, float]:
     """The measurements of a MakeHuman body by o3dbody's definitions, taken
@@ -642,19 +667,11 @@ def truth_measurements(vertices: np.ndarray, triangles: np.ndarray,
         Millimetres (areas mm^2, volumes mm^3); what the definitions cannot
         take on this body is left out.
     """
-    from ..measure import BodySurface, anchors_from_points, measure_body
+    from ..measure import BodySurface, measure_body
     from ..measure.definitions import DEFINITIONS
 
     scale = MM_PER_UNIT[truth.get("units", "m")]
-    pts = {}
-    for section in ("joints", "landmarks"):
-        for k, v in (truth.get(section) or {}).items():
-            p = _position(v)
-            if p is not None:
-                pts[k] = p
-    used = np.unique(np.asarray(triangles))
-    y = np.asarray(vertices, float)[used, 1]
-    A = anchors_from_points(pts, float(y.min()), float(y.max()))
+    A = truth_anchors(vertices, triangles, truth)
     ms = measure_body(BodySurface(vertices, triangles), A,
                       closed_surfaces=[("truth mesh", vertices, triangles)])
     return {k: float(v.value) * scale ** DEFINITIONS[k].power for k, v in ms.values.items()}
