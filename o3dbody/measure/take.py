@@ -691,6 +691,8 @@ def _shoulder_point(S: BodySurface, A: Anchors, side: str) -> np.ndarray | None:
     se = xy(np.stack([s, e]))
     c = se[1]
     L2 = float(c @ c)
+    if not L2 > 1e-6:  # 1 mm: the elbow on the neck
+        raise Missing(f"the {side} elbow joint coincides with the neck joint")
     ts = float(se[0] @ c) / L2
     t0, t1 = SHOULDER_FROM * ts, ts + SHOULDER_TO * (1.0 - ts)
     d = c / np.sqrt(L2)
