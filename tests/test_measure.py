@@ -445,3 +445,23 @@ def test_a_raised_arms_shoulder_has_no_corner_and_says_so():
     # the shoulder tops stand over the joints: the joints' breadth
     d = A.p("shoulder_left") - A.p("shoulder_right")
     assert abs(sb.value - np.hypot(d[0], d[2])) < 0.003, (sb.value, d)
+
+
+def test_a_scans_surface_paths_take_the_noise_band_of_its_girths():
+    """A surface path's noise correction uses the scan's band from its
+    girths (their median), not the mid-sagittal section's own, whose hull
+    holds the groin, the gluteal cleft and the small of the back: with that,
+    f_heavy's booth scan (seed 810) read its total crotch length 15.7 mm
+    under its mesh's; now 6.8."""
+    from o3dbody.testing.evaluate import truth_measurements
+
+    r, (v, t, truth) = _scan_run("f_heavy", 810)
+    doc = r.to_json()
+    det = doc["measurement_details"]
+    girths = [d["band_mm"] for k, d in det.items()
+              if DEFINITIONS[k].kind == "girth" and "band_mm" in d]
+    for k in ("total_crotch_length", "back_neck_to_waist_length", "front_neck_to_waist_length"):
+        assert det[k]["band_mm"] == pytest.approx(float(np.median(girths)), abs=0.006), k
+    want = truth_measurements(v, t, truth)["total_crotch_length"]
+    got = doc["measurements"]["total_crotch_length"]     # mm: the scan's units
+    assert abs(got - want) < 9.0, (got, want)

@@ -497,12 +497,18 @@ def _turning(pts: np.ndarray) -> float:
     return float(np.abs(np.angle(np.exp(1j * np.diff(a)))).sum())
 
 
-def _taut(S: BodySurface, P: np.ndarray, h, length: float, turn: float) -> float:
-    """A hull path's length less its noise bias on a scan (the band, as for
-    girths, times the path's turning angle)."""
+def _taut(S: BodySurface, P: np.ndarray, h, length: float, turn: float,
+          band: float | None = None) -> float:
+    """A hull path's length less its noise bias on a scan: ``NOISE_K`` times
+    the band times the path's turning angle. ``band``: the scan's noise
+    band from its girths (a mid-sagittal section's own band holds shape:
+    the groin, the gluteal cleft and the small of the back lie inside its
+    hull, and the crotch path read 7.7 mm under the mesh's, median, with
+    it); without one, the section's own."""
     if S.noise_k == 0.0:
         return length
-    return length - S.noise_k * band_depth(P, h) * turn
+    b = band_depth(P, h) if band is None or not np.isfinite(band) else band
+    return length - S.noise_k * b * turn
 
 
 def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float):
@@ -592,7 +598,8 @@ def _front_profile(S: BodySurface, bust3: np.ndarray, ylo: float, yhi: float):
     return ys[ok], zs[ok]
 
 
-def _profile_length(S: BodySurface, A: Anchors, ylo: float, yhi: float, side: float) -> float:
+def _profile_length(S: BodySurface, A: Anchors, ylo: float, yhi: float, side: float,
+                    band: float | None = None) -> float:
     """Taut path down the front (side +1) or back (-1) of the mid-sagittal
     section between two heights."""
     P = _sagittal(S, A, ylo, yhi)
@@ -607,10 +614,10 @@ def _profile_length(S: BodySurface, A: Anchors, ylo: float, yhi: float, side: fl
     # the arc that keeps off the other side's extreme (the most frontal
     # vertex may be an end itself: a child's belly at the waist)
     away = int(V[np.argmin(side * P[V, 0])])
-    return _taut(S, P, h, *_chain_length(P, start, end, away, h, avoid=True))
+    return _taut(S, P, h, *_chain_length(P, start, end, away, h, avoid=True), band=band)
 
 
-def _crotch_length(S: BodySurface, A: Anchors, yw: float) -> float:
+def _crotch_length(S: BodySurface, A: Anchors, yw: float, band: float | None = None) -> float:
     """Taut path from the front at the waist under the crotch to the back,
     over the mid-sagittal section above CROTCH_FLOOR below the crotch point
     (touching thighs put their contact, down to the knees, in that plane)."""
@@ -628,7 +635,7 @@ def _crotch_length(S: BodySurface, A: Anchors, yw: float) -> float:
     low = int(V[np.argmin(P[V, 1])])
     if front is None or back is None or P[front, 0] - P[back, 0] < END_BAND:
         raise Missing("the mid-sagittal section has no front and back at the waist")
-    return _taut(S, P, h, *_chain_length(P, front, back, low, h))
+    return _taut(S, P, h, *_chain_length(P, front, back, low, h), band=band)
 
 
 def _acromion(S: BodySurface, A: Anchors, side: str) -> tuple[np.ndarray, bool]:
@@ -1133,17 +1140,25 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
     run("shoulder_breadth", breadth)
 
     # ---------------- surface paths
+    # the scan's noise band for the paths: the median of its girths' bands
+    bands = [v.extra["band_mm"] for k_, v in V.items()
+             if DEFINITIONS[k_].kind == "girth" and "band_mm" in v.extra]
+    path_band = 0.001 * float(np.median(bands)) if bands else None
+
     def paths(name):
         if "waist" not in trunk:
             raise Missing("needs the waist level")
         yw = trunk["waist"][0]
         c = V["waist_girth"].confidence
+        extra = band_of(path_band) if path_band is not None else {}
         if name == "total_crotch_length":
-            return Value(_crotch_length(S, A, yw), min(c, A.conf("crotch")))
+            return Value(_crotch_length(S, A, yw, path_band), min(c, A.conf("crotch")),
+                         extra=extra)
         need("neck")
         yn = float(A.p("neck")[1])
         side = 1.0 if name.startswith("front") else -1.0
-        return Value(_profile_length(S, A, yw, yn, side), min(c, A.conf("neck")))
+        return Value(_profile_length(S, A, yw, yn, side, path_band), min(c, A.conf("neck")),
+                     extra=extra)
 
     for name in ("back_neck_to_waist_length", "front_neck_to_waist_length",
                  "total_crotch_length"):
