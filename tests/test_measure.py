@@ -465,3 +465,21 @@ def test_a_scans_surface_paths_take_the_noise_band_of_its_girths():
     want = truth_measurements(v, t, truth)["total_crotch_length"]
     got = doc["measurements"]["total_crotch_length"]     # mm: the scan's units
     assert abs(got - want) < 9.0, (got, want)
+
+
+def test_a_scan_path_ends_where_the_hull_crosses_its_level():
+    """A slab's points stop up to a spacing short of a path's end level (here
+    the nearest lies 2.5 mm off it): the path ends where the hull of the points
+    near the level crosses it, on the surface (the back of a circle of
+    radius 0.15 m, a 3 mm thick band of points every 5 mm of height)."""
+    from o3dbody.measure.surface import hull_crossings
+
+    y = np.arange(-0.1, 0.1001, 0.005)
+    zy = np.concatenate([np.column_stack([-np.sqrt(r * r - y * y), y]) for r in (0.150, 0.153)])
+    c = 0.0725
+    assert np.abs(zy[:, 1] - c).min() > 0.002
+    x = hull_crossings(zy, c, 0.015)
+    back = x[np.argmin(x[:, 0])]
+    assert back[1] == c
+    assert abs(back[0] + np.sqrt(0.153 ** 2 - c ** 2)) < 5e-4, back
+    assert len(hull_crossings(zy, 0.3, 0.015)) == 0     # no point above the level

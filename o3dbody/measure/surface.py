@@ -36,7 +36,7 @@ from ..geometry.sections import plane_distances, section_basis, tilt_shift
 from ..tolerances import GAP_FACTOR, MIN_LOOP_POINTS, THICKNESS_FACTOR
 
 __all__ = ["NOISE_K", "Piece", "BodySurface", "mesh_pieces", "mesh_pieces_many", "hull",
-           "hull_girth", "band_depth"]
+           "hull_crossings", "hull_girth", "band_depth"]
 
 #: Share of the band depth (trimmed median depth of a scan section's points
 #: inside their hull) by which the hull sits outside the true contour, fitted
@@ -213,6 +213,37 @@ def band_depth(points2d: np.ndarray, h=None) -> float:
             break
         d, m = d[keep], m2
     return m
+
+
+def hull_crossings(zy: np.ndarray, c: float, half: float) -> np.ndarray:
+    """Where the hull of a scan section's points within ``half`` of the
+    level ``y = c`` crosses it: a slab's points stop up to a spacing short
+    of a level, so a path ending at its last point would run short at both
+    ends (a mesh has its exact crossings).
+
+    Parameters
+    ----------
+    zy : (M, 2) float array
+        Section points as (z, y).
+    c, half : float
+
+    Returns
+    -------
+    (K, 2) float array
+        The crossings (y = c), none where the points do not straddle it.
+    """
+    q = zy[np.abs(zy[:, 1] - c) <= half]
+    if len(q) < 4 or not (q[:, 1] < c).any() or not (q[:, 1] > c).any():
+        return np.zeros((0, 2))
+    h = hull(q)
+    if h is None:
+        return np.zeros((0, 2))
+    out = []
+    for a, b in h.simplices:
+        (za, ya), (zb, yb) = q[a], q[b]
+        if (ya - c) * (yb - c) <= 0 and ya != yb:
+            out.append([za + (zb - za) * (c - ya) / (yb - ya), c])
+    return np.array(out).reshape(-1, 2)
 
 
 def hull_girth(points2d: np.ndarray, noise_k: float = 0.0,

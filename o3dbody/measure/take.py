@@ -21,7 +21,7 @@ import numpy as np
 
 from ..geometry.sections import mesh_section, section_basis
 from .anchors import SIDES, Anchors
-from .surface import BodySurface, Piece, band_depth, hull, hull_girth
+from .surface import BodySurface, Piece, band_depth, hull, hull_crossings, hull_girth
 
 __all__ = ["Value", "take_all", "PARTS_OF"]
 
@@ -69,6 +69,10 @@ GRAZING = 0.7
 #: A surface path's end is the hull corner nearest its level, within this
 #: (m) of it, on the path's side of the section.
 END_BAND = 0.02
+
+#: A scan's surface path ends where the hull of the section's points
+#: within LEVEL_BAND spacings of its level crosses it.
+LEVEL_BAND = 3.0
 
 #: The crotch path keeps to the section above this (m) below the crotch
 #: point.
@@ -511,9 +515,10 @@ def _taut(S: BodySurface, P: np.ndarray, h, length: float, turn: float,
     return length - S.noise_k * b * turn
 
 
-def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float):
+def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float, ends=None):
     """The mid-sagittal section's main piece as (z, y) points, plus its
-    crossings of ``ylo``/``yhi`` when ordered (a mesh)."""
+    crossings of ``ylo``/``yhi`` when ordered (a mesh); on a scan, where the
+    hull crosses the path's end levels ``ends`` (default both)."""
     # 0.1 mm off the crotch's X: a symmetric model has a row of vertices on
     # its mid-line, which would cut its section into many pieces
     x = A.mid_x + 1e-4
@@ -540,6 +545,10 @@ def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float):
         keep.append(zy[m])
         if S.kind == "mesh":
             keep.extend(_crossings(zy, 1, c) for c in (ylo, yhi))
+        else:
+            ok = np.ones(len(zy), bool) if pc.labels is None else ~_in_parts(pc.labels, (2, 3))
+            keep.extend(hull_crossings(zy[ok], c, LEVEL_BAND * S.spacing)
+                        for c in ((ylo, yhi) if ends is None else ends))
     inside = np.concatenate(keep) if keep else np.zeros((0, 2))
     if len(inside) < 8:
         raise Missing("the mid-sagittal section holds too few points")
@@ -621,7 +630,11 @@ def _crotch_length(S: BodySurface, A: Anchors, yw: float, band: float | None = N
     """Taut path from the front at the waist under the crotch to the back,
     over the mid-sagittal section above CROTCH_FLOOR below the crotch point
     (touching thighs put their contact, down to the knees, in that plane)."""
-    P = _sagittal(S, A, A.crotch_y - CROTCH_FLOOR, yw)
+    # no level crossings on a scan: at the waist they lengthened the
+    # calibration scans' path (against the truth 5.4 / 12.8 -> 6.3 / 15.4
+    # mm), which a bias elsewhere on the path (the unseen perineum, bridged)
+    # seems to offset; the neck-to-waist paths do take them
+    P = _sagittal(S, A, A.crotch_y - CROTCH_FLOOR, yw, ends=())
     # the crotch point itself (the gap's apex, on the surface): a scan does
     # not see the perineum, and its hull would bridge the section's lowest
     # seen points front to back, above it
