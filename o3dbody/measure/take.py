@@ -1137,18 +1137,25 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
             miss[f"arm_length_{side}"] = miss[f"upper_arm_length_{side}"]
 
     def breadth():
-        need("neck", "shoulder_left", "shoulder_right", "elbow_left", "elbow_right")
-        pts = [_shoulder_point(S, A, side) for side, _ in SIDES]
-        c = A.conf("neck", "shoulder_left", "shoulder_right", "elbow_left", "elbow_right")
-        if all(p is not None for p in pts):
-            return Value(float(np.linalg.norm(pts[0] - pts[1])), c)
-        # a raised arm: no corner, the acromion points above the joints
+        need("shoulder_left", "shoulder_right")
+        joints = ("neck", "shoulder_left", "shoulder_right", "elbow_left", "elbow_right")
+        why = None
+        try:
+            need(*joints)
+            pts = [_shoulder_point(S, A, side) for side, _ in SIDES]
+            if all(p is not None for p in pts):
+                return Value(float(np.linalg.norm(pts[0] - pts[1])), A.conf(*joints))
+            why = "the shoulder's outline has no corner (a raised arm)"
+        except Missing as exc:
+            why = f"no shoulder corner ({exc})"
+        # the acromion points above the joints, flagged
         if "left" not in acro or "right" not in acro:
-            raise Missing("no shoulder corner (a raised arm) and no acromion point")
+            raise Missing(f"{why}, and no acromion point on both sides")
         return Value(float(np.linalg.norm(acro["left"] - acro["right"])),
-                     NO_CORNER_CONFIDENCE * min(acro_c.values()) * c,
-                     extra={"note": "the shoulder's outline has no corner (a raised arm): "
-                                    "between the acromion points above the shoulder joints"})
+                     NO_CORNER_CONFIDENCE * min(acro_c.values())
+                     * A.conf("shoulder_left", "shoulder_right"),
+                     extra={"note": f"{why}: between the acromion points above the "
+                                    "shoulder joints"})
 
     run("shoulder_breadth", breadth)
 
