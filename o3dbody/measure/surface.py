@@ -36,7 +36,7 @@ from ..geometry.sections import plane_distances, section_basis, tilt_shift
 from ..tolerances import GAP_FACTOR, MIN_LOOP_POINTS, THICKNESS_FACTOR
 
 __all__ = ["NOISE_K", "Piece", "BodySurface", "mesh_pieces", "mesh_pieces_many", "hull",
-           "hull_crossings", "hull_girth", "band_depth"]
+           "crossings", "hull_crossings", "hull_girth", "band_depth"]
 
 #: Share of the band depth (trimmed median depth of a scan section's points
 #: inside their hull) by which the hull sits outside the true contour, fitted
@@ -215,6 +215,16 @@ def band_depth(points2d: np.ndarray, h=None) -> float:
     return m
 
 
+def crossings(p2: np.ndarray, ycol: int, c: float) -> np.ndarray:
+    """Where an ordered closed polyline ((M, 2)) crosses ``p[:, ycol] = c``
+    ((K, 2))."""
+    q = np.roll(p2, -1, axis=0)
+    s0, s1 = p2[:, ycol] - c, q[:, ycol] - c
+    m = s0 * s1 < 0
+    t = s0[m] / (s0[m] - s1[m])
+    return p2[m] + t[:, None] * (q[m] - p2[m])
+
+
 def hull_crossings(zy: np.ndarray, c: float, half: float) -> np.ndarray:
     """Where the hull of a scan section's points within ``half`` of the
     level ``y = c`` crosses it: a slab's points stop up to a spacing short
@@ -238,12 +248,7 @@ def hull_crossings(zy: np.ndarray, c: float, half: float) -> np.ndarray:
     h = hull(q)
     if h is None:
         return np.zeros((0, 2))
-    out = []
-    for a, b in h.simplices:
-        (za, ya), (zb, yb) = q[a], q[b]
-        if (ya - c) * (yb - c) <= 0 and ya != yb:
-            out.append([za + (zb - za) * (c - ya) / (yb - ya), c])
-    return np.array(out).reshape(-1, 2)
+    return crossings(q[h.vertices], 1, c)
 
 
 def hull_girth(points2d: np.ndarray, noise_k: float = 0.0,

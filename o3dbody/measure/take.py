@@ -21,7 +21,8 @@ import numpy as np
 
 from ..geometry.sections import mesh_section, section_basis
 from .anchors import SIDES, Anchors
-from .surface import BodySurface, Piece, band_depth, hull, hull_crossings, hull_girth
+from .surface import (BodySurface, Piece, band_depth, crossings, hull, hull_crossings,
+                      hull_girth)
 
 __all__ = ["Value", "take_all", "PARTS_OF"]
 
@@ -459,15 +460,6 @@ def _extent(p3: np.ndarray, axis: int, band: float, k: float) -> float:
     return float(np.ptp(p3[:, axis])) - 2.0 * k * (band if np.isfinite(band) else 0.0)
 
 
-def _crossings(p2: np.ndarray, ycol: int, c: float) -> np.ndarray:
-    """Where an ordered closed polyline crosses ``p[:, ycol] = c``."""
-    q = np.roll(p2, -1, axis=0)
-    s0, s1 = p2[:, ycol] - c, q[:, ycol] - c
-    m = s0 * s1 < 0
-    t = s0[m] / (s0[m] - s1[m])
-    return p2[m] + t[:, None] * (q[m] - p2[m])
-
-
 def _chain_length(P: np.ndarray, start: int, end: int, via: int, h,
                   avoid: bool = False) -> float:
     """Length of the hull boundary from vertex ``start`` to ``end`` (indices
@@ -544,7 +536,7 @@ def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float, ends=None):
         zy = pc.points[:, [2, 1]]
         keep.append(zy[m])
         if S.kind == "mesh":
-            keep.extend(_crossings(zy, 1, c) for c in (ylo, yhi))
+            keep.extend(crossings(zy, 1, c) for c in (ylo, yhi))
         else:
             ok = np.ones(len(zy), bool) if pc.labels is None else ~_in_parts(pc.labels, (2, 3))
             keep.extend(hull_crossings(zy[ok], c, LEVEL_BAND * S.spacing)
@@ -802,14 +794,10 @@ def _bridged_top(P: np.ndarray, s: np.ndarray) -> float | None:
     h = hull(P)
     if h is None:
         return None
-    ys = []
-    for a, b in h.simplices:                      # hull edges crossing z = s_z
-        (za, ya), (zb, yb) = P[a], P[b]
-        if (za - s[2]) * (zb - s[2]) <= 0 and za != zb:
-            ys.append(ya + (yb - ya) * (s[2] - za) / (zb - za))
-    if not ys:
+    ys = crossings(P[h.vertices], 0, s[2])[:, 1]  # the hull crossing z = s_z
+    if not len(ys):
         return None
-    y = max(ys)
+    y = float(ys.max())
     # the top's curvature over the gap: a parabola through the hull's upper
     # corners near it (the chord alone lies under the top: 2-6 mm on
     # m_avg_abd70's scans, 0.1-1.3 with the parabola), at most 10 mm above
