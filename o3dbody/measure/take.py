@@ -525,21 +525,18 @@ def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float, ends=None):
         pcs = sub.section([x, 0.0, 0.0], [1.0, 0.0, 0.0], grazing=GRAZING)
     # every piece but the arms': a scan that did not see the perineum or the
     # cleavage leaves the section in several pieces, which the hull bridges
-    keep, ordered = [], []
+    keep = []
     for pc in pcs:
         ch = _chain(pc, A)
         if ch is None or ch.startswith("arm"):
             continue
-        m = (pc.points[:, 1] >= ylo) & (pc.points[:, 1] <= yhi)
-        if pc.labels is not None:
-            m &= ~_in_parts(pc.labels, (2, 3))
         zy = pc.points[:, [2, 1]]
-        keep.append(zy[m])
+        body = np.ones(len(zy), bool) if pc.labels is None else ~_in_parts(pc.labels, (2, 3))
+        keep.append(zy[body & (zy[:, 1] >= ylo) & (zy[:, 1] <= yhi)])
         if S.kind == "mesh":
             keep.extend(crossings(zy, 1, c) for c in (ylo, yhi))
         else:
-            ok = np.ones(len(zy), bool) if pc.labels is None else ~_in_parts(pc.labels, (2, 3))
-            keep.extend(hull_crossings(zy[ok], c, LEVEL_BAND * S.spacing)
+            keep.extend(hull_crossings(zy[body], c, LEVEL_BAND * S.spacing)
                         for c in ((ylo, yhi) if ends is None else ends))
     inside = np.concatenate(keep) if keep else np.zeros((0, 2))
     if len(inside) < 8:
