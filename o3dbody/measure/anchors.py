@@ -81,14 +81,12 @@ class Anchors:
 
     def chain_of(self, centre: np.ndarray) -> str | None:
         """The skeleton chain (:data:`CHAINS`) nearest a point."""
-        a, b, names = self._segments()
+        a, ab, ab2, names = self._segments()
         if not len(names):
             return None
-        ab = b - a
-        t = np.clip(np.einsum("ij,ij->i", centre - a, ab) / np.maximum(
-            np.einsum("ij,ij->i", ab, ab), 1e-18), 0.0, 1.0)
-        d = np.linalg.norm(centre - (a + t[:, None] * ab), axis=1)
-        return names[int(np.argmin(d))]
+        t = np.clip(np.einsum("ij,ij->i", centre - a, ab) / ab2, 0.0, 1.0)
+        e = centre - (a + t[:, None] * ab)
+        return names[int(np.argmin(np.einsum("ij,ij->i", e, e)))]
 
     def _segments(self):
         if "_seg" not in self.__dict__:
@@ -99,6 +97,8 @@ class Anchors:
                     a.append(p)
                     b.append(q)
                     names.append(k)
-            object.__setattr__(self, "_seg", (np.array(a).reshape(-1, 3),
-                                              np.array(b).reshape(-1, 3), names))
+            a, b = np.array(a).reshape(-1, 3), np.array(b).reshape(-1, 3)
+            ab = b - a    # a run asks for hundreds of pieces' chains: once
+            object.__setattr__(self, "_seg", (a, ab, np.maximum(
+                np.einsum("ij,ij->i", ab, ab), 1e-18), names))
         return self.__dict__["_seg"]

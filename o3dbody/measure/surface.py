@@ -191,6 +191,21 @@ def median(a: np.ndarray) -> float:
     return float((p[k - 1] + p[k]) / 2.0)
 
 
+def lower_quartile(a: np.ndarray) -> float:
+    """``np.percentile(a, 25)`` of a non-empty 1-D float array, bit for bit
+    (its linear interpolation and the same rounding), without its generic
+    machinery (a run asks it of every limb section)."""
+    n = len(a)
+    vi = (n - 1) * 0.25
+    i = int(np.floor(vi))
+    j = min(i + 1, n - 1)
+    g = vi - i
+    p = np.partition(a, (i, j))
+    lo, hi = p[i], p[j]
+    d = hi - lo
+    return float(hi - d * (1 - g) if g >= 0.5 else lo + d * g)
+
+
 def band_depth(points2d: np.ndarray, h=None) -> float:
     """Trimmed median distance of planar points inside their convex hull
     (0 for points on a convex curve; about the noise's outward reach on a
@@ -326,7 +341,9 @@ class BodySurface:
             d = self.points @ n
             if self.kind == "mesh":
                 dt = d[self.triangles]
-                lo, hi = dt.min(1), dt.max(1)
+                # column-wise: an axis-1 reduction over 3 values costs more
+                lo = np.minimum(np.minimum(dt[:, 0], dt[:, 1]), dt[:, 2])
+                hi = np.maximum(np.maximum(dt[:, 0], dt[:, 1]), dt[:, 2])
                 order = np.argsort(lo, kind="stable")
                 self._stacks[key] = (order, lo[order], hi,
                                      float((hi - lo).max()) if len(lo) else 0.0, d)

@@ -22,7 +22,7 @@ import numpy as np
 from ..geometry.sections import mesh_section, section_basis
 from .anchors import SIDES, Anchors
 from .surface import (BodySurface, Piece, band_depth, crossings, hull, hull_crossings,
-                      hull_girth)
+                      hull_girth, lower_quartile, median)
 
 __all__ = ["Value", "take_all", "PARTS_OF"]
 
@@ -247,7 +247,7 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray,
     r = np.linalg.norm(out.points - origin, axis=1)
     fused = False
     if m.sum() >= 8:
-        q = np.percentile(r[m], 25)
+        q = lower_quartile(r[m])
         if r[m].max() > FUSED_REACH * q:      # a limb alone never reaches that far
             m &= r <= LIMB_REACH * q
             fused = True
@@ -257,7 +257,8 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray,
                  None if out.labels is None else out.labels[m]), fused
 
 
-def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None = None) -> float:
+def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None = None,
+              basis=None) -> float:
     """Share of 16 directions about the axis point ``o`` (in the plane of
     normal ``n``) that a limb section's points cover: a scan that saw only
     one side of a wrist has a short hull, a false minimum. With ``side``
@@ -265,7 +266,7 @@ def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None =
     plane within 1.5 times the points' median reach counts as covered: the
     contact of touching thighs, which no sensor sees, is where the tape
     crosses."""
-    _, u, v = section_basis(n)
+    _, u, v = section_basis(n) if basis is None else basis
     q = p3 - o
     ang = np.arctan2(q @ v, q @ u)
     bins = (np.floor(ang / (np.pi / 8)).astype(np.int64) + 16) % 16
@@ -273,7 +274,7 @@ def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None =
     seen[bins] = True
     if side is not None and len(q):
         mid_x, sgn = side
-        reach = 1.5 * float(np.median(np.linalg.norm(q, axis=1)))
+        reach = 1.5 * median(np.linalg.norm(q, axis=1))
         c = (np.arange(16) + 0.5) * (np.pi / 8)
         dx = np.cos(c) * u[0] + np.sin(c) * v[0]       # X rate along each direction
         gap = (mid_x - o[0]) * sgn                      # < 0: o on the leg's side
@@ -418,6 +419,7 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
     # ankle, forearm, wrist and elbow) share it and its sorts (cached)
     sub = S.region(np.minimum(a, b) - pad, np.maximum(a, b) + pad)
 
+    basis = section_basis(n)
     partial = []    # the coverage each section without a girth needed
     # a one-level girth on a scan may bridge an unseen side (PARTIAL_COVERAGE)
     one_level = mode is None and S.kind == "points"
@@ -429,7 +431,7 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
         pc, fused = _nearest_piece(pcs, o, parts)
         if pc is None:
             return float("nan"), None
-        cov = _coverage(pc.points, o, n, side)
+        cov = _coverage(pc.points, o, n, side, basis)
         # a partial section of a limb fused to the torso is a sliver of it,
         # not an arc with an unseen side
         need = PARTIAL_COVERAGE if one_level and not fused else MIN_COVERAGE
