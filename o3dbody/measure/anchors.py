@@ -88,6 +88,18 @@ class Anchors:
         e = centre - (a + t[:, None] * ab)
         return names[int(np.argmin(np.einsum("ij,ij->i", e, e)))]
 
+    def chains_of(self, centres: np.ndarray) -> list:
+        """:meth:`chain_of` of several points ((P, 3)) in one go (a section's
+        pieces)."""
+        a, ab, ab2, names = self._segments()
+        c = np.asarray(centres, float).reshape(-1, 3)
+        if not len(names):
+            return [None] * len(c)
+        q = c[:, None, :] - a                                  # (P, S, 3)
+        t = np.clip(np.einsum("psj,sj->ps", q, ab) / ab2, 0.0, 1.0)
+        e = q - t[:, :, None] * ab
+        return [names[i] for i in np.argmin(np.einsum("psj,psj->ps", e, e), axis=1)]
+
     def _segments(self):
         if "_seg" not in self.__dict__:
             a, b, names = [], [], []

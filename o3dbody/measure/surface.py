@@ -32,11 +32,11 @@ import numpy as np
 from scipy.spatial import ConvexHull, cKDTree
 
 from ..geometry.graphs import components
-from ..geometry.sections import plane_distances, section_basis, tilt_shift
+from ..geometry.sections import mesh_section, plane_distances, section_basis, tilt_shift
 from ..tolerances import GAP_FACTOR, MIN_LOOP_POINTS, THICKNESS_FACTOR
 
 __all__ = ["NOISE_K", "Piece", "BodySurface", "mesh_pieces", "mesh_pieces_many", "hull",
-           "crossings", "hull_crossings", "hull_girth", "band_depth"]
+           "crossings", "hull_crossings", "hull_girth", "band_depth", "median", "lower_quartile"]
 
 #: Share of the band depth (trimmed median depth of a scan section's points
 #: inside their hull) by which the hull sits outside the true contour, fitted
@@ -326,6 +326,7 @@ class BodySurface:
         self._stacks = {}
         self._regions = {}
         self._hcache = {}
+        self._loops = {}
         self._cols = None
         self._by_height = None
         if self.kind == "mesh":  # on-plane tolerance, as mesh_section's
@@ -363,21 +364,17 @@ class BodySurface:
         return self._regions[key]
 
     def _region(self, lo: np.ndarray, hi: np.ndarray) -> "BodySurface":
-        # the box's height range from the sort along Y (cached for the
-        # horizontal sections), then the box test on those alone
-        order, ds, top, _, _ = self._stack(_Y)
         if self.kind == "mesh":
-            t = self.triangles
-            cand = order[:np.searchsorted(ds, hi[1], side="right")]
-            cand = np.sort(cand[top[cand] >= lo[1]])
-            p = self.points
-            tc = t[cand]
-            keep = np.zeros(len(cand), bool)
-            for j in range(3):
-                q = p[tc[:, j]]
-                keep |= ((q[:, 0] >= lo[0]) & (q[:, 0] <= hi[0]) & (q[:, 1] >= lo[1])
-                         & (q[:, 1] <= hi[1]) & (q[:, 2] >= lo[2]) & (q[:, 2] <= hi[2]))
-            return BodySurface(self.points, tc[keep], tol=self.tol)
+            # the box test once per vertex (half as many as triangles), then
+            # a triangle is in when a corner is (in index order)
+            t, p = self.triangles, self.points
+            inb = ((p[:, 0] >= lo[0]) & (p[:, 0] <= hi[0]) & (p[:, 1] >= lo[1])
+                   & (p[:, 1] <= hi[1]) & (p[:, 2] >= lo[2]) & (p[:, 2] <= hi[2]))
+            keep = inb[t[:, 0]] | inb[t[:, 1]] | inb[t[:, 2]]
+            return BodySurface(self.points, t[keep], tol=self.tol)
+        # a cloud: the box's height range from the sort along Y (cached for
+        # the horizontal sections), then the box test on those alone
+        order, ds, _, _, _ = self._stack(_Y)
         a = int(np.searchsorted(ds, lo[1], side="left"))
         b = int(np.searchsorted(ds, hi[1], side="right"))
         if self._by_height is None:  # the cloud in height order: a box's rows are one run
@@ -409,6 +406,16 @@ class BodySurface:
         if grazing is not None and self.normals is not None:
             m &= np.abs(self.normals @ n) <= grazing
         return self._point_pieces_many([np.flatnonzero(m)], o[None], n, u, v, t)[0]
+
+    def loops(self, origin, normal):
+        """A mesh's exact section's ordered loops
+        (:func:`o3dbody.geometry.sections.mesh_section` on the whole mesh),
+        cached per plane: the surface paths share the mid-sagittal one."""
+        key = (np.asarray(origin, float).tobytes(), np.asarray(normal, float).tobytes())
+        if key not in self._loops:
+            self._loops[key] = mesh_section(self.points, self.triangles, origin, normal,
+                                            tol=self.tol).loops
+        return self._loops[key]
 
     def horizontal(self, heights) -> list[list[Piece]]:
         """Sections by the horizontal planes ``y = heights[i]`` (cached per

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..geometry.sections import mesh_section, section_basis
+from ..geometry.sections import section_basis
 from .anchors import SIDES, Anchors
 from .surface import (BodySurface, Piece, band_depth, crossings, hull, hull_crossings,
                       hull_girth, lower_quartile, median)
@@ -161,12 +161,13 @@ CHAIN_OF_LABEL = {0: "head", 1: "trunk", 2: "arm_left", 3: "arm_right", 4: "leg_
 
 
 # ---------------------------------------------------------------- selection
-def _chain(pc: Piece, A: Anchors) -> str | None:
-    """The chain a piece belongs to: the nearest skeleton chain, unless most
-    of its scan points carry a part label that chain cannot have (a breast
-    the scan saw apart from the back lies nearer an arm's chain than the
-    spine; its points are labelled torso)."""
-    ch = A.chain_of(pc.centre)
+def _chain(pc: Piece, A: Anchors, ch: str | None = None) -> str | None:
+    """The chain a piece belongs to: the nearest skeleton chain (``ch``
+    when known), unless most of its scan points carry a part label that
+    chain cannot have (a breast the scan saw apart from the back lies nearer
+    an arm's chain than the spine; its points are labelled torso)."""
+    if ch is None:
+        ch = A.chain_of(pc.centre)
     if pc.labels is None or not len(pc.labels):
         return ch
     cnt = np.bincount(np.asarray(pc.labels, np.int64) + 1, minlength=7)   # -1 .. 5
@@ -199,8 +200,9 @@ def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float 
     if within_armpits and A.has("armpit_left", "armpit_right"):
         lim = (float(A.p("armpit_right")[0]) - ARMPIT_MARGIN,
                float(A.p("armpit_left")[0]) + ARMPIT_MARGIN)
-    for pc in pieces:
-        ch = _chain(pc, A)
+    near = A.chains_of([pc.centre for pc in pieces]) if pieces else []
+    for pc, ch in zip(pieces, near):
+        ch = _chain(pc, A, ch)
         if side_half is not None:
             if ch is None or ch.startswith("arm"):
                 continue
@@ -519,9 +521,8 @@ def _sagittal(S: BodySurface, A: Anchors, ylo: float, yhi: float, ends=None):
     if S.kind == "mesh":
         # ordered loops of the whole mesh (a box's cut would close them with
         # straight edges): their crossings of the end levels are exact
-        pcs = [Piece(lp.points3d, lp.points2d, lp.points3d.mean(axis=0)) for lp in
-               mesh_section(S.points, S.triangles, [x, 0.0, 0.0], [1.0, 0.0, 0.0],
-                            tol=S.tol).loops]
+        pcs = [Piece(lp.points3d, lp.points2d, lp.points3d.mean(axis=0))
+               for lp in S.loops([x, 0.0, 0.0], [1.0, 0.0, 0.0])]
     else:
         sub = S.region([x - 0.05, ylo - 0.05, -2.0], [x + 0.05, yhi + 0.05, 2.0])
         pcs = sub.section([x, 0.0, 0.0], [1.0, 0.0, 0.0], grazing=GRAZING)
