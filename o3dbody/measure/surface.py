@@ -327,6 +327,7 @@ class BodySurface:
         self._regions = {}
         self._hcache = {}
         self._loops = {}
+        self._dists = {}
         self._cols = None
         self._by_height = None
         if self.kind == "mesh":  # on-plane tolerance, as mesh_section's
@@ -352,6 +353,13 @@ class BodySurface:
                 order = np.argsort(d, kind="stable")
                 self._stacks[key] = (order, d[order], None, 0.0, d)
         return self._stacks[key]
+
+    def _dist(self, n: np.ndarray) -> np.ndarray:
+        """``points @ n``, cached per normal (a limb search's planes share it)."""
+        key = tuple(np.round(n, 12))
+        if key not in self._dists:
+            self._dists[key] = self.points @ n
+        return self._dists[key]
 
     # ------------------------------------------------------------------ regions
     def region(self, lo, hi) -> "BodySurface":
@@ -383,8 +391,9 @@ class BodySurface:
         pts, nrm, par = (None if x is None else x[a:b] for x in self._by_height)
         inside = ((pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) & (pts[:, 1] >= lo[1])
                   & (pts[:, 1] <= hi[1]) & (pts[:, 2] >= lo[2]) & (pts[:, 2] <= hi[2]))
-        return BodySurface(pts[inside], normals=None if nrm is None else nrm[inside],
-                           spacing=self.spacing, parts=None if par is None else par[inside])
+        i = np.flatnonzero(inside)      # a take costs half a boolean index on rows
+        return BodySurface(pts.take(i, 0), normals=None if nrm is None else nrm.take(i, 0),
+                           spacing=self.spacing, parts=None if par is None else par.take(i))
 
     # ---------------------------------------------------------------- sections
     def section(self, origin, normal, grazing: float | None = None) -> list[Piece]:
@@ -429,11 +438,22 @@ class BodySurface:
 
     def parallel(self, normal, offsets) -> list[list[Piece]]:
         """Sections by the planes ``x . n = offsets[i]``; one sort along the
-        normal serves them all (cached for later calls)."""
+        normal serves them all (cached for later calls). A cloud sorts only
+        along Y (the horizontal sections' hundred planes): a limb's few
+        planes take each slab's points by their distances, in the order the
+        sort would give."""
         n, u, v = section_basis(normal)
         cs = np.asarray(offsets, float).reshape(-1)
-        order, ds, hi, span, dv = self._stack(n)
         basis = np.stack([u, v])
+        if self.kind == "points" and not np.array_equal(n, _Y):
+            t = THICKNESS_FACTOR * self.spacing
+            d = self._dist(n)
+            sels = []
+            for c in cs:
+                i = np.flatnonzero((d >= c - 0.5 * t) & (d < c + 0.5 * t))
+                sels.append(i[np.argsort(d[i], kind="stable")])
+            return self._point_pieces_many(sels, cs[:, None] * n, n, u, v, t)
+        order, ds, hi, span, dv = self._stack(n)
         out = []
         if self.kind == "mesh":
             tol = 2 * self.tol
