@@ -328,6 +328,7 @@ class BodySurface:
         self._hcache = {}
         self._loops = {}
         self._dists = {}
+        self._ranges = {}
         self._cols = None
         self._by_height = None
         if self.kind == "mesh":  # on-plane tolerance, as mesh_section's
@@ -340,16 +341,12 @@ class BodySurface:
         span."""
         key = tuple(np.round(n, 12))
         if key not in self._stacks:
-            d = self.points @ n
             if self.kind == "mesh":
-                dt = d[self.triangles]
-                # column-wise: an axis-1 reduction over 3 values costs more
-                lo = np.minimum(np.minimum(dt[:, 0], dt[:, 1]), dt[:, 2])
-                hi = np.maximum(np.maximum(dt[:, 0], dt[:, 1]), dt[:, 2])
+                lo, hi, span, d = self._range(n)
                 order = np.argsort(lo, kind="stable")
-                self._stacks[key] = (order, lo[order], hi,
-                                     float((hi - lo).max()) if len(lo) else 0.0, d)
+                self._stacks[key] = (order, lo[order], hi, span, d)
             else:
+                d = self._dist(n)
                 order = np.argsort(d, kind="stable")
                 self._stacks[key] = (order, d[order], None, 0.0, d)
         return self._stacks[key]
@@ -360,6 +357,19 @@ class BodySurface:
         if key not in self._dists:
             self._dists[key] = self.points @ n
         return self._dists[key]
+
+    def _range(self, n: np.ndarray):
+        """A mesh's triangles' lowest and highest distances along ``n``, the
+        largest span, every vertex's distance; cached per normal."""
+        key = tuple(np.round(n, 12))
+        if key not in self._ranges:
+            d = self._dist(n)
+            dt = d[self.triangles]
+            # column-wise: an axis-1 reduction over 3 values costs more
+            lo = np.minimum(np.minimum(dt[:, 0], dt[:, 1]), dt[:, 2])
+            hi = np.maximum(np.maximum(dt[:, 0], dt[:, 1]), dt[:, 2])
+            self._ranges[key] = (lo, hi, float((hi - lo).max()) if len(lo) else 0.0, d)
+        return self._ranges[key]
 
     # ------------------------------------------------------------------ regions
     def region(self, lo, hi) -> "BodySurface":
@@ -437,14 +447,21 @@ class BodySurface:
         return [self._hcache[y] for y in ys]
 
     def parallel(self, normal, offsets) -> list[list[Piece]]:
-        """Sections by the planes ``x . n = offsets[i]``; one sort along the
-        normal serves them all (cached for later calls). A cloud sorts only
-        along Y (the horizontal sections' hundred planes): a limb's few
-        planes take each slab's points by their distances, in the order the
-        sort would give."""
+        """Sections by the planes ``x . n = offsets[i]``. Along Y (the
+        horizontal sections' hundred planes) one sort serves them all (cached
+        for later calls); a limb's few planes take each plane's triangles, or
+        its slab's points in the order the sort would give, by their
+        distances (a mesh's pieces do not depend on its triangles' order)."""
         n, u, v = section_basis(normal)
         cs = np.asarray(offsets, float).reshape(-1)
         basis = np.stack([u, v])
+        if self.kind == "mesh" and not np.array_equal(n, _Y):
+            lo, hi, span, dv = self._range(n)
+            tol = 2 * self.tol
+            sets = [self.triangles[np.flatnonzero((lo >= c - span - tol) & (lo < c + tol)
+                                                  & (hi >= c - tol))] for c in cs]
+            return [[self._piece(p, (p - c * n) @ basis.T) for p in pcs] for c, pcs in
+                    zip(cs, mesh_pieces_many(self.points, sets, dv, cs, self.tol))]
         if self.kind == "points" and not np.array_equal(n, _Y):
             t = THICKNESS_FACTOR * self.spacing
             d = self._dist(n)
