@@ -256,7 +256,8 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
                 if k.startswith(("ankle", "toe", "knee")) else v)
             for k, v in joints.missing.items()})
     return LandmarkSet(landmarks=landmarks, missing=missing, parts=parts, levels=levels,
-                       raypairs=raypairs, estimated=limbs_estimated, floor=floor), joints
+                       raypairs=raypairs, estimated=limbs_estimated, floor=floor,
+                       height_order=B.order), joints
 
 
 def one_blas_thread():
@@ -440,7 +441,8 @@ def _measure(it: Intake, found: LandmarkSet, skel, estimated: dict, sweep, statu
     return measure_run(mesh=mesh, points=it.points, normals=it.normals, spacing=spacing,
                        parts=found.parts, landmarks=found.landmarks, joints=skel.joints,
                        estimated=estimated, stature=stature, floor=floor, sweep=sweep,
-                       missing=missing, floor_estimated=found.floor is not None)
+                       missing=missing, floor_estimated=found.floor is not None,
+                       height_order=found.height_order)
 
 
 def sweep_at(result: BodyResult, resolution: int = DEFAULT_RESOLUTION,

@@ -111,6 +111,46 @@ def test_the_band_median_is_numpys():
         assert np.array_equal(x, x0)                          # x left as it was
 
 
+def test_the_lower_quartile_is_numpys():
+    from o3dbody.measure.surface import lower_quartile
+
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 3, 4, 5, 8, 9, 10, 11, 257, 1000, 1001):
+        x = rng.normal(size=n)
+        assert lower_quartile(x.copy()) == float(np.percentile(x, 25))
+
+
+def test_oblique_planes_of_a_mesh_are_its_exact_sections():
+    """A limb's planes take their triangles by distance masks: each gives
+    the pieces the cut of the whole mesh gives."""
+    v, t = _cylinder()
+    n = np.array([0.3, 1.0, -0.2])
+    n /= np.linalg.norm(n)
+    S = BodySurface(v, t)
+    cs = [0.12, 0.2, 0.26]
+    for c, got in zip(cs, S.region([-1, 0.05, -1], [1, 0.35, 1]).parallel(n, cs)):
+        want = mesh_pieces(v, t, v @ n - c, S.tol)
+        assert len(got) == len(want) == 1
+        assert np.array_equal(got[0].points, want[0])
+
+
+def test_a_given_height_order_is_the_sort_it_saves():
+    """The landmark stage's height order gives the cloud's sections bit for
+    bit; an order that is not one is ignored."""
+    rng = np.random.default_rng(6)
+    a = rng.uniform(0, 2 * np.pi, 20000)
+    pts = np.c_[0.1 * np.cos(a), rng.uniform(0.0, 0.4, len(a)), 0.1 * np.sin(a)]
+    nrm = np.c_[np.cos(a), np.zeros(len(a)), np.sin(a)]
+    ys = [0.05, 0.2, 0.33]
+    ref = BodySurface(pts, normals=nrm, spacing=0.004).horizontal(ys)
+    order = np.argsort(pts[:, 1], kind="stable")
+    for given in (order, order[::-1], order[:-1]):
+        got = BodySurface(pts, normals=nrm, spacing=0.004, height_order=given).horizontal(ys)
+        for p, q in zip(ref, got):
+            assert len(p) == len(q) == 1
+            assert np.array_equal(p[0].points, q[0].points)
+
+
 def test_area_and_volume_of_a_closed_cylinder():
     v, t = _cylinder(n=256)
     assert is_closed(t) and not is_closed(t[:-1])

@@ -114,6 +114,9 @@ class LandmarkSet:
     floor : float or None
         The floor's height, estimated when the feet are out of view (None
         when they are in view: the lowest point is the sole).
+    height_order : (K,) int64 array or None
+        The cloud's point indices by increasing height (stable), as the
+        slabs sorted them: the measurement stage's sections reuse it.
     """
 
     landmarks: dict
@@ -123,3 +126,4 @@ class LandmarkSet:
     raypairs: dict = field(default_factory=dict)
     estimated: dict = field(default_factory=dict)
     floor: float | None = None
+    height_order: np.ndarray | None = field(default=None, repr=False)

@@ -21,7 +21,7 @@ ANCHOR_LANDMARKS = ("armpit_left", "armpit_right", "crotch")
 
 def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, estimated,
                 stature, floor, sweep=None, missing=None,
-                floor_estimated: bool = False) -> MeasurementSet:
+                floor_estimated: bool = False, height_order=None) -> MeasurementSet:
     """Measure one body from the pipeline's stages.
 
     Parameters
@@ -49,6 +49,9 @@ def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, est
     floor_estimated : bool
         The sole plane was estimated (feet out of view): heights get the
         estimated confidence.
+    height_order : (K,) int array, optional
+        The cloud's indices by increasing height (stable), when the caller
+        sorted them already (the landmark stage's slabs).
 
     Returns
     -------
@@ -68,7 +71,8 @@ def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, est
         S = BodySurface(v, tri)
         closed.append(("input mesh", v, tri))
     else:
-        S = BodySurface(points, normals=normals, spacing=spacing, parts=parts)
+        S = BodySurface(points, normals=normals, spacing=spacing, parts=parts,
+                        height_order=height_order)
     if sweep is not None:
         closed.append(("sweep surface", sweep.vertices, sweep.triangles))
     conf["floor"] = ESTIMATED_CONFIDENCE if floor_estimated else 1.0

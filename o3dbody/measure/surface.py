@@ -309,10 +309,15 @@ class BodySurface:
         The cloud's working point spacing (slab thickness and link gap).
     parts : (N,) int array, optional
         Part label per cloud point (:data:`o3dbody.landmarks.PARTS`).
+    tol : float, optional
+        A mesh's on-plane tolerance (default 1e-9 of its size).
+    height_order : (N,) int array, optional
+        A cloud's indices by increasing height, stable (what the landmark
+        stage's slabs sorted): saves the sort; ignored unless it is one.
     """
 
     def __init__(self, points, triangles=None, normals=None, spacing: float | None = None,
-                 parts=None, tol: float | None = None):
+                 parts=None, tol: float | None = None, height_order=None):
         self.points = np.ascontiguousarray(points, dtype=np.float64)
         self.triangles = None if triangles is None else np.ascontiguousarray(triangles, np.int64)
         self.kind = "mesh" if self.triangles is not None else "points"
@@ -331,6 +336,13 @@ class BodySurface:
         self._ranges = {}
         self._cols = None
         self._by_height = None
+        if height_order is not None and self.kind == "points":
+            order = np.asarray(height_order, np.int64)
+            d = self._dist(_Y)
+            if len(order) == len(d):
+                ds = d[order]
+                if (ds[1:] >= ds[:-1]).all():
+                    self._stacks[tuple(np.round(_Y, 12))] = (order, ds, None, 0.0, d)
         if self.kind == "mesh":  # on-plane tolerance, as mesh_section's
             self.tol = (1e-9 * max(float(np.ptp(self.points, axis=0).max()), 1e-300)
                         if tol is None else float(tol))
