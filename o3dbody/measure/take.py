@@ -267,7 +267,7 @@ def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None =
     (a leg cut at the mid-sagittal plane), a direction whose ray meets that
     plane within 1.5 times the points' median reach counts as covered: the
     contact of touching thighs, which no sensor sees, is where the tape
-    crosses."""
+    crosses. ``basis``: ``section_basis(n)`` when the caller has it."""
     _, u, v = section_basis(n) if basis is None else basis
     q = p3 - o
     ang = np.arctan2(q @ v, q @ u)
@@ -418,7 +418,7 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
     n = d / L if normal is None else np.asarray(normal, float)
     pad = 0.12 + 0.25 * L
     # the whole segment's box: the searches along one segment (calf and
-    # ankle, forearm, wrist and elbow) share it and its sorts (cached)
+    # ankle, forearm, wrist and elbow) share it and its distances (cached)
     sub = S.region(np.minimum(a, b) - pad, np.maximum(a, b) + pad)
 
     basis = section_basis(n)
