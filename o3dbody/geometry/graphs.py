@@ -14,7 +14,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-__all__ = ["components", "sparse_components", "rank_by_size", "cluster_labels"]
+__all__ = ["components", "slab_components", "sparse_components", "rank_by_size",
+           "cluster_labels"]
 
 
 def components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
@@ -43,6 +44,123 @@ def components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
             if (nxt == lab).all():
                 break
             lab = nxt
+
+
+#: A grid cell's forward neighbours (dx, dy) in its 5 x 5 block (the link
+#: relation is symmetric: the other half looks back).
+_FORWARD = np.array([(0, 1), (0, 2)] + [(dx, dy) for dx in (1, 2) for dy in (-2, -1, 0, 1, 2)])
+#: Bits of the point index in :func:`slab_components`' sort keys.
+_INDEX_BITS = 24
+
+
+def slab_components(xy: np.ndarray, slab: np.ndarray, gap: float) -> np.ndarray:
+    """Connected components of planar points per slab: two points of one
+    slab are linked when ``dx*dx + dy*dy <= gap*gap`` (the test
+    ``cKDTree.query_pairs`` applies), labelled as :func:`components` labels.
+
+    A grid of square cells of side ``gap / 1.5`` per slab. Two points of one
+    cell are at most 0.943 gap apart, so linked: a cell is connected by
+    itself. Points more than two cells apart along an axis are more than
+    ``gap`` apart, so only the 12 forward cells of a cell's 5 x 5 block can
+    hold its links. The cells' first points are tested against those of
+    their neighbours; the neighbouring cells this leaves apart have all
+    their point pairs tested. Every link used is one, and every link either
+    joins cells already joined or is tested: the components are the link
+    graph's. Several times cheaper than a KD-tree's pairs and a union-find
+    over them for a section search's slabs (a few hundred points each, a
+    dozen neighbours per point).
+
+    Parameters
+    ----------
+    xy : (M, 2) float array
+        Plane coordinates.
+    slab : (M,) int array
+        Each point's slab (>= 0): points of different slabs are never linked.
+    gap : float
+        Link distance (> 0).
+
+    Returns
+    -------
+    (M,) int64 array
+        Each point's label: the smallest point index of its component.
+    """
+    xy = np.asarray(xy, np.float64)
+    slab = np.asarray(slab, np.int64)
+    n = len(xy)
+    if n < 2:
+        return np.arange(n, dtype=np.int64)
+    x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
+    inv = 1.5 / gap
+    # two empty rows and columns past the last: a neighbour offset never
+    # reaches into the next column's or slab's cells
+    cols = float(np.ptp(x)) * inv + 3.0
+    rows = float(np.ptp(y)) * inv + 3.0
+    if (n >= 1 << _INDEX_BITS or slab.min() < 0 or not np.isfinite(cols * rows)
+            or (float(slab.max()) + 1.0) * (cols + 1.0) * (rows + 1.0) >= 2.0 ** (60 - _INDEX_BITS)):
+        # too big a grid for the keys: a KD-tree with the slabs set apart
+        far = 4.0 * (float(np.abs(xy).max()) + gap)
+        pr = cKDTree(np.column_stack([xy, slab * far]), balanced_tree=False,
+                     compact_nodes=False).query_pairs(gap, output_type="ndarray")
+        return components(n, pr[:, 0], pr[:, 1])
+    qx = ((x - x.min()) * inv).astype(np.int64)
+    qy = ((y - y.min()) * inv).astype(np.int64)
+    nx, ny = int(qx.max()) + 3, int(qy.max()) + 3
+    base = 2 * ny + 2
+    size = (int(slab.max()) + 1) * nx * ny + 2 * base
+    key = ((slab * nx + qx) * ny + qy + base) << _INDEX_BITS
+    key |= np.arange(n)
+    key.sort()                                       # by cell, ties by point index
+    order = key & ((1 << _INDEX_BITS) - 1)
+    key >>= _INDEX_BITS
+    new = np.empty(n + 1, bool)
+    new[0] = new[n] = True
+    np.not_equal(key[1:], key[:-1], out=new[1:n])
+    bounds = np.flatnonzero(new)
+    starts, counts = bounds[:-1], np.diff(bounds)
+    nc = len(starts)
+    cells = key[starts]
+    xs, ys = x[order], y[order]
+    # each cell's forward neighbours (-1: empty), by a dense table or, for a
+    # sparse grid, a binary search
+    tgt = cells[:, None] + (_FORWARD[:, 0] * ny + _FORWARD[:, 1])
+    if size <= max(1 << 17, 64 * n):
+        table = np.full(int(cells[-1]) + base + 1, -1, np.int64)
+        table[cells] = np.arange(nc)
+        nb = table[tgt]
+    else:
+        nb = np.searchsorted(cells, tgt)
+        nb[cells[np.minimum(nb, nc - 1)] != tgt] = -1
+    e = np.flatnonzero(nb >= 0)
+    a, b = e // len(_FORWARD), nb.ravel()[e]         # neighbouring cells a < b
+    g2 = gap * gap
+    # the cells' first points
+    dx = xs[starts[a]] - xs[starts[b]]
+    dy = ys[starts[a]] - ys[starts[b]]
+    ok = dx * dx + dy * dy <= g2
+    lab = components(nc, a[ok], b[ok])
+    # every point pair of the neighbouring cells still apart
+    c = np.flatnonzero(lab[a] != lab[b])
+    if len(c):
+        ra, rb = a[c], b[c]
+        cb = counts[rb]
+        m = counts[ra] * cb
+        cm = np.cumsum(m)
+        pp = np.repeat(np.arange(len(c)), m)
+        t = np.arange(int(cm[-1])) - (cm - m)[pp]
+        i = starts[ra][pp] + t // cb[pp]
+        j = starts[rb][pp] + t % cb[pp]
+        dx = xs[i] - xs[j]
+        dy = ys[i] - ys[j]
+        hit = np.zeros(len(c), bool)
+        hit[pp[dx * dx + dy * dy <= g2]] = True
+        if hit.any():
+            lab = components(nc, lab[ra[hit]], lab[rb[hit]])[lab]
+    # a component's label: its smallest point (each cell's first, by the sort)
+    low = np.full(nc, n, np.int64)
+    np.minimum.at(low, lab, order[starts])
+    out = np.empty(n, np.int64)
+    out[order] = np.repeat(low[lab], counts)
+    return out
 
 
 def sparse_components(graph) -> np.ndarray:

@@ -29,9 +29,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import ConvexHull, cKDTree
+from scipy.spatial import ConvexHull
 
-from ..geometry.graphs import components
+from ..geometry.graphs import components, slab_components
 from ..geometry.sections import mesh_section, plane_distances, section_basis, tilt_shift
 from ..tolerances import GAP_FACTOR, MIN_LOOP_POINTS, THICKNESS_FACTOR
 
@@ -504,10 +504,9 @@ class BodySurface:
 
     def _point_pieces_many(self, sels, origins, n, u, v, t) -> list[list[Piece]]:
         """The pieces of several parallel slabs (``sels[k]``: the points of
-        the slab through ``origins[k]``) from one link graph: a KD-tree over the
-        slabs' plane coordinates plus a third one that sets the slabs far
-        apart, so links stay within a slab and the per-slab cost of a tree
-        and a labelling is paid once."""
+        the slab through ``origins[k]``) from one labelling of their link
+        graphs (:func:`o3dbody.geometry.graphs.slab_components`: one grid
+        for all, links within a slab), so its per-call cost is paid once."""
         origins = np.asarray(origins, float).reshape(-1, 3)
         out = [[] for _ in range(len(origins))]
         counts = np.array([len(x) for x in sels], np.int64)
@@ -524,11 +523,7 @@ class BodySurface:
         p2 = rel @ basis.T
         if self.normals is not None:
             p2 = p2 + tilt_shift(d, self.normals[sel], n, basis, t)
-        gap = GAP_FACTOR * self.spacing
-        far = 4.0 * (float(np.abs(p2).max()) + gap) if len(p2) else 1.0
-        pr = cKDTree(np.column_stack([p2, pk * far]), balanced_tree=False,
-                     compact_nodes=False).query_pairs(gap, output_type="ndarray")
-        root = components(len(sel), pr[:, 0], pr[:, 1])
+        root = slab_components(p2, pk, GAP_FACTOR * self.spacing)
         size = np.bincount(root, minlength=len(sel))
         first = np.cumsum(size) - size
         members = np.argsort(root, kind="stable")     # each piece's points, ascending
