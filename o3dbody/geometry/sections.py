@@ -72,7 +72,7 @@ from scipy.spatial import ConvexHull, cKDTree
 
 from ..tolerances import (CELL_FACTOR, GAP_FACTOR, MIN_LOOP_POINTS, SMOOTH_FACTOR,  # noqa: F401
                           THICKNESS_FACTOR)
-from .graphs import components, rank_by_size, sparse_components
+from .graphs import components, rank_by_size, slab_components, sparse_components
 from .vectors import as_unit, plane_basis
 
 __all__ = [
@@ -414,9 +414,9 @@ def loop_labels(points2d: np.ndarray, gap: float, min_points: int) -> np.ndarray
         0, 1, ... by decreasing loop size; -1 for points of loops under
         ``min_points``.
     """
-    pr = cKDTree(points2d, balanced_tree=False, compact_nodes=False).query_pairs(
-        gap, output_type="ndarray")
-    return rank_by_size(components(len(points2d), pr[:, 0], pr[:, 1]), min_points)
+    # the KD-tree's link components, on a grid (the same, cheaper)
+    p = np.asarray(points2d, dtype=np.float64)
+    return rank_by_size(slab_components(p, np.zeros(len(p), np.int64), gap), min_points)
 
 
 def hull_perimeter(points2d: np.ndarray) -> float:
