@@ -27,6 +27,7 @@ from .io.read import InputGeometry, geometry_from_arrays, read_geometry
 from .geometry.sampling import sample_surface
 from .landmarks import (SIDES, BodySlabs, LandmarkSet, find_class_one, find_tips, gap_apexes,
                         limb_points, segment_parts, torso_points)
+from .measure.run import measure_run
 from .result import BodyResult
 from .skeleton import (Joints, build_skeleton, estimate_joints, initial_skeleton, limb_joints,
                        trunk_joints)
@@ -424,8 +425,6 @@ def _measure(it: Intake, found: LandmarkSet, skel, estimated: dict, sweep, statu
              spacing: float, missing: dict):
     """The measurement stage (:mod:`o3dbody.measure`): a mesh on its exact
     sections, a scan on point slabs; heights above the sole plane."""
-    from .measure.run import measure_run
-
     mesh = None
     if it.triangles is not None:
         used = np.unique(it.triangles)
