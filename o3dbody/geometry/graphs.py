@@ -93,10 +93,10 @@ def slab_components(xy: np.ndarray, slab: np.ndarray, gap: float) -> np.ndarray:
     inv = 1.5 / gap
     # two empty rows and columns past the last: a neighbour offset never
     # reaches into the next column's or slab's cells
-    cols = float(np.ptp(x)) * inv + 3.0
-    rows = float(np.ptp(y)) * inv + 3.0
-    if (n >= 1 << _INDEX_BITS or slab.min() < 0 or not np.isfinite(cols * rows)
-            or (float(slab.max()) + 1.0) * (cols + 1.0) * (rows + 1.0) >= 2.0 ** (60 - _INDEX_BITS)):
+    grid = (float(slab.max()) + 1.0) * (float(np.ptp(x)) * inv + 4.0) * (
+        float(np.ptp(y)) * inv + 4.0)
+    if (n >= 1 << _INDEX_BITS or slab.min() < 0 or not np.isfinite(grid)
+            or grid >= 2.0 ** (60 - _INDEX_BITS)):
         # too big a grid for the keys: a KD-tree with the slabs set apart
         far = 4.0 * (float(np.abs(xy).max()) + gap)
         pr = cKDTree(np.column_stack([xy, slab * far]), balanced_tree=False,
