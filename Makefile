@@ -32,6 +32,7 @@ bench: $(STAMP)
 	$(VENV)/bin/python -m benchmarks.bench_determinism
 	$(VENV)/bin/python -m benchmarks.bench_realscans --set all --seeds 1
 	$(VENV)/bin/python -m benchmarks.bench_measure --set all --jobs 2
+	$(VENV)/bin/python -m benchmarks.bench_measure_stage
 	$(VENV)/bin/python -m benchmarks.bench_deform
 	$(VENV)/bin/python -m benchmarks.bench_pose
 	$(VENV)/bin/python -m benchmarks.bench_batch --n 40 --jobs 2
