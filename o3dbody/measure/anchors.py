@@ -80,17 +80,14 @@ class Anchors:
         return float(self.p("crotch")[0])
 
     def chain_of(self, centre: np.ndarray) -> str | None:
-        """The skeleton chain (:data:`CHAINS`) nearest a point."""
-        a, ab, ab2, names = self._segments()
-        if not len(names):
-            return None
-        t = np.clip(np.einsum("ij,ij->i", centre - a, ab) / ab2, 0.0, 1.0)
-        e = centre - (a + t[:, None] * ab)
-        return names[int(np.argmin(np.einsum("ij,ij->i", e, e)))]
+        """The skeleton chain (:data:`CHAINS`) nearest a point (None
+        without any)."""
+        return self.chains_of(np.asarray(centre, float)[None])[0]
 
     def chains_of(self, centres: np.ndarray) -> list:
-        """:meth:`chain_of` of several points ((P, 3)) in one go (a section's
-        pieces)."""
+        """The chain nearest each of several points ((P, 3)) in one go (a
+        section's pieces): of every chain segment, the one at the least
+        distance."""
         a, ab, ab2, names = self._segments()
         c = np.asarray(centres, float).reshape(-1, 3)
         if not len(names):

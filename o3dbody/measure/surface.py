@@ -467,39 +467,33 @@ class BodySurface:
         n, u, v = section_basis(normal)
         cs = np.asarray(offsets, float).reshape(-1)
         basis = np.stack([u, v])
-        if self.kind == "mesh" and not np.array_equal(n, _Y):
-            lo, hi, span, dv = self._range(n)
+        along_y = np.array_equal(n, _Y)
+        if self.kind == "mesh":
             tol = 2 * self.tol
-            sets = [self.triangles[np.flatnonzero((lo >= c - span - tol) & (lo < c + tol)
-                                                  & (hi >= c - tol))] for c in cs]
+            if along_y:
+                order, ds, hi, span, dv = self._stack(n)
+                sets = []
+                for c in cs:
+                    a, b = np.searchsorted(ds, [c - span - tol, c + tol])
+                    cand = order[a:b]
+                    sets.append(self.triangles[cand[hi[cand] >= c - tol]])
+            else:
+                lo, hi, span, dv = self._range(n)
+                sets = [self.triangles[np.flatnonzero((lo >= c - span - tol) & (lo < c + tol)
+                                                      & (hi >= c - tol))] for c in cs]
             return [[self._piece(p, (p - c * n) @ basis.T) for p in pcs] for c, pcs in
                     zip(cs, mesh_pieces_many(self.points, sets, dv, cs, self.tol))]
-        if self.kind == "points" and not np.array_equal(n, _Y):
-            t = THICKNESS_FACTOR * self.spacing
+        t = THICKNESS_FACTOR * self.spacing
+        if along_y:
+            order, ds, _, _, _ = self._stack(n)
+            sels = [order[a:b] for a, b in
+                    (np.searchsorted(ds, [c - 0.5 * t, c + 0.5 * t]) for c in cs)]
+        else:
             d = self._dist(n)
             sels = []
             for c in cs:
                 i = np.flatnonzero((d >= c - 0.5 * t) & (d < c + 0.5 * t))
                 sels.append(i[np.argsort(d[i], kind="stable")])
-            return self._point_pieces_many(sels, cs[:, None] * n, n, u, v, t)
-        order, ds, hi, span, dv = self._stack(n)
-        out = []
-        if self.kind == "mesh":
-            tol = 2 * self.tol
-            sets = []
-            for c in cs:
-                a, b = np.searchsorted(ds, [c - span - tol, c + tol])
-                cand = order[a:b]
-                sets.append(self.triangles[cand[hi[cand] >= c - tol]])
-            for c, pcs in zip(cs, mesh_pieces_many(self.points, sets, dv, cs, self.tol)):
-                o = c * n
-                out.append([self._piece(p, (p - o) @ basis.T) for p in pcs])
-            return out
-        t = THICKNESS_FACTOR * self.spacing
-        sels = []
-        for c in cs:
-            a, b = np.searchsorted(ds, [c - 0.5 * t, c + 0.5 * t])
-            sels.append(order[a:b])
         return self._point_pieces_many(sels, cs[:, None] * n, n, u, v, t)
 
     def _point_pieces_many(self, sels, origins, n, u, v, t) -> list[list[Piece]]:
