@@ -103,6 +103,9 @@ ARMPIT_HIGHEST, ARMPIT_LOWEST = 0.93, 0.50
 ARM_APART_CUTS = 3
 #: The arm branch is followed up to this many cuts to where it joins the torso.
 ARMPIT_JOIN_CUTS = 11
+#: Where the arm's branch ends before it joins the torso, the join is sought
+#: again from up to this many cuts further down.
+ARMPIT_RETRY_CUTS = 3
 #: Bisections between the last separated and the first joined cut.
 GAP_BISECTIONS = 3
 #: The ray pairs scan the gap widened by this many spacings either side.

@@ -276,3 +276,17 @@ def test_a_head_cut_that_caught_part_of_the_section_is_not_the_neck():
         sc, tr = _scan("c_girl_8y_abd25_elb5_booth", cfg)     # 137 and 150 mm before
         r = o3dbody.process(geometry_from_arrays(sc.points))
         assert _mm(r, tr["joints"]["neck"], r.joints["neck"]) < 25.0, cfg.seed
+
+
+def test_armpit_whose_first_arm_loop_was_a_shred_of_the_arm():
+    """c_boy_9y_abd20_elb0_hand10's floorless scan (seed 340): the first cut
+    with a loop beside the torso held only a 15-point shred of the arm's
+    outer side (the torso's loop already took in the rest), and its branch
+    ended a cut higher, never joining the torso: the run was refused. The
+    join is now sought again from the cuts below, where the arm's whole loop
+    lies beside the torso; the armpit lands 10 mm from the rig's."""
+    sc, tr = _scan("c_boy_9y_abd20_elb0_hand10_booth", variant_config("nofloor", 340))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    for k in ("armpit_left", "armpit_right"):
+        assert _mm(r, tr["landmarks"][k], r.landmarks[k].position) < 20.0, k
+    assert _mm(r, tr["joints"]["elbow_left"], r.joints["elbow_left"]) < 25.0

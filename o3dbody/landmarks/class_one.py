@@ -35,7 +35,7 @@ from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREA
                           APEX_VAULT_BAND, APEX_VAULT_FIT, APEX_VAULT_MISS, APEX_VAULT_PAD,
                           APEX_VAULT_REACH, APEX_VAULT_STEP,
                           APEX_WALL_BAND, APEX_WALL_LINK, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS,
-                          ARMPIT_LOWEST, ARM_APART_CUTS, CALVARIA_BAND, CALVARIA_CAP,
+                          ARMPIT_LOWEST, ARMPIT_RETRY_CUTS, ARM_APART_CUTS, CALVARIA_BAND, CALVARIA_CAP,
                           CALVARIA_HOLE, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH, CONTACT_FLAT,
                           CONTACT_GAP, CONTACT_JUMP, CONTACT_MEDIAN, CONTACT_SLOPE, CONTACT_TOP,
                           CONTACT_TOP_WINDOW, CONTACT_WINDOW, CROTCH_HIGHEST,
@@ -123,6 +123,46 @@ def _calvaria(B: BodySlabs) -> Landmark:
                     CONFIDENCE["weak"])
 
 
+def _apart_below(B: BodySlabs, k: int, arm) -> bool:
+    """Whether the arm loop ``arm`` of level ``k`` stays apart from the
+    torso for the next :data:`ARM_APART_CUTS` cuts down."""
+    labels, prev = {arm.label}, B.level(k)
+    for j in range(1, ARM_APART_CUTS + 1):
+        nxt = B.level(k - j)
+        labels = B.shared(prev, labels, nxt)
+        if not labels or labels & {b.label for b in B.torso_pieces(nxt)}:
+            return False
+        prev = nxt
+    return True
+
+
+def _join_above(B: BodySlabs, k: int, arm, torso: list, s: float):
+    """Follow the arm and torso branches of level ``k`` up to the first cut
+    holding both (a scan's torso ring may open at the sides under the arm:
+    an arm loop reaching the centre line has joined the torso too).
+
+    Returns
+    -------
+    (sep, A, T, ksep, joined) or None
+        The last separated level, its arm and torso labels and index, and
+        the joined level; None when a branch ends first.
+    """
+    sep, A, T, ksep = B.level(k), {arm.label}, {b.label for b in torso}, k
+    for j in range(1, ARMPIT_JOIN_CUTS + 1):
+        cur = B.level(k + j)
+        A2, T2 = B.shared(sep, A, cur), B.shared(sep, T, cur)
+        if not A2 or not T2:
+            return None
+        # (an arm loop that has taken in an arc of the torso's ring, a
+        # scan's hole at the back, has joined it too)
+        if A2 & T2 or any(cur.blobs[i].xmin <= B.cx(cur.y) <= cur.blobs[i].xmax
+                          or not lies_beside(cur.blobs[i], [cur.blobs[j] for j in T2], s)
+                          for i in A2):
+            return sep, A, T, ksep, cur
+        sep, A, T, ksep = cur, A2, T2, k + j
+    return None
+
+
 def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
              roots: dict) -> None:
     """Horizontal cuts from the head downwards; on each side the first cut
@@ -130,6 +170,10 @@ def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
     next cuts) is below the armpit, the cut above it is the last joined
     section (refined by bisection). In that section the thinnest
     front/back ray pair over the gap between torso and arm is the armpit.
+    Where the arm's branch ends before it joins the torso (the first loop
+    beside the torso was a shred of the arm's outer side that a scan's
+    shadow cut off, and it ends a cut higher), the search starts again
+    from the cuts below, up to :data:`ARMPIT_RETRY_CUTS` of them.
     """
     k_hi, k_lo = B.k_of(B.h(ARMPIT_HIGHEST)), B.k_of(B.h(ARMPIT_LOWEST))
     found: dict[str, tuple] = {}
@@ -142,20 +186,8 @@ def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
             if name in found:
                 continue
             arm = lateral_blob(lv, torso, s)
-            if arm is None:
-                continue
             # It must stay apart from the torso for the next few cuts down.
-            labels, ok = {arm.label}, True
-            prev = lv
-            for j in range(1, ARM_APART_CUTS + 1):
-                nxt = B.level(k - j)
-                labels = B.shared(prev, labels, nxt)
-                t2 = {b.label for b in B.torso_pieces(nxt)}
-                if not labels or labels & t2:
-                    ok = False
-                    break
-                prev = nxt
-            if ok:
+            if arm is not None and _apart_below(B, k, arm):
                 found[name] = (k, arm, torso)
         if len(found) == 2:
             break
@@ -166,27 +198,19 @@ def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
                             "(arm touching the torso, or no arm/shoulder found)")
             continue
         k, arm, torso = found[name]
-        # Follow the arm and torso branches up to the first cut holding both.
-        # (A scan's torso ring may open at the sides under the arm: an arm
-        # loop reaching the centre line has joined the torso too.)
-        sep, A, T, ksep = B.level(k), {arm.label}, {b.label for b in torso}, k
-        joined_lv = None
-        for j in range(1, ARMPIT_JOIN_CUTS + 1):
-            cur = B.level(k + j)
-            A2, T2 = B.shared(sep, A, cur), B.shared(sep, T, cur)
-            if not A2 or not T2:
+        joined = _join_above(B, k, arm, torso, s)
+        for k2 in range(k - 1, max(k - 1 - ARMPIT_RETRY_CUTS, k_lo), -1):
+            if joined is not None:
                 break
-            # (an arm loop that has taken in an arc of the torso's ring, a
-            # scan's hole at the back, has joined it too)
-            if A2 & T2 or any(cur.blobs[i].xmin <= B.cx(cur.y) <= cur.blobs[i].xmax
-                              or not lies_beside(cur.blobs[i], [cur.blobs[j] for j in T2], s)
-                              for i in A2):
-                joined_lv = cur
-                break
-            sep, A, T, ksep = cur, A2, T2, k + j
-        if joined_lv is None:
+            lv2 = B.level(k2)
+            torso2 = B.torso_pieces(lv2)
+            arm2 = lateral_blob(lv2, torso2, s) if torso2 else None
+            if arm2 is not None and _apart_below(B, k2, arm2):
+                joined = _join_above(B, k2, arm2, torso2, s)
+        if joined is None:
             missing[key] = "the arm loop never joins the torso loop above the armpit"
             continue
+        sep, A, T, ksep, joined_lv = joined
         arm_sep = max((sep.blobs[i] for i in A), key=lambda b: b.n)
         torso_sep = [sep.blobs[i] for i in T]
         # Bisect between the separated cut and the joined one above.
