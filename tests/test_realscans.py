@@ -290,3 +290,21 @@ def test_armpit_whose_first_arm_loop_was_a_shred_of_the_arm():
     for k in ("armpit_left", "armpit_right"):
         assert _mm(r, tr["landmarks"][k], r.landmarks[k].position) < 20.0, k
     assert _mm(r, tr["joints"]["elbow_left"], r.joints["elbow_left"]) < 25.0
+
+
+def test_crotch_whose_perineum_no_sensor_saw_from_either_side():
+    """Two floorless and tilted scans (seed 1400) whose joined loop at the
+    crotch has no column with a sample facing back and one facing front:
+    both were refused. As a last resort before a refusal, any two samples of
+    a column make its pair, at half the confidence: m_muscular_abd15's
+    crotch lands 13 mm from the rig's; m_old_short_thighs' (thighs touching,
+    the mid-line's pairs too sparse for the contact rule) goes through 59 mm
+    low, and says so by its confidence."""
+    for name, variant, tol in (("m_muscular_abd15_elb8_remesh", "tilted", 25.0),
+                               ("m_old_short_thighs_abd25_elb4_booth", "nofloor", 80.0)):
+        sc, tr = _scan(name, variant_config(variant, 1400))
+        r = o3dbody.process(geometry_from_arrays(sc.points))
+        mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+        got = r.frame.to_input(r.landmarks["crotch"].position)
+        assert np.linalg.norm(got - tr["landmarks"]["crotch"]) * mm < tol, name
+        assert r.landmarks["crotch"].confidence <= 0.5, name

@@ -254,14 +254,18 @@ def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
         gaps[key] = Gap(edge - s * m, inner + s * m, sep.y)
 
 
-def _loop_crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> None:
+def _loop_crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
+                 relaxed: bool = False) -> None:
     """The two leg loops of the lower shins, followed upwards section by
     section (a hand beside a thigh is another branch and never joins the
     leg branch unless it touches it); the first section where both legs are
     one loop is just above the crotch (refined by bisection); there the
     thinnest ray pair over the gap between the legs is the crotch. Inner
     thighs touching below the crotch are recognised when the joined loop
-    splits again higher up."""
+    splits again higher up. ``relaxed``: where no column over the gap has
+    a sample facing back and one facing front (the sensors saw neither side
+    of the perineum), any two samples of a column make its pair, at the
+    join's cut (half the confidence), as for the armpits."""
     start = None
     for frac in CROTCH_START_LEVELS:
         k0 = B.k_of(B.h(frac))
@@ -350,6 +354,11 @@ def _loop_crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict
         jb = max((lv.blobs[j] for j in labs), key=lambda b: b.n)
         xs, zb, zf = ray_pairs(B.p[jb.idx][:, [0, 2]], B.s, inner_r - m, inner_l + m,
                                B.n[jb.idx][:, 2])
+        shrink = 0.5
+    if len(xs) == 0 and relaxed:
+        jb = max((jl.blobs[i] for i in B.shared(sep, L, jl) & B.shared(sep, R, jl)),
+                 key=lambda b: b.n)
+        xs, zb, zf = ray_pairs(B.p[jb.idx][:, [0, 2]], B.s, inner_r - m, inner_l + m)
         shrink = 0.5
     if len(xs) == 0:
         missing["crotch"] = "no front/back ray pairs at the crotch"
@@ -503,6 +512,8 @@ def _crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> 
     y_loop = levels.get("crotch", B.h(CROTCH_START_LEVELS[0]))
     found = _contact_crotch(B, y_loop)
     if found is None:
+        if "crotch" not in lm:  # the last resort before a refusal
+            _loop_crotch(B, lm, missing, levels, gaps, relaxed=True)
         return
     c, depth = found
     if c[1] < y_loop + CONTACT_ABOVE * B.H and "crotch" in lm:
