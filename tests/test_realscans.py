@@ -308,3 +308,19 @@ def test_crotch_whose_perineum_no_sensor_saw_from_either_side():
         got = r.frame.to_input(r.landmarks["crotch"].position)
         assert np.linalg.norm(got - tr["landmarks"]["crotch"]) * mm < tol, name
         assert r.landmarks["crotch"].confidence <= 0.5, name
+
+
+def test_a_dead_sensor_does_not_turn_the_body_sideways():
+    """m_slim_tall's heavy-noise scan (seed 1401, one sensor dead): the
+    missing side spoilt the left-right mirror, the front-back one won by
+    1.26x, and the body, read 0.43 m wide and 1.11 m deep over its upper
+    half, was refused as not a standing person. A clear mirror whose normal
+    spans less than half the other axis is now overruled by the width."""
+    sc, tr = _scan("m_slim_tall", variant_config("noisy", 1401))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    left = r.frame.left / np.linalg.norm(r.frame.left)
+    assert abs(left @ tr["frame"]["left"]) > 0.99
+    mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+    for k in ("armpit_left", "armpit_right", "crotch"):
+        got = r.frame.to_input(r.landmarks[k].position)
+        assert np.linalg.norm(got - tr["landmarks"][k]) * mm < 30.0, k

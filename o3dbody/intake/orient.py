@@ -57,6 +57,12 @@ NECK_LEAN_BAND, NECK_LEAN_SCALE = 0.04, 0.01
 #: Two mirror planes whose errors are within this factor are a tie that the
 #: body's width breaks (:func:`_lateral_not_depth`).
 LATERAL_TIE = 1.15
+#: ... and a clear mirror whose plane's normal spans less than 1/this of
+#: the other horizontal axis over the upper body is overruled by the width
+#: (a person's shoulders and arms span more than their depth; a sensor that
+#: saw nothing of one side spoils the left-right mirror; arms held forward
+#: still span less than 2x the shoulders' width).
+WIDTH_OVERRULES = 2.0
 #: Feet in view: their forward reach beyond the shins (the front cue's
 #: strength, a fraction of the height) is at least this (whole bodies
 #: 0.12-0.16, legs cut off below the knee under 0.06).
@@ -540,11 +546,13 @@ def _lateral_not_depth(pts, tree, lateral, up, bound):
     sub = _subsample(pts, 3000)
     e_lat = symmetry_error(sub, tree, lateral, bound)
     e_dep = symmetry_error(sub, tree, depth, bound)
-    if e_dep > LATERAL_TIE * e_lat:
-        return lateral
     h = (pts - pts.mean(axis=0)) @ up
     upper = pts[h > np.median(h)]
     span = lambda a: float(np.ptp(np.percentile(upper @ a, [2.0, 98.0])))  # noqa: E731
+    if e_dep > LATERAL_TIE * e_lat:
+        # a clear mirror, unless the body is far deeper than wide across it
+        # (a dead sensor's missing side spoils the left-right mirror)
+        return depth if span(depth) > WIDTH_OVERRULES * span(lateral) else lateral
     return depth if span(depth) > span(lateral) else lateral
 
 
