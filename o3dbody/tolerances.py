@@ -141,6 +141,10 @@ CONTACT_FLAT, CONTACT_WINDOW, CONTACT_ABOVE = 0.25, 0.018, 0.015
 #: ... unless the mid-line shows no pair over CONTACT_GAP (stature): a gap
 #: between the legs (shorter runs are a scan's holes at the grooves' bottoms).
 CONTACT_GAP = 0.03
+#: ... and where no level has CONTACT_WINDOW's seen levels below it (a scan
+#: that saw the grooves at one level in three), this many seen levels
+#: within twice CONTACT_WINDOW below make its window.
+CONTACT_SPARSE = 3
 #: The depth profile is a running median over this many seen levels either
 #: side (a scan's stray pairs in a hole at the mid-line are not the depth).
 CONTACT_MEDIAN = 2

@@ -324,3 +324,21 @@ def test_a_dead_sensor_does_not_turn_the_body_sideways():
     for k in ("armpit_left", "armpit_right", "crotch"):
         got = r.frame.to_input(r.landmarks[k].position)
         assert np.linalg.norm(got - tr["landmarks"][k]) * mm < 30.0, k
+
+
+def test_touching_thighs_whose_grooves_the_scan_saw_sparsely():
+    """Touching thighs whose grooves the mid-line's ray pairs caught at one
+    level in three: no level had the contact rule's window of seen levels
+    below it, so the legs' loops' join near the knees was the crotch
+    (f_heavy_thighs floorless, seed 1401: 169 mm low, the hips 161 mm off;
+    m_old_short_thighs' booth scan, seed 1400: 50 mm). The seen levels
+    within the window's reach now make it where no level has the full
+    window."""
+    for name, variant, seed, tol in (("f_heavy_thighs_abd30_elb6_booth", "nofloor", 1401, 10.0),
+                                     ("m_old_short_thighs_abd25_elb4_booth", "booth", 1400, 20.0)):
+        sc, tr = _scan(name, variant_config(variant, seed))
+        r = o3dbody.process(geometry_from_arrays(sc.points))
+        mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+        up = np.asarray(tr["frame"]["up"], float)
+        got = r.frame.to_input(r.landmarks["crotch"].position)
+        assert abs(float((got - np.asarray(tr["landmarks"]["crotch"])) @ up)) * mm < tol, name

@@ -35,10 +35,10 @@ from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREA
                           APEX_VAULT_BAND, APEX_VAULT_FIT, APEX_VAULT_MISS, APEX_VAULT_PAD,
                           APEX_VAULT_REACH, APEX_VAULT_STEP,
                           APEX_WALL_BAND, APEX_WALL_LINK, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS,
-                          ARMPIT_LOWEST, ARMPIT_RETRY_CUTS, ARM_APART_CUTS, CALVARIA_BAND, CALVARIA_CAP,
-                          CALVARIA_HOLE, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH, CONTACT_FLAT,
-                          CONTACT_GAP, CONTACT_JUMP, CONTACT_MEDIAN, CONTACT_SLOPE, CONTACT_TOP,
-                          CONTACT_TOP_WINDOW, CONTACT_WINDOW, CROTCH_HIGHEST,
+                          ARMPIT_LOWEST, ARMPIT_RETRY_CUTS, ARM_APART_CUTS, CALVARIA_BAND,
+                          CALVARIA_CAP, CALVARIA_HOLE, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH,
+                          CONTACT_FLAT, CONTACT_GAP, CONTACT_JUMP, CONTACT_MEDIAN, CONTACT_SLOPE,
+                          CONTACT_SPARSE, CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_WINDOW, CROTCH_HIGHEST,
                           CROTCH_RESPLIT_SHARE, CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS,
                           CROTCH_UNSEEN_CUTS,
                           FOOT_HEIGHT, GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB,
@@ -456,7 +456,9 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     between the legs): the first level, below CONTACT_DEPTH of the pelvis's
     depth and under a level above it (the fall comes from the pelvis),
     after which it changes by less than CONTACT_FLAT per unit of height over
-    CONTACT_WINDOW, or grows. The depth profile is a running median
+    CONTACT_WINDOW, or grows (its window: the next seen levels below, or,
+    where no level has them all, at least CONTACT_SPARSE seen levels within
+    the same reach). The depth profile is a running median
     (CONTACT_MEDIAN levels either side): stray pairs in a scan's hole at the
     mid-line are not the perineum.
 
@@ -476,29 +478,39 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     t = _running_median(t, ok, CONTACT_MEDIAN)
     top = float(np.nanmax(t[:max(3, int(CONTACT_TOP_WINDOW * B.H / B.s))]))
     w = max(2, int(round(CONTACT_WINDOW * B.H / B.s)))
+    reach = 2.0 * CONTACT_WINDOW * B.H
     valid = np.flatnonzero(ok)
-    run, deep = 0, False
-    for i in range(len(ys)):
-        if not ok[i]:
-            run += 1
-            if run * B.s >= CONTACT_GAP * B.H and not (valid > i).any():
-                return None        # a gap between the legs: not in contact
-            continue               # (pairs below it: a hole the scan left)
-        run = 0
-        if t[i] > CONTACT_DEPTH * top:
-            deep = True
-            continue
-        if not deep:               # a fall needs the pelvis's depth above it
-            continue
-        # the next w levels seen below (a scan may miss the grooves' bottoms)
-        below = valid[valid > i][:w]
-        if len(below) < w or ys[i] - ys[below[-1]] > 2.0 * CONTACT_WINDOW * B.H:
-            continue
-        fall = (t[i] - float(np.median(t[below]))) / (ys[i] - float(np.median(ys[below])))
-        # the fall has ended: the depth levels off, or turns (the grooves
-        # pinch at the perineum and widen again below it)
-        if abs(fall) < CONTACT_FLAT or t[i] <= float(t[below].min()):
-            return np.array([B.cx(ys[i]), ys[i], 0.5 * (zb[i] + zf[i])]), float(t[i])
+    # the window below a level: its next w seen levels within reach; where
+    # none has them (a scan that saw the grooves at one level in three),
+    # the seen levels within reach, CONTACT_SPARSE of them at least
+    for sparse in (False, True):
+        run, deep = 0, False
+        for i in range(len(ys)):
+            if not ok[i]:
+                run += 1
+                if run * B.s >= CONTACT_GAP * B.H and not (valid > i).any():
+                    break          # a gap between the legs: not in contact
+                continue           # (pairs below it: a hole the scan left)
+            run = 0
+            if t[i] > CONTACT_DEPTH * top:
+                deep = True
+                continue
+            if not deep:           # a fall needs the pelvis's depth above it
+                continue
+            below = valid[valid > i]
+            if sparse:
+                below = below[ys[i] - ys[below] <= reach]
+                if len(below) < CONTACT_SPARSE:
+                    continue
+            else:
+                below = below[:w]
+                if len(below) < w or ys[i] - ys[below[-1]] > reach:
+                    continue
+            fall = (t[i] - float(np.median(t[below]))) / (ys[i] - float(np.median(ys[below])))
+            # the fall has ended: the depth levels off, or turns (the grooves
+            # pinch at the perineum and widen again below it)
+            if abs(fall) < CONTACT_FLAT or t[i] <= float(t[below].min()):
+                return np.array([B.cx(ys[i]), ys[i], 0.5 * (zb[i] + zf[i])]), float(t[i])
     return None
 
 
