@@ -71,6 +71,10 @@ MIN_LOOP_POINTS = 6
 #: Smallest loop that counts as a limb in a horizontal slab, in points (a
 #: finger tip or a few stray points are smaller).
 MIN_BLOB = 12
+#: No finger tip lies further from its armpit than this many times the
+#: armpit's height above the crotch (MakeHuman bodies 1.13-1.51, arms down
+#: or out; a foot 2.6): an arm part reaching further has run on into a leg.
+FINGER_REACH = 2.2
 #: An arm loop lies beside the torso: it reaches over the torso's width by
 #: at most this share of its own width.
 LATERAL_OVERLAP = 0.25

@@ -342,3 +342,22 @@ def test_touching_thighs_whose_grooves_the_scan_saw_sparsely():
         up = np.asarray(tr["frame"]["up"], float)
         got = r.frame.to_input(r.landmarks["crotch"].position)
         assert abs(float((got - np.asarray(tr["landmarks"]["crotch"])) @ up)) * mm < tol, name
+
+
+def test_an_arm_part_that_ran_into_a_leg_gives_no_finger_tip():
+    """m_muscular_abd15's heavy-noise scan (seed 1401, one sensor dead): the
+    left hand beside the thigh, seen in part, passed the arm's part on into
+    the leg, and the finger tip, elbow and wrist were read at the foot and
+    the knee (749, 817, 407 mm off). No arm reaches 2.2 times the armpit's
+    height above the crotch from its armpit: the tip is missing with that
+    reason, and the elbow and wrist with it, rather than made up; the run
+    goes through."""
+    sc, tr = _scan("m_muscular_abd15_elb8_remesh", variant_config("noisy", 1401))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    assert "finger_tip_left" not in r.landmarks
+    assert "ran on into the body" in r.missing["finger_tip_left"]
+    assert "elbow_left" not in r.joints and "wrist_left" not in r.joints
+    mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+    for k in ("elbow_right", "wrist_right"):
+        got = r.frame.to_input(r.joints[k])
+        assert np.linalg.norm(got - tr["joints"][k]) * mm < 25.0, k

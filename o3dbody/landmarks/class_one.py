@@ -41,7 +41,7 @@ from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREA
                           CONTACT_SPARSE, CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_WINDOW, CROTCH_HIGHEST,
                           CROTCH_RESPLIT_SHARE, CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS,
                           CROTCH_UNSEEN_CUTS,
-                          FOOT_HEIGHT, GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB,
+                          FINGER_REACH, FOOT_HEIGHT, GAP_BISECTIONS, GAP_MARGIN_SPACINGS, MIN_BLOB,
                           NECK_MIN_TOL, NECK_REACH, NECK_RISE, NECK_TOP_MARGIN,
                           RAYPAIR_CONFIDENCE_SCALE,
                           RULES, SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT)
@@ -707,8 +707,21 @@ def find_tips(B: BodySlabs, c1: ClassOne, parts: np.ndarray) -> tuple[dict, dict
             missing[f"finger_tip_{name}"] = "no arm part"
         else:
             d = np.linalg.norm(B.p[arm] - pit.position, axis=1)
-            lm[f"finger_tip_{name}"] = Landmark(B.p[arm[np.argmax(d)]].copy(), "I",
-                                                CONFIDENCE["part_extreme"])
+            i = int(np.argmax(d))
+            crotch = c1.landmarks.get("crotch")
+            # the trunk's span, not the stature: a cut scan's stature is a guess
+            span = None if crotch is None else pit.position[1] - crotch.position[1]
+            if span is not None and span > 0 and d[i] > FINGER_REACH * span:
+                # no arm reaches that far: the part ran on into a leg (a
+                # hand on a thigh the scan saw only in part); better no
+                # tip (and no elbow and wrist) than one at the foot
+                missing[f"finger_tip_{name}"] = (
+                    f"the arm part reaches {d[i] / span:.1f} times the armpit's height above "
+                    f"the crotch from the armpit, beyond any arm ({FINGER_REACH}): it ran on "
+                    "into the body")
+            else:
+                lm[f"finger_tip_{name}"] = Landmark(B.p[arm[i]].copy(), "I",
+                                                    CONFIDENCE["part_extreme"])
         leg = np.flatnonzero((parts == PARTS[f"leg_{name}"])
                              & (B.p[:, 1] < B.y0 + FOOT_HEIGHT * B.H))
         if len(leg) < 10:
