@@ -356,10 +356,8 @@ def _loop_crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict
         xs, zb, zf = ray_pairs(B.p[jb.idx][:, [0, 2]], B.s, inner_r - m, inner_l + m,
                                B.n[jb.idx][:, 2])
         shrink = 0.5
-    if len(xs) == 0 and relaxed:
-        jb = max((jl.blobs[i] for i in B.shared(sep, L, jl) & B.shared(sep, R, jl)),
-                 key=lambda b: b.n)
-        xs, zb, zf = ray_pairs(B.p[jb.idx][:, [0, 2]], B.s, inner_r - m, inner_l + m)
+    if len(xs) == 0 and relaxed:    # the join's own loop, p2, without normals
+        xs, zb, zf = ray_pairs(p2, B.s, inner_r - m, inner_l + m)
         shrink = 0.5
     if len(xs) == 0:
         missing["crotch"] = "no front/back ray pairs at the crotch"
