@@ -345,19 +345,73 @@ def test_touching_thighs_whose_grooves_the_scan_saw_sparsely():
 
 
 def test_an_arm_part_that_ran_into_a_leg_gives_no_finger_tip():
-    """m_muscular_abd15's heavy-noise scan (seed 1401, one sensor dead): the
-    left hand beside the thigh, seen in part, passed the arm's part on into
-    the leg, and the finger tip, elbow and wrist were read at the foot and
-    the knee (749, 817, 407 mm off). No arm reaches 2.2 times the armpit's
-    height above the crotch from its armpit: the tip is missing with that
-    reason, and the elbow and wrist with it, rather than made up; the run
-    goes through."""
-    sc, tr = _scan("m_muscular_abd15_elb8_remesh", variant_config("noisy", 1401))
+    """m_avg_clothed_abd30's heavy-noise scan (seed 1401, one sensor dead):
+    a back-only shred of the torso and arm, 90 mm above the armpit, stayed
+    apart from the torso long enough to pass for the left arm, whose part
+    then ran on into the leg, and the finger tip, elbow and wrist were read
+    at the foot and the knee. No arm reaches 2.2 times the armpit's height
+    above the crotch from its armpit: the tip is missing with that reason,
+    and the elbow and wrist with it, rather than made up; the run goes
+    through with the right arm's joints where they belong."""
+    sc, tr = _scan("m_avg_clothed_abd30_elb5_remesh", variant_config("noisy", 1401))
     r = o3dbody.process(geometry_from_arrays(sc.points))
     assert "finger_tip_left" not in r.landmarks
     assert "ran on into the body" in r.missing["finger_tip_left"]
     assert "elbow_left" not in r.joints and "wrist_left" not in r.joints
     mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
-    for k in ("elbow_right", "wrist_right"):
+    got = r.frame.to_input(r.joints["wrist_right"])
+    assert np.linalg.norm(got - tr["joints"]["wrist_right"]) * mm < 25.0
+
+
+def test_arm_loop_that_took_in_a_shred_of_the_torso_has_joined_it():
+    """m_muscular_abd15's heavy-noise scan (seed 1401, one sensor dead): the
+    torso's loop lost the back of its left side to the shadow, and the arm's
+    loop, followed up, took in that shred one cut higher. That cut passed
+    for the last separated one, so the armpit sat between the torso's loop
+    and the shred (92 mm off), the arm's part ran on into the leg, and the
+    left finger tip, elbow and wrist were dropped as out of reach. An arm
+    loop that takes in a loop medial of it has joined the torso, and the
+    armpit's gap starts at the shred's edge: armpit 13 mm from the rig's,
+    the left arm and leg joints within 25 mm."""
+    sc, tr = _scan("m_muscular_abd15_elb8_remesh", variant_config("noisy", 1401))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+    got = r.frame.to_input(r.landmarks["armpit_left"].position)
+    assert np.linalg.norm(got - tr["landmarks"]["armpit_left"]) * mm < 20.0
+    for k in ("shoulder_left", "elbow_left", "wrist_left", "hip_left", "knee_left",
+              "ankle_left"):
         got = r.frame.to_input(r.joints[k])
         assert np.linalg.norm(got - tr["joints"][k]) * mm < 25.0, k
+
+
+def test_armpit_gap_starts_at_the_torso_shred_beside_the_torso_loop():
+    """m_avg_clothed_abd30's booth scan (seed 1400): at the last separated
+    cut under the right armpit, a 61-point loop of the torso's side reached
+    14 mm further out than the torso's loop and joined the same loop above.
+    The gap between torso and arm was taken from the torso's loop, so the
+    thinnest ray pair lay on that shred and the armpit 100 mm off (the
+    shoulder 96 mm). The gap starts at the shred's edge now: armpit 19 mm,
+    shoulder 10 mm from the rig's."""
+    sc, tr = _scan("m_avg_clothed_abd30_elb5_remesh", variant_config("booth", 1400))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+    got = r.frame.to_input(r.landmarks["armpit_right"].position)
+    assert np.linalg.norm(got - tr["landmarks"]["armpit_right"]) * mm < 30.0
+    got = r.frame.to_input(r.joints["shoulder_right"])
+    assert np.linalg.norm(got - tr["joints"]["shoulder_right"]) * mm < 25.0
+
+
+def test_touching_thighs_whose_grooves_begin_past_a_hole():
+    """f_heavy_thighs' floorless scan (seed 1406): the sensors missed the
+    perineum (no ray pair at the legs' join) and the mid-line's grooves are
+    seen just under it and again 93 mm lower, past a hole, where the contact
+    rule's window was first complete: that level was the crotch, 88 mm low.
+    The crotch is now the top of the run of levels whose depth is level
+    with it: 5 mm from the rig's."""
+    sc, tr = _scan("f_heavy_thighs_abd30_elb6_booth", variant_config("nofloor", 1406))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+    up = np.asarray(tr["frame"]["up"], float)
+    got = r.frame.to_input(r.landmarks["crotch"].position)
+    assert abs(float((got - np.asarray(tr["landmarks"]["crotch"])) @ up)) * mm < 15.0
+

@@ -137,6 +137,31 @@ def _apart_below(B: BodySlabs, k: int, arm) -> bool:
     return True
 
 
+def _torso_shreds(B: BodySlabs, sep, labels: set, joined, jlab: int, edge: float,
+                  inner: float, s: float) -> list:
+    """The loops of the separated level ``sep`` other than ``labels`` (its
+    arm and torso loops) that reach beyond the torso's edge but end before
+    the arm's inner edge and join the joined loop ``jlab`` of level
+    ``joined``, the outermost last."""
+    out = [b for b in sep.blobs if b.label not in labels and b.n >= MIN_BLOB
+           and s * (b.xmax if s > 0 else b.xmin) > s * edge
+           and s * (b.xmax if s > 0 else b.xmin) < s * inner
+           and jlab in B.shared(sep, {b.label}, joined)]
+    return sorted(out, key=lambda b: s * (b.xmax if s > 0 else b.xmin))
+
+
+def _took_shred(B: BodySlabs, sep, A: set, T: set, cur, A2: set, s: float) -> bool:
+    """Whether the arm loops ``A2`` of level ``cur`` hold points of a loop of
+    the level ``sep`` below that is neither its arm ``A`` nor its torso
+    ``T`` and lies wholly medial of the arm."""
+    inner = (min(sep.blobs[i].xmin for i in A) if s > 0
+             else max(sep.blobs[i].xmax for i in A))
+    other = B.shared(cur, A2, sep) - A - T
+    return any(sep.blobs[i].n >= MIN_BLOB
+               and s * (sep.blobs[i].xmax if s > 0 else sep.blobs[i].xmin) < s * inner
+               for i in other)
+
+
 def _join_above(B: BodySlabs, k: int, arm, torso: list, s: float):
     """Follow the arm and torso branches of level ``k`` up to the first cut
     holding both (a scan's torso ring may open at the sides under the arm:
@@ -155,10 +180,11 @@ def _join_above(B: BodySlabs, k: int, arm, torso: list, s: float):
         if not A2 or not T2:
             return None
         # (an arm loop that has taken in an arc of the torso's ring, a
-        # scan's hole at the back, has joined it too)
+        # scan's hole at the back, or a shred of the torso's side that a
+        # shadow cut off the torso's loop below, has joined it too)
         if A2 & T2 or any(cur.blobs[i].xmin <= B.cx(cur.y) <= cur.blobs[i].xmax
                           or not lies_beside(cur.blobs[i], [cur.blobs[j] for j in T2], s)
-                          for i in A2):
+                          for i in A2) or _took_shred(B, sep, A, T, cur, A2, s):
             return sep, A, T, ksep, cur
         sep, A, T, ksep = cur, A2, T2, k + j
     return None
@@ -232,6 +258,12 @@ def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
         p2 = B.p[jb.idx][:, [0, 2]]
         edge = max(b.xmax for b in torso) if s > 0 else min(b.xmin for b in torso)
         inner = arm.xmin if s > 0 else arm.xmax
+        # A shred of the torso's side that a scan's shadow cut off the torso
+        # loop (the back seen, the front not) joins the same loop above: the
+        # gap begins at its edge, not at the torso loop's.
+        shreds = _torso_shreds(B, sep, A | T, joined_lv, jb.label, edge, inner, s)
+        if shreds:
+            edge = shreds[-1].xmax if s > 0 else shreds[-1].xmin
         m = GAP_MARGIN_SPACINGS * B.s
         if s * (inner - edge) < 0:      # apart in depth only: around the midpoint
             edge = inner = 0.5 * (edge + inner)
@@ -444,7 +476,7 @@ def _running_median(t: np.ndarray, ok: np.ndarray, half: int = 2) -> np.ndarray:
     return out
 
 
-def _contact_crotch(B: BodySlabs, y_lo: float):
+def _contact_crotch(B: BodySlabs, y_lo: float, unseen: bool = False):
     """The crotch of thighs that touch below it: going down the mid-line's
     ray pairs from the hips, the pelvis's depth falls (front and back
     converge on the perineum); where thighs are apart the pairs then stop (a
@@ -459,7 +491,10 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
     where no level has them all, at least CONTACT_SPARSE seen levels within
     the same reach). The depth profile is a running median
     (CONTACT_MEDIAN levels either side): stray pairs in a scan's hole at the
-    mid-line are not the perineum.
+    mid-line are not the perineum. ``unseen`` (the legs' join had no ray
+    pair: the sensors missed the perineum): that level moves up to the top
+    of the run of levels whose depth is level with its own
+    (:func:`_plateau_top`), as its window may lie past a hole.
 
     Returns
     -------
@@ -509,8 +544,25 @@ def _contact_crotch(B: BodySlabs, y_lo: float):
             # the fall has ended: the depth levels off, or turns (the grooves
             # pinch at the perineum and widen again below it)
             if abs(fall) < CONTACT_FLAT or t[i] <= float(t[below].min()):
+                if unseen:
+                    i = _plateau_top(t, ok, ys, i, CONTACT_DEPTH * top)
                 return np.array([B.cx(ys[i]), ys[i], 0.5 * (zb[i] + zf[i])]), float(t[i])
     return None
+
+
+def _plateau_top(t: np.ndarray, ok: np.ndarray, ys: np.ndarray, i: int, deep: float) -> int:
+    """The highest seen level above level ``i``, below the pelvis's depth
+    ``deep``, whose depth is level with ``i``'s (within CONTACT_FLAT per unit
+    of height): a window complete only lower down, past a scan's hole, does
+    not move the top of the grooves' plateau down to it."""
+    j = i
+    for k in range(i - 1, -1, -1):
+        if not ok[k]:
+            continue
+        if t[k] > deep or abs(t[k] - t[i]) > CONTACT_FLAT * (ys[k] - ys[i]):
+            break
+        j = k
+    return j
 
 
 def _crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> None:
@@ -521,7 +573,9 @@ def _crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> 
     grooves between the legs meet the pelvis."""
     _loop_crotch(B, lm, missing, levels, gaps)
     y_loop = levels.get("crotch", B.h(CROTCH_START_LEVELS[0]))
-    found = _contact_crotch(B, y_loop)
+    # no ray pair at the join (the sensors missed the perineum): thighs
+    # that touch there may show their grooves only past a hole
+    found = _contact_crotch(B, y_loop, unseen="crotch" not in lm)
     if found is None:
         if "crotch" not in lm:  # the last resort before a refusal
             _loop_crotch(B, lm, missing, levels, gaps, relaxed=True)
