@@ -415,3 +415,15 @@ def test_touching_thighs_whose_grooves_begin_past_a_hole():
     got = r.frame.to_input(r.landmarks["crotch"].position)
     assert abs(float((got - np.asarray(tr["landmarks"]["crotch"])) @ up)) * mm < 15.0
 
+
+
+def test_stray_points_behind_a_cut_scans_head_are_not_its_nose():
+    """m_avg's depth-camera scan (seed 1406: legs cut off, no feet to say
+    where the front is): three sections of the head had 3-4 stray points
+    behind it, which read as the narrowest protrusion, a nose at the back,
+    and outvoted the neck's lean; the body was turned back to front (its
+    left and right swapped, hands 1.1 m off). A protrusion needs
+    FACE_MIN_POINTS points now: the front is right."""
+    sc, tr = _scan("m_avg", variant_config("kinect", 1406))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    assert float(np.dot(r.frame.front, tr["frame"]["front"])) > np.cos(np.radians(10.0))

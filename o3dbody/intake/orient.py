@@ -54,6 +54,10 @@ UP_SIGN_SURE = 0.4
 #: The neck's lean (:func:`_neck_sign`): its centre band (half-width, of
 #: the height) and the offset (of the height) that counts as a sure cue.
 NECK_LEAN_BAND, NECK_LEAN_SCALE = 0.04, 0.01
+#: The face (:func:`_face_sign`): a section's protrusion of fewer points
+#: than this is stray points off the surface (a depth camera's outliers
+#: behind the head: 3-5 points, 2-8 mm wide), not a nose (6-25 points).
+FACE_MIN_POINTS = 6
 #: Two mirror planes whose errors are within this factor are a tie that the
 #: body's width breaks (:func:`_lateral_not_depth`).
 LATERAL_TIE = 1.15
@@ -269,7 +273,7 @@ def _face_sign(points, up, depth, lateral, voxel):
         for sgn in (1, -1):
             e = np.percentile(sgn * (z - zc), 99.5)
             near = sgn * (z - zc) > e - 2 * voxel
-            if near.sum() > 2:
+            if near.sum() >= FACE_MIN_POINTS:
                 narrow[sgn] = min(narrow[sgn],
                                   np.percentile(x[near], 95) - np.percentile(x[near], 5))
     if not (np.isfinite(narrow[1]) and np.isfinite(narrow[-1])):
