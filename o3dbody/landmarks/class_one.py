@@ -491,10 +491,11 @@ def _contact_crotch(B: BodySlabs, y_lo: float, unseen: bool = False):
     where no level has them all, at least CONTACT_SPARSE seen levels within
     the same reach). The depth profile is a running median
     (CONTACT_MEDIAN levels either side): stray pairs in a scan's hole at the
-    mid-line are not the perineum. ``unseen`` (the legs' join had no ray
-    pair: the sensors missed the perineum): that level moves up to the top
-    of the run of levels whose depth is level with its own
-    (:func:`_plateau_top`), as its window may lie past a hole.
+    mid-line are not the perineum. ``unseen`` (the horizontal sections
+    found no crotch, mostly for want of a ray pair at the legs' join: the
+    sensors missed the perineum): that level moves up to the top of the run
+    of levels whose depth is level with its own (:func:`_plateau_top`), as
+    its window may lie past a hole.
 
     Returns
     -------
@@ -573,8 +574,9 @@ def _crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict) -> 
     grooves between the legs meet the pelvis."""
     _loop_crotch(B, lm, missing, levels, gaps)
     y_loop = levels.get("crotch", B.h(CROTCH_START_LEVELS[0]))
-    # no ray pair at the join (the sensors missed the perineum): thighs
-    # that touch there may show their grooves only past a hole
+    # no crotch from the sections (mostly no ray pair at the join: the
+    # sensors missed the perineum): touching thighs' grooves may then be
+    # seen only past a hole
     found = _contact_crotch(B, y_loop, unseen="crotch" not in lm)
     if found is None:
         if "crotch" not in lm:  # the last resort before a refusal
