@@ -137,17 +137,21 @@ def _apart_below(B: BodySlabs, k: int, arm) -> bool:
     return True
 
 
-def _torso_shreds(B: BodySlabs, sep, labels: set, joined, jlab: int, edge: float,
-                  inner: float, s: float) -> list:
-    """The loops of the separated level ``sep`` other than ``labels`` (its
-    arm and torso loops) that reach beyond the torso's edge but end before
-    the arm's inner edge and join the joined loop ``jlab`` of level
-    ``joined``, the outermost last."""
-    out = [b for b in sep.blobs if b.label not in labels and b.n >= MIN_BLOB
-           and s * (b.xmax if s > 0 else b.xmin) > s * edge
-           and s * (b.xmax if s > 0 else b.xmin) < s * inner
+def _outer(b, s: float) -> float:
+    """A loop's edge on side ``s`` (+1: the subject's left, its xmax)."""
+    return b.xmax if s > 0 else b.xmin
+
+
+def _shred_edge(B: BodySlabs, sep, labels: set, joined, jlab: int, edge: float,
+                inner: float, s: float) -> float | None:
+    """The outer edge of the outermost loop of the separated level ``sep``
+    other than ``labels`` (its arm and torso loops) that reaches beyond the
+    torso's edge but ends before the arm's inner edge and joins the joined
+    loop ``jlab`` of level ``joined``; None without one."""
+    out = [_outer(b, s) for b in sep.blobs if b.label not in labels and b.n >= MIN_BLOB
+           and s * edge < s * _outer(b, s) < s * inner
            and jlab in B.shared(sep, {b.label}, joined)]
-    return sorted(out, key=lambda b: s * (b.xmax if s > 0 else b.xmin))
+    return max(out, key=lambda x: s * x) if out else None
 
 
 def _took_shred(B: BodySlabs, sep, A: set, T: set, cur, A2: set, s: float) -> bool:
@@ -157,8 +161,7 @@ def _took_shred(B: BodySlabs, sep, A: set, T: set, cur, A2: set, s: float) -> bo
     inner = (min(sep.blobs[i].xmin for i in A) if s > 0
              else max(sep.blobs[i].xmax for i in A))
     other = B.shared(cur, A2, sep) - A - T
-    return any(sep.blobs[i].n >= MIN_BLOB
-               and s * (sep.blobs[i].xmax if s > 0 else sep.blobs[i].xmin) < s * inner
+    return any(sep.blobs[i].n >= MIN_BLOB and s * _outer(sep.blobs[i], s) < s * inner
                for i in other)
 
 
@@ -261,9 +264,9 @@ def _armpits(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict,
         # A shred of the torso's side that a scan's shadow cut off the torso
         # loop (the back seen, the front not) joins the same loop above: the
         # gap begins at its edge, not at the torso loop's.
-        shreds = _torso_shreds(B, sep, A | T, joined_lv, jb.label, edge, inner, s)
-        if shreds:
-            edge = shreds[-1].xmax if s > 0 else shreds[-1].xmin
+        shred = _shred_edge(B, sep, A | T, joined_lv, jb.label, edge, inner, s)
+        if shred is not None:
+            edge = shred
         m = GAP_MARGIN_SPACINGS * B.s
         if s * (inner - edge) < 0:      # apart in depth only: around the midpoint
             edge = inner = 0.5 * (edge + inner)
