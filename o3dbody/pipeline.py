@@ -32,7 +32,7 @@ from .result import BodyResult
 from .skeleton import (Joints, build_skeleton, estimate_joints, initial_skeleton, limb_joints,
                        trunk_joints)
 from .sweep import DEFAULT_RESOLUTION, build_sweep, check_resolution
-from .tolerances import ARMPIT_HEIGHT, SOLE_HIDDEN
+from .tolerances import ARMPIT_HEIGHT, CROWN_CAP, CROWN_MIN_POINTS, SOLE_HIDDEN
 from .wireframe import build_wireframe, default_density
 
 __all__ = ["process", "intake", "Intake", "load_input", "find_points", "sweep_at",
@@ -399,7 +399,7 @@ def _process(source, *, up, front, units, resolution, density, seed, strict,
 
     measurements = {"stature": it.stature}
     if found.floor is not None:
-        measurements["stature"] = float(internal[:, 1].max() - found.floor)
+        measurements["stature"] = crown_height(internal, found.floor) - found.floor
         estimated["measurement:stature"] = (
             "the feet are out of view: from the armpits' height, "
             f"{ARMPIT_HEIGHT} of the stature above the floor")
@@ -480,17 +480,89 @@ def sweep_at(result: BodyResult, resolution: int = DEFAULT_RESOLUTION,
 def _stature(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud) -> float:
     """Head top to sole, metres.
 
-    A mesh has its soles: use its exact vertices. A scan's soles are hidden
-    on the floor, so measure from the floor plane when there is one (the
-    frame's origin lies on it) and from the lowest point otherwise.
+    A mesh has its soles: use its exact vertices, and its highest one for
+    the head top unless the crown is open (a booth mesh's hole there: the
+    rim lies under the vertex), where :func:`crown_height` bridges it. A
+    scan's soles are hidden on the floor, so measure from the floor plane
+    when there is one (the frame's origin lies on it) and from the lowest
+    point otherwise; its head top is :func:`crown_height`'s.
     """
     if tri is not None:
         used = np.flatnonzero(np.bincount(tri.ravel(), minlength=len(geom.vertices)))
-        y = frame.to_internal(geom.vertices[used])[:, 1]
-        return float(y.max() - y.min())
+        p = frame.to_internal(geom.vertices)
+        y = p[used, 1]
+        lo, hi = float(y.min()), float(y.max())
+        if open_crown(p[:, 1], tri, hi - CROWN_CAP * (hi - lo)):
+            return crown_height(p[used], lo) - lo
+        return hi - lo
+    sole = sole_height(internal, clean, frame)
+    return crown_height(internal, sole) - sole
+
+
+def open_crown(y: np.ndarray, tri: np.ndarray, level: float) -> bool:
+    """Whether a mesh has a boundary edge above ``level``: an edge both of
+    whose ends lie above it is shared by two triangles that both have a
+    corner there, so one seen once among those triangles' edges is open.
+
+    Parameters
+    ----------
+    y : (V,) float array
+        The vertices' heights.
+    tri : (F, 3) int array
+    level : float
+
+    Returns
+    -------
+    bool
+    """
+    up = y > level
+    sel = tri[up[tri].any(axis=1)]
+    e = np.concatenate([sel[:, [0, 1]], sel[:, [1, 2]], sel[:, [2, 0]]])
+    e = e[up[e].all(axis=1)]
+    if not len(e):
+        return False
+    e.sort(axis=1)
+    _, count = np.unique(e, axis=0, return_counts=True)
+    return bool((count == 1).any())
+
+
+def crown_height(internal: np.ndarray, sole: float) -> float:
+    """Height (internal y) of a scan's head top: the vertex of the
+    paraboloid ``y = f(x, z)`` fitted to the points within
+    :data:`CROWN_CAP` of the stature under the highest one (the crown as a
+    booth's sensors saw it, edge-on from below and noisy); the mean of the
+    three highest points where that cap is too sparse, not a dome or its
+    vertex lies outside the cap (a crown cut off by the field of view).
+
+    Parameters
+    ----------
+    internal : (K, 3) float array
+        The cleaned cloud, internal frame (y up).
+    sole : float
+        The sole plane's height (:func:`sole_height`): the cap is a share
+        of the height above it.
+
+    Returns
+    -------
+    float
+    """
     y = internal[:, 1]
-    top = float(np.mean(np.sort(y)[-3:]))
-    return top - sole_height(internal, clean, frame)
+    top = float(y.max())
+    fallback = float(np.mean(np.sort(y)[-3:]))
+    cap = internal[y > top - CROWN_CAP * (top - sole)]
+    if len(cap) < CROWN_MIN_POINTS:
+        return fallback
+    cx, cz = cap[:, 0].mean(), cap[:, 2].mean()
+    x, z = cap[:, 0] - cx, cap[:, 2] - cz
+    A = np.column_stack([np.ones_like(x), x, z, x * x, x * z, z * z])
+    c = np.linalg.lstsq(A, cap[:, 1], rcond=None)[0]
+    H = np.array([[2 * c[3], c[4]], [c[4], 2 * c[5]]])
+    if not np.all(np.linalg.eigvalsh(H) < 0):
+        return fallback
+    u = np.linalg.solve(H, -c[1:3])                   # the vertex's (x, z)
+    if not (x.min() <= u[0] <= x.max() and z.min() <= u[1] <= z.max()):
+        return fallback
+    return float(c[0] + c[1:3] @ u + 0.5 * u @ H @ u)
 
 
 def sole_height(internal: np.ndarray, clean: CleanCloud, frame: Frame) -> float:

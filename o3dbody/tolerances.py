@@ -398,6 +398,16 @@ SECTION_REACH = {"torso": 0.45, "head": 0.25, "arm": 0.16, "leg": 0.25, "foot": 
 #: low head top in the sole) floorless heights read ~2.2 mm high, the
 #: statures 2.6-3.3; at 1.0 the statures differ by 0.3-0.95 mm.
 SOLE_HIDDEN = 1.0
+#: A scan's head top: the vertex of the paraboloid through the points within
+#: this much (stature) of the highest, at least CROWN_MIN_POINTS of them.
+#: The highest points lie under the crown where a booth's top sensors look
+#: at it edge-on (sensors at 1.5 m) and above it where the noise is heavy.
+#: Calibrated on 348 scans of the 29 bodies (booth, heavy noise: seeds
+#: 300-302; booth, floorless, tilted: 305, 308) against the source body's
+#: calvaria: stature |error| median / p90 from 2.9 / 8.9 mm (the top-3 mean)
+#: to 1.5 / 4.3 (flat, 4.2-4.3, from 0.5 to 0.7 %); held out (booth,
+#: floorless: 1407-1409, 174 scans) 4.4 / 9.4 -> 1.1 / 4.6.
+CROWN_CAP, CROWN_MIN_POINTS = 0.006, 20
 #: A leg's contour keeps to its side of the mid-sagittal plane, this many
 #: working spacings off it (touching thighs: the two tubes must not cross,
 #: and an edit that grows one thigh needs a few mm to carry the other clear:

@@ -478,3 +478,44 @@ def test_mesh_normals_follow_the_winding_unless_inside_out(inside_out):
     it = intake(geometry_from_arrays(v, tt))
     ok = np.einsum("ij,ij->i", it.clean.normals, _true_normals(v, t, it.clean.points)) > 0
     assert ok.mean() > 0.995
+
+
+@pytest.mark.parametrize("name", ["m_slim_tall", "m_muscular"])
+def test_scan_stature_from_an_edge_on_crown(name):
+    """A booth whose top sensors stand at 1.5 m sees a tall body's crown
+    edge-on: its highest points lie under the vertex (the three highest
+    read 11.4-11.5 mm low on m_slim_tall). The paraboloid through the cap
+    finds the vertex (0.3-2.4 mm high on both bodies)."""
+    from o3dbody.testing.simulate import random_config
+
+    path = next((p for p in body_paths() if p.stem == name), None)
+    if path is None:
+        pytest.skip(f"{name} not bundled")
+    m = o3d.io.read_triangle_mesh(str(path))
+    v, t = np.asarray(m.vertices), np.asarray(m.triangles)
+    truth = float(np.ptp(v[:, 1]))
+    errs = []
+    for seed in (1410, 1411):
+        cfg = random_config(seed, heights=(0.5, 1.5), missing_sensors=())
+        it = intake(geometry_from_arrays(simulate_scan(v, t, cfg).points))
+        errs.append((it.stature - truth) * 1000.0)
+    assert max(abs(e) for e in errs) <= 4.0, errs
+
+
+def test_mesh_stature_bridges_an_open_crown():
+    """A booth mesh's hole at the crown leaves its highest vertex on the
+    rim, 6.7 mm under the source body's calvaria on f_avg_abd20_elb3_booth:
+    the head top is the paraboloid's vertex through the rim instead; a
+    closed mesh keeps its highest vertex (exact)."""
+    from o3dbody.intake.clean import largest_mesh_component
+    from tools.makehuman import load_body as load_truth
+
+    v, t, truth = load_truth("f_avg_abd20_elb3_booth")
+    y = v[np.unique(largest_mesh_component(v, t)), 1]    # the run's body (a stray triangle off)
+    person = truth["landmarks"]["calvaria"][1] - y.min()
+    it = intake(geometry_from_arrays(v, t), up="y", front="z")
+    assert person - float(np.ptp(y)) > 0.005       # the rim lies under the crown
+    assert abs(it.stature - person) < 0.002, (it.stature - person) * 1000
+    v, t, _ = load_truth("f_avg")
+    it = intake(geometry_from_arrays(v, t), up="y", front="z")
+    assert it.stature == pytest.approx(float(np.ptp(v[np.unique(t), 1])), abs=1e-9)

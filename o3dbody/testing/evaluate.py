@@ -626,7 +626,8 @@ def measure_target(name: str) -> tuple[str, float]:
 def truth_anchors(vertices: np.ndarray, triangles: np.ndarray, truth: Mapping[str, Any],
                   moved: Mapping[str, np.ndarray] | None = None):
     """The measurement anchors of a MakeHuman body from its truth: the rig's
-    joints and landmarks, floor and head top from the mesh; ``moved``
+    joints and landmarks, floor from the mesh, head top from the mesh or
+    the truth's calvaria where that is higher (an open crown); ``moved``
     (name -> (3,) offset, the truth's units) shifts some points (how much a
     measurement follows a point).
 
@@ -644,15 +645,19 @@ def truth_anchors(vertices: np.ndarray, triangles: np.ndarray, truth: Mapping[st
                 pts[k] = p + np.asarray((moved or {}).get(k, 0.0), float)
     used = np.unique(np.asarray(triangles))
     y = np.asarray(vertices, float)[used, 1]
-    return anchors_from_points(pts, float(y.min()), float(y.max()))
+    # the head top is the person's: a finished (booth) mesh's crown hole
+    # leaves its highest vertex, the hole's rim, 1-7 mm under the source
+    # body's calvaria
+    top = max(float(y.max()), float(pts["calvaria"][1])) if "calvaria" in pts else float(y.max())
+    return anchors_from_points(pts, float(y.min()), top)
 
 
 def truth_measurements(vertices: np.ndarray, triangles: np.ndarray,
                        truth: Mapping[str, Any]) -> dict[str, float]:
     """The measurements of a MakeHuman body by o3dbody's definitions, taken
     on its ground-truth mesh at the rig's levels (its truth joints, armpits
-    and crotch; floor and head top from the mesh), never from o3dbody's own
-    points.
+    and crotch; floor and head top from the mesh, the head top from the
+    calvaria over an open crown), never from o3dbody's own points.
 
     Parameters
     ----------
