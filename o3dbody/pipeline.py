@@ -30,7 +30,7 @@ from .landmarks import (SIDES, BodySlabs, LandmarkSet, find_class_one, find_tips
 from .measure.run import measure_run
 from .result import BodyResult
 from .skeleton import (Joints, build_skeleton, estimate_joints, initial_skeleton, limb_joints,
-                       trunk_joints)
+                       mirror_short_arms, trunk_joints)
 from .sweep import DEFAULT_RESOLUTION, build_sweep, check_resolution
 from .tolerances import ARMPIT_HEIGHT, CROWN_CAP, CROWN_MIN_POINTS, SOLE_HIDDEN
 from .wireframe import build_wireframe, default_density
@@ -179,7 +179,9 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
        contract's armpits and crotch (the gaps' apexes);
     3. class II / III of the torso; the limbs' joints; the joints their
        rules could not place estimated from the others
-       (:func:`o3dbody.skeleton.estimate_joints`, unless ``strict``); the
+       (:func:`o3dbody.skeleton.estimate_joints`, unless ``strict``), and an
+       arm part that stopped at the hip mirrored from the other arm
+       (:func:`o3dbody.skeleton.mirror_short_arms`, unless ``strict``); the
        limbs' class II / III at their joints' sections.
 
     Parameters
@@ -237,13 +239,21 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
     raypairs = {k: c1.landmarks[k].position.copy() for k in ("armpit_left", "armpit_right",
                                                              "crotch") if k in c1.landmarks}
     joints = limb_joints(B, landmarks, c1.levels, parts, trunk, raypairs)
+    mirrored, tip_how = {}, {}
     if not strict:
         extra, how = estimate_joints(B, landmarks, c1.levels, parts, joints.joints)
+        mirrored, moved, how_m = mirror_short_arms(landmarks, {**joints.joints, **extra})
+        landmarks.update(mirrored)
+        tip_how = {k: v for k, v in how_m.items() if k in mirrored}
+        extra = {**extra, **moved}
+        how = {**how, **{k: v for k, v in how_m.items() if k in moved}}
         joints = replace(joints, joints={**joints.joints, **extra}, estimated=how,
                          missing={k: v for k, v in joints.missing.items() if k not in extra})
     limbs, limbs_missing, limbs_estimated, limb_levels = limb_points(
         B, joints.joints, parts, landmarks, joints.missing, joints.estimated)
     landmarks.update(limbs)
+    landmarks.update(mirrored)      # the hand's own rule would read the upper arm again
+    limbs_estimated = {**limbs_estimated, **tip_how}
     missing = {**c1.missing, **tips_missing, **torso_missing, **limbs_missing}
     missing = {k: v for k, v in missing.items() if k not in landmarks}
     levels = {**c1.levels, **torso_levels, **limb_levels}

@@ -75,6 +75,13 @@ MIN_BLOB = 12
 #: armpit's height above the crotch (MakeHuman bodies 1.13-1.51, arms down
 #: or out; a foot 2.6): an arm part reaching further has run on into a leg.
 FINGER_REACH = 2.2
+#: ... and none stops short of this many (its finger tip from its armpit):
+#: an arm part that does stopped where the scan never saw between forearm
+#: and hip (a depth camera at one height sees that gap edge-on), and its
+#: tip, wrist and elbow lie on the upper arm. At seed 1410 7 of 56 Kinect
+#: arms reached 0.48-0.87 (wrists 32-162 mm off), every other arm 0.97-1.48
+#: (58 heavy-noise arms 1.09 or more).
+ARM_REACH_MIN = 0.9
 #: An arm loop lies beside the torso: it reaches over the torso's width by
 #: at most this share of its own width.
 LATERAL_OVERLAP = 0.25

@@ -427,3 +427,46 @@ def test_stray_points_behind_a_cut_scans_head_are_not_its_nose():
     sc, tr = _scan("m_avg", variant_config("kinect", 1406))
     r = o3dbody.process(geometry_from_arrays(sc.points))
     assert float(np.dot(r.frame.front, tr["frame"]["front"])) > np.cos(np.radians(10.0))
+
+
+def test_an_arm_part_that_stops_at_the_hip_is_mirrored_from_the_other():
+    """f_slim_short_bun's Kinect scan (seed 1410): the camera, at one height,
+    never saw between the left forearm and the hip, so the left arm part
+    stopped at their join (its tip 0.51 of the armpit's height above the
+    crotch from the armpit, every arm 1.13-1.51) and its elbow, wrist and
+    tip, read on the upper arm, lay 93, 162 and 323 mm off. They are now the
+    right arm's, mirrored across the plane midway between the armpits,
+    listed as estimated: 14, 4 and 32 mm."""
+    sc, tr = _scan("f_slim_short_bun_abd25_elb4_booth", variant_config("kinect", 1410))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    mm = {"m": 1000.0, "cm": 10.0, "mm": 1.0}[tr["units"]]
+    for k, lim in (("elbow_left", 30.0), ("wrist_left", 30.0), ("hand_tip_left", 45.0)):
+        got = r.frame.to_input(r.joints[k])
+        assert np.linalg.norm(got - tr["joints"][k]) * mm < lim, k
+    assert "mirrored from the right arm" in r.estimated["joint:wrist_left"]
+    assert "mirrored from the right arm" in r.estimated["finger_tip_left"]
+    assert "joint:wrist_right" not in r.estimated
+
+
+def test_mirror_short_arms_only_with_one_arm_short():
+    from o3dbody.landmarks.model import Landmark
+    from o3dbody.skeleton import mirror_short_arms
+
+    def lm(**kw):
+        return {k: Landmark(np.array(v, float), "I", 1.0) for k, v in kw.items()}
+
+    base = dict(armpit_left=[0.15, 1.3, 0.0], armpit_right=[-0.13, 1.3, 0.0],
+                crotch=[0.01, 0.85, 0.0])
+    joints = {"elbow_right": np.array([-0.25, 1.05, 0.01]),
+              "wrist_right": np.array([-0.30, 0.82, 0.02])}
+    ok = lm(**base, finger_tip_left=[0.32, 0.72, 0.03], finger_tip_right=[-0.33, 0.72, 0.03])
+    assert mirror_short_arms(ok, joints) == ({}, {}, {})
+    short = lm(**base, finger_tip_left=[0.25, 1.10, 0.0], finger_tip_right=[-0.33, 0.72, 0.03])
+    tips, moved, why = mirror_short_arms(short, joints)
+    # mirrored across x = 0.01, midway between the armpits
+    assert np.allclose(tips["finger_tip_left"].position, [0.35, 0.72, 0.03])
+    assert np.allclose(moved["wrist_left"], [0.32, 0.82, 0.02])
+    assert np.allclose(moved["elbow_left"], [0.27, 1.05, 0.01])
+    assert set(why) == {"finger_tip_left", "wrist_left", "elbow_left"}
+    both = lm(**base, finger_tip_left=[0.25, 1.10, 0.0], finger_tip_right=[-0.23, 1.10, 0.0])
+    assert mirror_short_arms(both, joints) == ({}, {}, {})

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..landmarks.model import PARTS, SIDES
+from ..landmarks.model import PARTS, SIDES, Landmark
 from ..landmarks.slabs import BodySlabs
-from ..tolerances import ESTIMATES, RULES
+from ..tolerances import ARM_REACH_MIN, CONFIDENCE, ESTIMATES, RULES
 
-__all__ = ["estimate_joints"]
+__all__ = ["estimate_joints", "mirror_short_arms"]
 
 
 def _section_centre(B: BodySlabs, mask: np.ndarray, y: float) -> np.ndarray | None:
@@ -140,3 +140,63 @@ def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarr
             t[1] = B.y0 + RULES["toe_height"] * H
             put(f"toe_{name}", t, f"{RULES['toe_fraction']} of the way from the ankle to the toe tip")
     return out, why
+
+
+def mirror_short_arms(landmarks: dict, joints: dict) -> tuple[dict, dict, dict]:
+    """A short arm's tip, wrist and elbow, mirrored from the other arm.
+
+    An arm part whose finger tip lies less than :data:`ARM_REACH_MIN` times
+    the armpit's height above the crotch from its armpit stopped where the
+    scan never saw between forearm and hip: its tip, wrist and elbow lie on
+    the upper arm. Where the other arm reaches that far, its tip, wrist and
+    elbow are mirrored across the plane midway between the armpits (a scan
+    pose is near-symmetric; these are estimates, confidence
+    ``CONFIDENCE['estimated']``). Both arms short: nothing changes.
+
+    Parameters
+    ----------
+    landmarks : dict of str -> Landmark
+        With the armpits, the crotch and the finger tips.
+    joints : dict of str -> (3,) array
+        The joints found (and estimated) so far.
+
+    Returns
+    -------
+    tips : dict of str -> Landmark
+        ``finger_tip_*`` to replace.
+    moved : dict of str -> (3,) array
+        ``elbow_*``, ``wrist_*`` to replace.
+    reasons : dict of str -> str
+        How each of those was placed.
+    """
+    cr = landmarks.get("crotch")
+    reach = {}
+    for name, _ in SIDES:
+        pit, tip = landmarks.get(f"armpit_{name}"), landmarks.get(f"finger_tip_{name}")
+        span = None if cr is None or pit is None else pit.position[1] - cr.position[1]
+        if tip is not None and span is not None and span > 0:
+            reach[name] = float(np.linalg.norm(tip.position - pit.position)) / span
+    tips, moved, why = {}, {}, {}
+    if len(reach) < 2:
+        return tips, moved, why
+    mid = 0.5 * (landmarks["armpit_left"].position[0] + landmarks["armpit_right"].position[0])
+
+    def mirror(p):
+        q = np.array(p, float)
+        q[0] = 2.0 * mid - q[0]
+        return q
+
+    for name, other in (("left", "right"), ("right", "left")):
+        if reach[name] >= ARM_REACH_MIN or reach[other] < ARM_REACH_MIN:
+            continue
+        how = (f"mirrored from the {other} arm: the {name} arm part stops "
+               f"{reach[name]:.2f} times the armpit's height above the crotch from the "
+               f"armpit, short of any arm ({ARM_REACH_MIN}; the forearm joins the torso)")
+        tips[f"finger_tip_{name}"] = Landmark(mirror(landmarks[f"finger_tip_{other}"].position),
+                                              "I", CONFIDENCE["estimated"])
+        why[f"finger_tip_{name}"] = how
+        for k in ("elbow", "wrist"):
+            if f"{k}_{other}" in joints:
+                moved[f"{k}_{name}"] = mirror(joints[f"{k}_{other}"])
+                why[f"{k}_{name}"] = how
+    return tips, moved, why
