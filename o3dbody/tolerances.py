@@ -79,8 +79,8 @@ FINGER_REACH = 2.2
 #: an arm part that does stopped where the scan never saw between forearm
 #: and hip (a depth camera at one height sees that gap edge-on), and its
 #: tip, wrist and elbow lie on the upper arm. At seed 1410 7 of 56 Kinect
-#: arms reached 0.48-0.87 (wrists 32-162 mm off), every other arm 0.97-1.48
-#: (58 heavy-noise arms 1.09 or more).
+#: arms reached 0.48-0.87 (wrists 32-162 mm off), the other Kinect, booth and
+#: heavy-noise arms 0.97-1.48 (the heavy-noise ones 1.09 or more).
 ARM_REACH_MIN = 0.9
 #: An arm loop lies beside the torso: it reaches over the torso's width by
 #: at most this share of its own width.
