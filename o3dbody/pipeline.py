@@ -25,6 +25,7 @@ from .intake.clean import CleanCloud, clean_cloud, clean_mesh_samples, largest_m
 from .intake.orient import check_standing_human, detect_frame, feet_in_view
 from .io.read import InputGeometry, geometry_from_arrays, read_geometry
 from .geometry.sampling import sample_surface
+from .geometry.vectors import dome_vertex
 from .landmarks import (SIDES, BodySlabs, LandmarkSet, find_class_one, find_tips, gap_apexes,
                         limb_points, segment_parts, torso_points)
 from .measure.run import measure_run
@@ -562,17 +563,14 @@ def crown_height(internal: np.ndarray, sole: float) -> float:
     cap = internal[y > top - CROWN_CAP * (top - sole)]
     if len(cap) < CROWN_MIN_POINTS:
         return fallback
-    cx, cz = cap[:, 0].mean(), cap[:, 2].mean()
-    x, z = cap[:, 0] - cx, cap[:, 2] - cz
-    A = np.column_stack([np.ones_like(x), x, z, x * x, x * z, z * z])
-    c = np.linalg.lstsq(A, cap[:, 1], rcond=None)[0]
-    H = np.array([[2 * c[3], c[4]], [c[4], 2 * c[5]]])
-    if not np.all(np.linalg.eigvalsh(H) < 0):
+    x, z = cap[:, 0] - cap[:, 0].mean(), cap[:, 2] - cap[:, 2].mean()
+    dome = dome_vertex(x, z, cap[:, 1])
+    if dome is None:
         return fallback
-    u = np.linalg.solve(H, -c[1:3])                   # the vertex's (x, z)
+    u, height = dome
     if not (x.min() <= u[0] <= x.max() and z.min() <= u[1] <= z.max()):
         return fallback
-    return float(c[0] + c[1:3] @ u + 0.5 * u @ H @ u)
+    return height
 
 
 def sole_height(internal: np.ndarray, clean: CleanCloud, frame: Frame) -> float:

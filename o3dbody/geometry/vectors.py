@@ -13,7 +13,7 @@ __all__ = [
     "X", "Y", "Z",
     "unit", "as_unit", "unit_rows", "cross3", "plane_basis",
     "rotate", "rotvec_to_matrix", "matrix_to_rotvec", "slerp_dirs", "slerp_frame",
-    "line_fit", "closest_between_lines",
+    "line_fit", "closest_between_lines", "dome_vertex",
 ]
 
 #: The internal frame's axes: X = subject's left, Y = up, Z = front.
@@ -165,3 +165,29 @@ def closest_between_lines(p1, d1, p2, d2) -> np.ndarray:
     t1 = (b * e - c * d) / den
     t2 = (a * e - b * d) / den
     return 0.5 * ((p1 + t1 * d1) + (p2 + t2 * d2))
+
+
+def dome_vertex(x: np.ndarray, z: np.ndarray, y: np.ndarray):
+    """Vertex of the least-squares paraboloid
+    ``y = c0 + c1 x + c2 z + c3 x^2 + c4 z^2 + c5 x z`` through a cap of
+    points (a head's crown), or None where it is not a dome (its Hessian not
+    negative definite).
+
+    Parameters
+    ----------
+    x, z, y : (N,) float arrays
+        The cap's points, ``x`` and ``z`` about a centre near its top.
+
+    Returns
+    -------
+    (u, height) or None
+        ``u`` the vertex's (x, z), (2,); ``height`` its y.
+    """
+    A = np.column_stack([np.ones_like(x), x, z, x * x, z * z, x * z])
+    c = np.linalg.lstsq(A, y, rcond=None)[0]
+    H = np.array([[2 * c[3], c[5]], [c[5], 2 * c[4]]])
+    if not np.all(np.linalg.eigvalsh(H) < 0):
+        return None
+    u = np.linalg.solve(H, -c[1:3])
+    return u, float(c[0] + c[1] * u[0] + c[2] * u[1] + c[3] * u[0] ** 2 + c[4] * u[1] ** 2
+                    + c[5] * u[0] * u[1])

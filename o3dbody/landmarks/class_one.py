@@ -31,6 +31,7 @@ from scipy.spatial import cKDTree
 from ..errors import FeatureError
 from ..geometry.graphs import cluster_labels
 from ..geometry.sections import hull_perimeter
+from ..geometry.vectors import dome_vertex
 from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREASE_SPACINGS,
                           APEX_VAULT_BAND, APEX_VAULT_FIT, APEX_VAULT_MISS, APEX_VAULT_PAD,
                           APEX_VAULT_REACH, APEX_VAULT_STEP,
@@ -108,18 +109,14 @@ def _calvaria(B: BodySlabs) -> Landmark:
     cap = B.p[B.p[:, 1] > B.top - CALVARIA_CAP * B.H]
     if len(cap) < 20:
         return Landmark(here, "I", CONFIDENCE["extreme"])
-    x, y, z = cap[:, 0] - here[0], cap[:, 1], cap[:, 2] - here[2]
-    A = np.column_stack([np.ones_like(x), x, z, x * x, z * z, x * z])
-    c = np.linalg.lstsq(A, y, rcond=None)[0]
-    Hm = np.array([[2 * c[3], c[5]], [c[5], 2 * c[4]]])
-    if not np.all(np.linalg.eigvalsh(Hm) < 0):
+    x, z = cap[:, 0] - here[0], cap[:, 2] - here[2]
+    dome = dome_vertex(x, z, cap[:, 1])
+    if dome is None:
         return Landmark(here, "I", CONFIDENCE["extreme"])
-    u = np.linalg.solve(Hm, -c[1:3])                  # the cap's highest (x, z)
+    u, yv = dome                                      # the cap's highest (x, z)
     gap = float(np.min(np.hypot(x - u[0], z - u[1])))
     if gap < CALVARIA_HOLE * B.s or np.hypot(*u) > CALVARIA_CAP * B.H:
         return Landmark(here, "I", CONFIDENCE["extreme"])    # the crown is there
-    yv = float(c[0] + c[1] * u[0] + c[2] * u[1] + c[3] * u[0] ** 2 + c[4] * u[1] ** 2
-               + c[5] * u[0] * u[1])
     return Landmark(np.array([here[0] + u[0], max(yv, B.top), here[2] + u[1]]), "I",
                     CONFIDENCE["weak"])
 
