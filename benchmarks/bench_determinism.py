@@ -30,6 +30,7 @@ def one(inp: Path, out: Path, threads: int) -> str:
         return f"exit {r.returncode}: {r.stderr.strip()[:80]}"
     doc = json.loads((out / "body.json").read_text())
     doc.pop("timings", None)
+    doc.pop("input_path", None)   # the scan's temporary folder: new every invocation
     return hashlib.sha256(json.dumps(doc).encode()).hexdigest()[:12]
 
 
