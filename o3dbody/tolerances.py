@@ -311,7 +311,8 @@ RULES = {
     # perimeter has fallen below NECK_DROP of the shoulder-level perimeter,
     # the first cut whose perimeter falls by less than NECK_SETTLE per unit
     # of height is the neck section (the paper's "difference of perimeter
-    # smaller than a threshold").
+    # smaller than a threshold"); the neck's height is where the fall rate
+    # crosses NECK_SETTLE between that cut and the one below.
     "neck_drop": 0.6,
     "neck_settle": 5.5,
     # Neck joint depth inside that section, back (0) to front (1): the

@@ -76,6 +76,22 @@ def test_the_wrist_is_the_rigs_not_the_plateaus_end(processed):
         along = float((fr.to_input(r.joints[f"wrist_{s}"]) - w) @ ax) * 1000.0
         assert abs(along) < 2.5, (name, s, along)
 
+def test_the_neck_does_not_snap_to_the_cut_grid(processed):
+    """The neck's height is where the perimeter's fall rate crosses
+    RULES['neck_settle'] between two cuts, not the first cut past it:
+    moving the cut grid by a quarter, half and three quarters of a spacing
+    moves it by at most 1.5 mm (0.8-0.9 on these bodies; snapped to the
+    first cut it moved 3.4-3.6 mm, a cut's spacing being 4.6-4.8)."""
+    from o3dbody.landmarks import BodySlabs, find_class_one
+
+    name, r, _ = processed
+    s = r.clean.link * r.frame.scale
+    B = BodySlabs(r.points, r.normals, s)
+    ys = [find_class_one(BodySlabs(r.points, r.normals, s, floor=B.y0 - f * s)).levels["neck"]
+          for f in (0.0, 0.25, 0.5, 0.75)]
+    assert np.ptp(ys) * 1000.0 < 1.5, (name, np.round((np.array(ys) - ys[0]) * 1000.0, 2))
+
+
 def test_joints_near_truth(processed):
     name, r, truth = processed
     err = _errors(r, truth)

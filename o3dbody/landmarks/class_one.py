@@ -638,10 +638,27 @@ def _shoulders(B: BodySlabs, lm: dict, missing: dict) -> None:
         lm[f"shoulder_{name}"] = Landmark(pos, "I", CONFIDENCE["part_extreme"])
 
 
+def _settle_height(ys: list, fall: dict, i: int, limit: float) -> float:
+    """Where the perimeter's fall rate crosses ``limit`` between cut
+    ``i - 1`` (still falling faster) and cut ``i`` (the first slower one),
+    linearly between their heights: the first cut past the crossing is up to
+    a cut (a spacing) above it, half a spacing on average, and where the
+    perimeter still falls 3-5 mm per mm that half spacing is a girth's worth
+    of error (the neck base girth and the cervicale height hang on it).
+    ``ys[i]`` where cut ``i - 1`` has no fall rate or did not fall faster."""
+    f0, f1 = fall.get(i - 1), fall[i]
+    if f0 is None or not f0 > f1:
+        return ys[i]
+    t = min(max((f0 - limit) / (f0 - f1), 0.0), 1.0)
+    return ys[i - 1] + t * (ys[i] - ys[i - 1])
+
+
 def _neck(B: BodySlabs, lm: dict, missing: dict, levels: dict):
     """Horizontal cuts upwards from the shoulder points; once the perimeter
     has dropped (shoulders to neck), stop at the first cut where it changes
-    less than a threshold per unit height (see :data:`RULES`); where it never
+    less than a threshold per unit height (see :data:`RULES`), the neck's
+    height where that rate crosses the threshold between this cut and the
+    one below (:func:`_settle_height`); where it never
     drops that far (a short thick neck, a hair bun, noise), the first cut
     near the perimeter's minimum above the shoulders. The neck point is the
     section's central front point.
@@ -657,6 +674,8 @@ def _neck(B: BodySlabs, lm: dict, missing: dict, levels: dict):
     ys, per, blobs, med = [], [], [], []
     found = None
     p0 = None
+    y = None
+    fall = {}       # each cut's fall rate (-slope), once it has 2 cuts either side
     while k < k_end:
         lv = B.level(k)
         b = B.torso_blob(lv)
@@ -679,11 +698,12 @@ def _neck(B: BodySlabs, lm: dict, missing: dict, levels: dict):
             if med[-1] > (1.0 + NECK_RISE) * min(med):
                 break
         # slope at n-3 over +-2 cuts (one bumpy cut does not settle it)
-        if n >= 5 and per[n - 3] < RULES["neck_drop"] * p0:
-            slope = (per[n - 1] - per[n - 5]) / (ys[n - 1] - ys[n - 5])
-            if -slope < RULES["neck_settle"]:
-                found = n - 3
-                break
+        if n >= 5:
+            fall[n - 3] = -(per[n - 1] - per[n - 5]) / (ys[n - 1] - ys[n - 5])
+        if n >= 5 and per[n - 3] < RULES["neck_drop"] * p0 and fall[n - 3] < RULES["neck_settle"]:
+            found = n - 3
+            y = _settle_height(ys, fall, found, RULES["neck_settle"])
+            break
     conf = CONFIDENCE["settled"]
     if found is None:
         # A short thick neck (or a noisy scan) never falls to NECK_DROP of the
@@ -700,8 +720,8 @@ def _neck(B: BodySlabs, lm: dict, missing: dict, levels: dict):
         thr = P[i0] + NECK_MIN_TOL * (P[0] - P[i0])
         found = near_sh[int(np.flatnonzero(P[:i0 + 1] <= thr)[0])]
         conf = CONFIDENCE["profile"]
+        y = ys[found]
     b = blobs[found]
-    y = ys[found]
     q = B.p[b.idx]
     c = q.mean(axis=0)
     near = q[np.abs(q[:, 0] - c[0]) < 2.0 * B.s]
