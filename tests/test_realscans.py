@@ -470,3 +470,18 @@ def test_mirror_short_arms_only_with_one_arm_short():
     assert set(why) == {"finger_tip_left", "wrist_left", "elbow_left"}
     both = lm(**base, finger_tip_left=[0.25, 1.10, 0.0], finger_tip_right=[-0.23, 1.10, 0.0])
     assert mirror_short_arms(both, joints) == ({}, {}, {})
+
+
+def test_a_tall_subjects_depth_camera_scan_is_not_turned_upside_down():
+    """m_slim_tall_abd30's turntable capture (seed 1406): the camera cuts
+    the shins off and the top of the head, so the ends' areas hardly differ
+    and the head was asked; upside down, the cut shins over the knees (apart
+    legs, wider than the knees) passed for a head on a neck between
+    shoulders, the body was turned upside down and refused (exit 7). A neck
+    is one loop: the ends' areas decide, and it goes through the right way
+    up."""
+    sc, tr = _scan("m_slim_tall_abd30_elb0_hand15_booth", variant_config("kinect", 1406))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    up = r.frame.up / np.linalg.norm(r.frame.up)
+    assert up @ tr["frame"]["up"] > np.cos(np.radians(3.0))
+    assert _mm(r, tr["landmarks"]["armpit_left"], r.landmarks["armpit_left"].position) < 40

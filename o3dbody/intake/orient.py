@@ -339,18 +339,26 @@ def _two_legs(internal: np.ndarray, link: float) -> bool:
         sel = np.abs(y - (y0 + f * height)) < 1.5 * link
         if sel.sum() < 20:
             continue
-        pts = internal[sel][:, [0, 2]]
-        lab = cluster_labels(np.c_[pts, np.zeros(len(pts))], 4.0 * link)
-        sizes = np.sort(np.bincount(lab))[::-1]
-        if len(sizes) >= 2 and sizes[1] > 0.4 * sizes[0]:
+        if _two_loops(internal[sel][:, [0, 2]], link):
             return True
     return False
+
+
+def _two_loops(section: np.ndarray, link: float) -> bool:
+    """A horizontal section ((M, 2) points) in two separate loops of similar
+    size (the second at least 0.4 of the first's points): two legs."""
+    lab = cluster_labels(np.c_[section, np.zeros(len(section))], 4.0 * link)
+    sizes = np.sort(np.bincount(lab))[::-1]
+    return bool(len(sizes) >= 2 and sizes[1] > 0.4 * sizes[0])
 
 
 def _head_and_shoulders(internal: np.ndarray, link: float) -> bool:
     """A head on a neck between shoulders: in the top 35 % of the height a
     section (the neck) narrower than 0.6 of the widest one below it (the
-    shoulders, or the arms) under a wider one above it (the head)."""
+    shoulders, or the arms) under a wider one above it (the head), the neck
+    in one loop: upside down, a depth camera's cut shins over the knees
+    look the same by width (the shins apart, wider than the knees), but in
+    two loops."""
     y, x = internal[:, 1], internal[:, 0]
     top, H = y.max(), np.ptp(y)
     fr = np.arange(0.02, 0.35, 0.01)
@@ -364,7 +372,10 @@ def _head_and_shoulders(internal: np.ndarray, link: float) -> bool:
         return False
     i = int(np.flatnonzero(neck_zone)[np.argmin(w[neck_zone])])
     head, below = np.nanmax(w[:i + 1]), np.nanmax(w[i:])
-    return bool(w[i] < 0.6 * below and head > 1.15 * w[i])
+    if not (w[i] < 0.6 * below and head > 1.15 * w[i]):
+        return False
+    sel = np.abs(y - (top - fr[i] * H)) < 1.5 * link
+    return not _two_loops(internal[sel][:, [0, 2]], link)
 
 
 def check_standing_human(internal: np.ndarray, voxel_m: float,
