@@ -215,6 +215,7 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
     B = BodySlabs(P, N, float(spacing))
     c1 = find_class_one(B)
     floor = None
+    floor_unseen = None
     pits = [c1.landmarks[f"armpit_{n}"].position[1] for n, _ in SIDES
             if f"armpit_{n}" in c1.landmarks]
     if not feet_in_view and pits:
@@ -224,6 +225,11 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
             B = BodySlabs(P, N, float(spacing), floor=floor)
             c1 = find_class_one(B)
         else:
+            # a floor above the scan's own lowest point: the top is not the
+            # crown (a depth camera cut the head off as well as the legs)
+            floor_unseen = ("the feet and the top of the head are out of view: a floor "
+                            f"{ARMPIT_HEIGHT} of the stature under the armpits would lie "
+                            f"{floor - B.y0:.2f} m above the scan's lowest point")
             floor = None
     lost = [k for k in FRAME_POINTS if k not in c1.landmarks]
     if lost:
@@ -269,7 +275,7 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
             for k, v in joints.missing.items()})
     return LandmarkSet(landmarks=landmarks, missing=missing, parts=parts, levels=levels,
                        raypairs=raypairs, estimated=limbs_estimated, floor=floor,
-                       height_order=B.order), joints
+                       floor_unseen=floor_unseen, height_order=B.order), joints
 
 
 def one_blas_thread():
@@ -414,6 +420,9 @@ def _process(source, *, up, front, units, resolution, density, seed, strict,
         estimated["measurement:stature"] = (
             "the feet are out of view: from the armpits' height, "
             f"{ARMPIT_HEIGHT} of the stature above the floor")
+    elif found.floor_unseen is not None:
+        estimated["measurement:stature"] = (
+            f"at least the scan's height: {found.floor_unseen}")
     t = time.perf_counter()
     note("measure")
     mset = _measure(it, found, skel, estimated, sweep, measurements["stature"], spacing,
@@ -452,7 +461,7 @@ def _measure(it: Intake, found: LandmarkSet, skel, estimated: dict, sweep, statu
                        parts=found.parts, landmarks=found.landmarks, joints=skel.joints,
                        estimated=estimated, stature=stature, floor=floor, sweep=sweep,
                        missing=missing, floor_estimated=found.floor is not None,
-                       height_order=found.height_order)
+                       floor_unseen=found.floor_unseen, height_order=found.height_order)
 
 
 def sweep_at(result: BodyResult, resolution: int = DEFAULT_RESOLUTION,

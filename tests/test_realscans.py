@@ -485,3 +485,24 @@ def test_a_tall_subjects_depth_camera_scan_is_not_turned_upside_down():
     up = r.frame.up / np.linalg.norm(r.frame.up)
     assert up @ tr["frame"]["up"] > np.cos(np.radians(3.0))
     assert _mm(r, tr["landmarks"]["armpit_left"], r.landmarks["armpit_left"].position) < 40
+
+
+def test_a_scan_cut_at_both_ends_has_no_heights():
+    """m_slim_tall's turntable capture (seed 1406) shows neither the feet
+    nor the top of the head: the armpits lie so close under the scan's top
+    that a floor under them would lie above the scan's lowest point. The
+    cut shins stood in for the sole, and every height (stature 640 mm
+    short, the cervicale 640 mm low) came out as if measured, at full
+    confidence. Now the heights are missing with the reason, and the
+    stature is listed as estimated, a lower bound at low confidence."""
+    sc, tr = _scan("m_slim_tall", variant_config("kinect", 1406))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    doc = r.to_json()
+    for k in ("cervicale_height", "acromion_height_left", "waist_height", "crotch_height"):
+        assert k not in doc["measurements"], k
+        assert "top of the head are out of view" in doc["missing"][f"measurement:{k}"]
+    assert "at least the scan's height" in doc["estimated"]["measurement:stature"]
+    assert doc["measurement_details"]["stature"]["confidence"] < 0.5
+    assert doc["measurements"]["stature"] < tr["stature"]      # both in the scan's units
+    # girths need no floor: still there
+    assert "waist_girth" in doc["measurements"] and "neck_girth" in doc["measurements"]

@@ -114,6 +114,11 @@ class LandmarkSet:
     floor : float or None
         The floor's height, estimated when the feet are out of view (None
         when they are in view: the lowest point is the sole).
+    floor_unseen : str or None
+        Why the floor could not be estimated either (the feet out of view,
+        and the armpits too close under the scan's top: its head's top is
+        cut off too); the lowest point then stands in for the sole, and
+        nothing measured from it is a height.
     height_order : (K,) int64 array or None
         The cloud's point indices by increasing height (stable), as the
         slabs sorted them: the measurement stage's sections reuse it.
@@ -126,4 +131,5 @@ class LandmarkSet:
     raypairs: dict = field(default_factory=dict)
     estimated: dict = field(default_factory=dict)
     floor: float | None = None
+    floor_unseen: str | None = None
     height_order: np.ndarray | None = field(default=None, repr=False)

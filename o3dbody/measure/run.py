@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from .definitions import DEFINITIONS
 from .stage import ESTIMATED_CONFIDENCE, MeasurementSet, anchors_from_points, measure_body
 from .surface import BodySurface
 
@@ -21,7 +22,8 @@ ANCHOR_LANDMARKS = ("armpit_left", "armpit_right", "crotch")
 
 def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, estimated,
                 stature, floor, sweep=None, missing=None,
-                floor_estimated: bool = False, height_order=None) -> MeasurementSet:
+                floor_estimated: bool = False, floor_unseen: str | None = None,
+                height_order=None) -> MeasurementSet:
     """Measure one body from the pipeline's stages.
 
     Parameters
@@ -49,6 +51,10 @@ def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, est
     floor_estimated : bool
         The sole plane was estimated (feet out of view): heights get the
         estimated confidence.
+    floor_unseen : str, optional
+        Why there is no sole plane at all (feet and head top out of view):
+        every height but the stature (a lower bound, estimated) is missing
+        with this reason.
     height_order : (K,) int array, optional
         The cloud's indices by increasing height (stable), when the caller
         sorted them already (the landmark stage's slabs).
@@ -75,11 +81,19 @@ def measure_run(*, mesh, points, normals, spacing, parts, landmarks, joints, est
                         height_order=height_order)
     if sweep is not None:
         closed.append(("sweep surface", sweep.vertices, sweep.triangles))
-    conf["floor"] = ESTIMATED_CONFIDENCE if floor_estimated else 1.0
+    conf["floor"] = ESTIMATED_CONFIDENCE if floor_estimated or floor_unseen else 1.0
     reasons = {k.split(":", 1)[-1]: v for k, v in (missing or {}).items()}
     top = floor + float(stature)
     A = anchors_from_points(pts, floor, top, conf, reasons)
     ms = measure_body(S, A, stature=stature, closed_surfaces=closed)
-    return MeasurementSet(values=ms.values, missing=ms.missing, surface=ms.surface,
+    values, lost = ms.values, dict(ms.missing)
+    if floor_unseen:
+        # a height above the scan's lowest point is no height: missing, not
+        # made up (the stature stays, a lower bound listed as estimated)
+        lost.update({k: f"no floor: {floor_unseen}" for k in values
+                     if k != "stature" and DEFINITIONS[k].kind == "height"})
+        values = {k: v for k, v in values.items() if k not in lost}
+        lost = {k: lost[k] for k in DEFINITIONS if k in lost}
+    return MeasurementSet(values=values, missing=lost, surface=ms.surface,
                           seconds=time.perf_counter() - t, floor=ms.floor,
                           not_applicable=ms.not_applicable)

@@ -880,7 +880,9 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
         return Value(best[0], conf, level, extra)
 
     fl = A.floor
-    V["stature"] = Value(float(stature if stature is not None else A.top - fl), 1.0, A.top)
+    # an estimated floor (feet out of view) makes an estimated stature
+    V["stature"] = Value(float(stature if stature is not None else A.top - fl), A.conf("floor"),
+                         A.top)
 
     def height(name, joint):
         def f():
