@@ -239,6 +239,11 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
                            "the arms away from the body and the whole head in view")
     parts = segment_parts(B, c1)
     tips, tips_missing = find_tips(B, c1, parts)
+    if floor_unseen is not None:
+        # the legs' lowest points are the camera's cut, not feet
+        for k in [k for k in tips if k.startswith("toe_tip")]:
+            del tips[k]
+            tips_missing[k] = f"out of view: {floor_unseen}"
     torso, torso_missing, torso_levels = torso_points(B, c1.levels, parts)
     trunk = trunk_joints(B, c1, parts)
     landmarks = {**c1.landmarks, **tips, **torso}
@@ -248,7 +253,8 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
     joints = limb_joints(B, landmarks, c1.levels, parts, trunk, raypairs)
     mirrored, tip_how = {}, {}
     if not strict:
-        extra, how = estimate_joints(B, landmarks, c1.levels, parts, joints.joints)
+        extra, how = estimate_joints(B, landmarks, c1.levels, parts, joints.joints,
+                                     floor_known=floor_unseen is None)
         mirrored, moved, how_m = mirror_short_arms(landmarks, {**joints.joints, **extra})
         landmarks.update(mirrored)
         tip_how = {k: v for k, v in how_m.items() if k in mirrored}
@@ -264,6 +270,13 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
     missing = {**c1.missing, **tips_missing, **torso_missing, **limbs_missing}
     missing = {k: v for k, v in missing.items() if k not in landmarks}
     levels = {**c1.levels, **torso_levels, **limb_levels}
+    if floor_unseen is not None:
+        for k in missing:
+            if k.startswith(("ankle", "toe", "calf")):
+                missing[k] = f"out of view: {floor_unseen}"
+        joints = replace(joints, missing={
+            k: (f"out of view: {floor_unseen}" if k.startswith(("ankle", "toe")) else v)
+            for k, v in joints.missing.items()})
     if floor is not None:
         low = float(P[:, 1].min())
         for k in missing:

@@ -493,8 +493,10 @@ def test_a_scan_cut_at_both_ends_has_no_heights():
     that a floor under them would lie above the scan's lowest point. The
     cut shins stood in for the sole, and every height (stature 640 mm
     short, the cervicale 640 mm low) came out as if measured, at full
-    confidence. Now the heights are missing with the reason, and the
-    stature is listed as estimated, a lower bound at low confidence."""
+    confidence, and the ankles, knees and toes were estimated a share of
+    the stature above the cut. Now the heights are missing with the
+    reason, the stature is listed as estimated, a lower bound at low
+    confidence, and the leg's end joints are out of view."""
     sc, tr = _scan("m_slim_tall", variant_config("kinect", 1406))
     r = o3dbody.process(geometry_from_arrays(sc.points))
     doc = r.to_json()
@@ -506,3 +508,10 @@ def test_a_scan_cut_at_both_ends_has_no_heights():
     assert doc["measurements"]["stature"] < tr["stature"]      # both in the scan's units
     # girths need no floor: still there
     assert "waist_girth" in doc["measurements"] and "neck_girth" in doc["measurements"]
+    # nor is there a sole to put an ankle a share of the stature above it
+    # (estimated on the cut shins, 420-445 mm off, the knees 190 mm)
+    for s in ("left", "right"):
+        for j in ("ankle", "knee", "toe"):
+            assert f"{j}_{s}" not in doc["joints"], (j, s)
+        assert "out of view" in doc["missing"][f"toe_tip_{s}"]
+        assert "out of view" in doc["missing"][f"joint:ankle_{s}"]

@@ -45,7 +45,7 @@ def _across_centre(B: BodySlabs, mask: np.ndarray, p: np.ndarray, axis: np.ndarr
 
 
 def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarray,
-                    joints: dict) -> tuple[dict, dict]:
+                    joints: dict, floor_known: bool = True) -> tuple[dict, dict]:
     """Estimates of the joints ``joints`` lacks.
 
     Parameters
@@ -57,6 +57,10 @@ def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarr
     parts : (K,) int8 array
     joints : dict of str -> (3,) array
         The joints found by their rules.
+    floor_known : bool
+        False where no floor could be placed (a scan cut at the legs and
+        the head): ``B``'s lowest point is then no sole to put an ankle,
+        and so a knee or toe, a share of the stature above.
 
     Returns
     -------
@@ -121,7 +125,7 @@ def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarr
                     "the wrist")
         leg = parts == PARTS[f"leg_{name}"]
         hip = J.get(f"hip_{name}")
-        if f"ankle_{name}" not in J and leg.any() and \
+        if f"ankle_{name}" not in J and leg.any() and floor_known and \
                 B.p[leg, 1].min() < B.y0 + ESTIMATES["feet_in_view"] * H:
             c = _section_centre(B, leg, B.y0 + ESTIMATES["ankle_height"] * H)
             if c is not None:
