@@ -33,7 +33,8 @@ from .result import BodyResult
 from .skeleton import (Joints, build_skeleton, estimate_joints, initial_skeleton, limb_joints,
                        mirror_short_arms, trunk_joints)
 from .sweep import DEFAULT_RESOLUTION, build_sweep, check_resolution
-from .tolerances import ARMPIT_HEIGHT, CROWN_CAP, CROWN_MIN_POINTS, SOLE_HIDDEN
+from .tolerances import (ARMPIT_HEIGHT, CROWN_CAP, CROWN_MIN_POINTS, FLOOR_UNSEEN_MARGIN,
+                         SOLE_HIDDEN)
 from .wireframe import build_wireframe, default_density
 
 __all__ = ["process", "intake", "Intake", "load_input", "find_points", "sweep_at",
@@ -224,12 +225,14 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
         if floor < B.y0:
             B = BodySlabs(P, N, float(spacing), floor=floor)
             c1 = find_class_one(B)
-        else:
-            # a floor above the scan's own lowest point: the top is not the
-            # crown (a depth camera cut the head off as well as the legs)
+        elif floor - B.y0 > FLOOR_UNSEEN_MARGIN * (B.top - B.y0):
+            # a floor well above the scan's own lowest point: the top is not
+            # the crown (a depth camera cut the head off as well as the legs)
             floor_unseen = ("the feet and the top of the head are out of view: a floor "
                             f"{ARMPIT_HEIGHT} of the stature under the armpits would lie "
                             f"{floor - B.y0:.2f} m above the scan's lowest point")
+            floor = None
+        else:
             floor = None
     lost = [k for k in FRAME_POINTS if k not in c1.landmarks]
     if lost:

@@ -297,6 +297,14 @@ CONFIDENCE = {
 #: (MakeHuman 0.749, sd 0.004 over the 11 rest bodies): where the feet are
 #: out of view the floor, and the stature, are estimated from it.
 ARMPIT_HEIGHT = 0.749
+#: A floor so estimated that lies more than this share of the scan's height
+#: above its lowest point says the top is no crown either (the head cut
+#: off: the three m_slim_tall bodies' depth-camera scans, seeds 1400 and
+#: 1406, 0.07-0.18); up to it the lowest point is the sole, as where the
+#: estimate lies under it (0.05 is 3 sd of the armpit's height, 0.004 of
+#: the stature, over 0.251: a whole body whose feet were misjudged out of
+#: view).
+FLOOR_UNSEEN_MARGIN = 0.05
 
 ESTIMATES = {"hip_lateral": 0.062, "shoulder_above_armpit": 0.040, "wrist_along_arm": 0.71,
              "ankle_height": 0.042, "feet_in_view": 0.03, "limb_reach": 0.08}
