@@ -273,22 +273,20 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
     missing = {**c1.missing, **tips_missing, **torso_missing, **limbs_missing}
     missing = {k: v for k, v in missing.items() if k not in landmarks}
     levels = {**c1.levels, **torso_levels, **limb_levels}
+    # the legs' ends a camera cut off: how far above the floor, or why there
+    # is no floor (the head cut too; the knee is then in view, only not
+    # placed without an ankle)
+    away, cut = None, ("ankle", "toe", "knee")
     if floor_unseen is not None:
+        away, cut = f"out of view: {floor_unseen}", ("ankle", "toe")
+    elif floor is not None:
+        away = f"out of view: the scan ends {float(P[:, 1].min()) - floor:.2f} m above the floor"
+    if away is not None:
         for k in missing:
             if k.startswith(("ankle", "toe", "calf")):
-                missing[k] = f"out of view: {floor_unseen}"
-        joints = replace(joints, missing={
-            k: (f"out of view: {floor_unseen}" if k.startswith(("ankle", "toe")) else v)
-            for k, v in joints.missing.items()})
-    if floor is not None:
-        low = float(P[:, 1].min())
-        for k in missing:
-            if k.startswith(("ankle", "toe", "calf")):
-                missing[k] = f"out of view: the scan ends {low - floor:.2f} m above the floor"
-        joints = replace(joints, missing={
-            k: (f"out of view: the scan ends {low - floor:.2f} m above the floor"
-                if k.startswith(("ankle", "toe", "knee")) else v)
-            for k, v in joints.missing.items()})
+                missing[k] = away
+        joints = replace(joints, missing={k: (away if k.startswith(cut) else v)
+                                          for k, v in joints.missing.items()})
     return LandmarkSet(landmarks=landmarks, missing=missing, parts=parts, levels=levels,
                        raypairs=raypairs, estimated=limbs_estimated, floor=floor,
                        floor_unseen=floor_unseen, height_order=B.order), joints

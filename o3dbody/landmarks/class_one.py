@@ -677,7 +677,6 @@ def _neck(B: BodySlabs, lm: dict, missing: dict, levels: dict):
     ys, per, blobs, med = [], [], [], []
     found = None
     p0 = None
-    y = None
     fall = {}       # each cut's fall rate (-slope), once it has 2 cuts either side
     while k < k_end:
         lv = B.level(k)
