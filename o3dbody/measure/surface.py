@@ -216,8 +216,10 @@ def band_depth(points2d: np.ndarray, h=None) -> float:
     if h is None:
         return float("nan")
     eq = h.equations                                  # (E, 3): n . x + c <= 0 inside
-    d = -(points2d @ eq[:, :2].T + eq[:, 2])          # distance to every edge's line
-    d = d.min(axis=1)
+    # distance to every edge's line, edges by rows: the reduction then runs
+    # down columns (a row-wise one over a handful of edges costs twice more)
+    d = -(eq[:, :2] @ points2d.T + eq[:, 2:3])        # (E, M)
+    d = d.min(axis=0)
     m = median(d)
     for _ in range(8):
         keep = d <= BAND_TRIM * m
@@ -408,11 +410,14 @@ class BodySurface:
         a = int(np.searchsorted(ds, lo[1], side="left"))
         b = int(np.searchsorted(ds, hi[1], side="right"))
         if self._by_height is None:  # the cloud in height order: a box's rows are one run
-            self._by_height = tuple(None if x is None else x[order]
+            # (a take: a fancy index of rows costs several times more)
+            self._by_height = tuple(None if x is None else x.take(order, 0)
                                     for x in (self.points, self.normals, self.parts))
         pts, nrm, par = (None if x is None else x[a:b] for x in self._by_height)
-        inside = ((pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) & (pts[:, 1] >= lo[1])
-                  & (pts[:, 1] <= hi[1]) & (pts[:, 2] >= lo[2]) & (pts[:, 2] <= hi[2]))
+        # the rows' heights are within [lo, hi] by the sort (points @ Y is
+        # their Y exactly): X and Z are left to test
+        inside = ((pts[:, 0] >= lo[0]) & (pts[:, 0] <= hi[0]) & (pts[:, 2] >= lo[2])
+                  & (pts[:, 2] <= hi[2]))
         i = np.flatnonzero(inside)      # a take costs half a boolean index on rows
         return BodySurface(pts.take(i, 0), normals=None if nrm is None else nrm.take(i, 0),
                            spacing=self.spacing, parts=None if par is None else par.take(i))
@@ -512,23 +517,28 @@ class BodySurface:
         sel = np.concatenate(sels)
         pk = np.repeat(np.arange(len(ks)), counts[ok])
         basis = np.stack([u, v])
-        rel = self.points[sel] - origins[ks][pk]
+        rel = self.points.take(sel, 0) - origins[ks].take(pk, 0)
         d = rel @ n
         p2 = rel @ basis.T
         if self.normals is not None:
-            p2 = p2 + tilt_shift(d, self.normals[sel], n, basis, t)
+            p2 = p2 + tilt_shift(d, self.normals.take(sel, 0), n, basis, t)
         root = slab_components(p2, pk, GAP_FACTOR * self.spacing)
         size = np.bincount(root, minlength=len(sel))
         first = np.cumsum(size) - size
         members = np.argsort(root, kind="stable")     # each piece's points, ascending
         roots = np.flatnonzero(size >= MIN_LOOP_POINTS)
+        # the points back in 3-D, in piece order, once for all pieces
+        p3 = (origins[ks].take(pk, 0) + p2 @ basis).take(members, 0)
+        q2s = p2.take(members, 0)
+        labs = None if self.parts is None else self.parts.take(sel.take(members))
         # per slab, by decreasing size, ties by smallest point (rank_by_size's order)
         for r in roots[np.lexsort((roots, -size[roots], pk[roots]))]:
-            m = members[first[r]:first[r] + size[r]]
-            q2 = p2[m]
-            k = int(ks[pk[r]])
-            out[k].append(self._piece(origins[k] + q2 @ basis, q2,
-                                      None if self.parts is None else self.parts[sel[m]]))
+            a, b = first[r], first[r] + size[r]
+            q3 = p3[a:b]
+            # q3.mean(axis=0) bit for bit, without its Python wrapper
+            out[int(ks[pk[r]])].append(Piece(points=q3, points2d=q2s[a:b],
+                                             centre=np.add.reduce(q3, axis=0) / (b - a),
+                                             labels=None if labs is None else labs[a:b]))
         return out
 
     def _piece(self, p3, p2, labels=None) -> Piece:

@@ -234,7 +234,10 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray,
     and whether it was cut out of a fused one (FUSED_REACH)."""
     best, out = np.inf, None
     for pc in pieces:
-        d = float(np.min(np.linalg.norm(pc.points - origin, axis=1)))
+        q = pc.points - origin
+        # the root of the least square: sqrt is monotone, so this is the
+        # least of the norms, bit for bit, at one root
+        d = float(np.sqrt(np.add.reduce(q * q, axis=1).min()))
         dc = float(np.linalg.norm(pc.centre - origin))
         if min(d, dc) < best:
             best, out = min(d, dc), pc
@@ -255,7 +258,8 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray,
             fused = True
     if m.sum() < 8:
         return None, fused
-    return Piece(out.points[m], out.points2d[m], out.points[m].mean(axis=0),
+    p3 = out.points[m]
+    return Piece(p3, out.points2d[m], p3.mean(axis=0),
                  None if out.labels is None else out.labels[m]), fused
 
 

@@ -39,7 +39,8 @@ def area_volume(vertices: np.ndarray, triangles: np.ndarray) -> tuple[float, flo
     """
     v = np.asarray(vertices, float)
     t = np.asarray(triangles, np.int64)
-    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    # (a take: a fancy index of rows costs several times more)
+    a, b, c = (v.take(t[:, k], 0) for k in range(3))
     # about the centroid: smaller terms, less cancellation
     used = np.zeros(len(v), bool)
     used[t.ravel()] = True
