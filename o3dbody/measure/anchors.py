@@ -93,7 +93,8 @@ class Anchors:
         if not len(names):
             return [None] * len(c)
         q = c[:, None, :] - a                                  # (P, S, 3)
-        t = np.clip(np.einsum("psj,sj->ps", q, ab) / ab2, 0.0, 1.0)
+        # np.clip's result by its two ufuncs, without its wrapper's cost
+        t = np.minimum(np.maximum(np.einsum("psj,sj->ps", q, ab) / ab2, 0.0), 1.0)
         e = q - t[:, :, None] * ab
         return [names[i] for i in np.argmin(np.einsum("psj,psj->ps", e, e), axis=1)]
 

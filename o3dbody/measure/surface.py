@@ -218,8 +218,9 @@ def band_depth(points2d: np.ndarray, h=None) -> float:
     eq = h.equations                                  # (E, 3): n . x + c <= 0 inside
     # distance to every edge's line, edges by rows: the reduction then runs
     # down columns (a row-wise one over a handful of edges costs twice more)
-    d = -(eq[:, :2] @ points2d.T + eq[:, 2:3])        # (E, M)
-    d = d.min(axis=0)
+    d = eq[:, :2] @ points2d.T                        # (E, M)
+    d += eq[:, 2:3]
+    d = np.negative(d, out=d).min(axis=0)
     m = median(d)
     for _ in range(8):
         keep = d <= BAND_TRIM * m

@@ -201,6 +201,7 @@ def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float 
         lim = (float(A.p("armpit_right")[0]) - ARMPIT_MARGIN,
                float(A.p("armpit_left")[0]) + ARMPIT_MARGIN)
     near = A.chains_of([pc.centre for pc in pieces]) if pieces else []
+    allowed = tuple(sorted({q for c in chains for q in PARTS_OF[c]}))  # any chain's labels
     for pc, ch in zip(pieces, near):
         ch = _chain(pc, A, ch)
         if side_half is not None:
@@ -215,10 +216,7 @@ def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float 
                 continue
             m = np.ones(len(pc.points), bool)
         if pc.labels is not None:
-            ok = np.zeros(len(pc.points), bool)
-            for c in chains:
-                ok |= _in_parts(pc.labels, PARTS_OF[c])
-            m &= ok
+            m &= _in_parts(pc.labels, allowed)
         if lim is not None:
             m &= (pc.points[:, 0] >= lim[0]) & (pc.points[:, 0] <= lim[1])
         if m.any():
@@ -232,15 +230,16 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray,
                    parts: tuple) -> tuple[Piece | None, bool]:
     """The piece nearest the limb's axis point (its labelled points only),
     and whether it was cut out of a fused one (FUSED_REACH)."""
-    best, out = np.inf, None
+    best, out, sq = np.inf, None, None
     for pc in pieces:
         q = pc.points - origin
+        s2 = np.add.reduce(q * q, axis=1)    # squared norms (np.linalg.norm's sum)
         # the root of the least square: sqrt is monotone, so this is the
         # least of the norms, bit for bit, at one root
-        d = float(np.sqrt(np.add.reduce(q * q, axis=1).min()))
+        d = float(np.sqrt(s2.min()))
         dc = float(np.linalg.norm(pc.centre - origin))
         if min(d, dc) < best:
-            best, out = min(d, dc), pc
+            best, out, sq = min(d, dc), pc, s2
     if out is None:
         return None, False
     m = np.ones(len(out.points), bool)
@@ -249,17 +248,18 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray,
     # a limb fused to the torso (a remeshed model, a scan) makes one piece
     # of both: keep what lies within LIMB_REACH x the limb's own radius (its
     # points' lower-quartile distance from the axis point)
-    r = np.linalg.norm(out.points - origin, axis=1)
+    r = np.sqrt(sq)                           # np.linalg.norm(out.points - origin, axis=1)
     fused = False
-    if m.sum() >= 8:
-        q = lower_quartile(r[m])
-        if r[m].max() > FUSED_REACH * q:      # a limb alone never reaches that far
+    if np.count_nonzero(m) >= 8:
+        rm = r[m]
+        q = lower_quartile(rm)
+        if rm.max() > FUSED_REACH * q:        # a limb alone never reaches that far
             m &= r <= LIMB_REACH * q
             fused = True
-    if m.sum() < 8:
+    if np.count_nonzero(m) < 8:
         return None, fused
     p3 = out.points[m]
-    return Piece(p3, out.points2d[m], p3.mean(axis=0),
+    return Piece(p3, out.points2d[m], np.add.reduce(p3, axis=0) / len(p3),  # its mean
                  None if out.labels is None else out.labels[m]), fused
 
 
@@ -287,7 +287,7 @@ def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None =
         with np.errstate(divide="ignore", invalid="ignore"):
             t = (mid_x - o[0]) / dx
         seen |= (dx * -sgn > 0) & (t > 0) & (t <= reach) & (gap < 0)
-    return float(seen.mean())
+    return np.count_nonzero(seen) / 16.0    # seen.mean(), exactly
 
 
 def _leg_side(pcs: list, mid_x: float, sgn: float) -> list:
