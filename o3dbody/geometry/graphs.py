@@ -34,14 +34,17 @@ def components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     while True:
         li, lj = lab[i], lab[j]
         diff = li != lj
-        if not diff.any():
+        # (count_nonzero, tobytes: the same tests as any() and all() at a
+        # fraction of their Python wrappers' cost, which a run pays thousands
+        # of times on arrays of a few hundred)
+        if not np.count_nonzero(diff):
             return lab
         # A link inside one component stays inside it: drop it.
         i, j, li, lj = i[diff], j[diff], li[diff], lj[diff]
         np.minimum.at(lab, np.maximum(li, lj), np.minimum(li, lj))
         while True:                                   # shortcut to the roots
             nxt = lab[lab]
-            if (nxt == lab).all():
+            if nxt.tobytes() == lab.tobytes():
                 break
             lab = nxt
 
@@ -93,8 +96,9 @@ def slab_components(xy: np.ndarray, slab: np.ndarray, gap: float) -> np.ndarray:
     inv = 1.5 / gap
     # two empty rows and columns past the last: a neighbour offset never
     # reaches into the next column's or slab's cells
-    grid = (float(slab.max()) + 1.0) * (float(np.ptp(x)) * inv + 4.0) * (
-        float(np.ptp(y)) * inv + 4.0)
+    x0, x1, y0, y1 = x.min(), x.max(), y.min(), y.max()
+    grid = (float(slab.max()) + 1.0) * (float(x1 - x0) * inv + 4.0) * (
+        float(y1 - y0) * inv + 4.0)
     if (n >= 1 << _INDEX_BITS or slab.min() < 0 or not np.isfinite(grid)
             or grid >= 2.0 ** (60 - _INDEX_BITS)):
         # too big a grid for the keys: a KD-tree with the slabs set apart
@@ -102,8 +106,8 @@ def slab_components(xy: np.ndarray, slab: np.ndarray, gap: float) -> np.ndarray:
         pr = cKDTree(np.column_stack([xy, slab * far]), balanced_tree=False,
                      compact_nodes=False).query_pairs(gap, output_type="ndarray")
         return components(n, pr[:, 0], pr[:, 1])
-    qx = ((x - x.min()) * inv).astype(np.int64)
-    qy = ((y - y.min()) * inv).astype(np.int64)
+    qx = ((x - x0) * inv).astype(np.int64)
+    qy = ((y - y0) * inv).astype(np.int64)
     nx, ny = int(qx.max()) + 3, int(qy.max()) + 3
     base = 2 * ny + 2
     size = (int(slab.max()) + 1) * nx * ny + 2 * base
@@ -115,8 +119,8 @@ def slab_components(xy: np.ndarray, slab: np.ndarray, gap: float) -> np.ndarray:
     new = np.empty(n + 1, bool)
     new[0] = new[n] = True
     np.not_equal(key[1:], key[:-1], out=new[1:n])
-    bounds = np.flatnonzero(new)
-    starts, counts = bounds[:-1], np.diff(bounds)
+    bounds = new.nonzero()[0]
+    starts, counts = bounds[:-1], bounds[1:] - bounds[:-1]
     nc = len(starts)
     cells = key[starts]
     xs, ys = x[order], y[order]
@@ -130,7 +134,7 @@ def slab_components(xy: np.ndarray, slab: np.ndarray, gap: float) -> np.ndarray:
     else:
         nb = np.searchsorted(cells, tgt)
         nb[cells[np.minimum(nb, nc - 1)] != tgt] = -1
-    e = np.flatnonzero(nb >= 0)
+    e = (nb >= 0).ravel().nonzero()[0]
     a, b = e // len(_FORWARD), nb.ravel()[e]         # neighbouring cells a < b
     g2 = gap * gap
     # the cells' first points
@@ -139,7 +143,7 @@ def slab_components(xy: np.ndarray, slab: np.ndarray, gap: float) -> np.ndarray:
     ok = dx * dx + dy * dy <= g2
     lab = components(nc, a[ok], b[ok])
     # every point pair of the neighbouring cells still apart
-    c = np.flatnonzero(lab[a] != lab[b])
+    c = (lab[a] != lab[b]).nonzero()[0]
     if len(c):
         ra, rb = a[c], b[c]
         cb = counts[rb]
@@ -153,7 +157,7 @@ def slab_components(xy: np.ndarray, slab: np.ndarray, gap: float) -> np.ndarray:
         dy = ys[i] - ys[j]
         hit = np.zeros(len(c), bool)
         hit[pp[dx * dx + dy * dy <= g2]] = True
-        if hit.any():
+        if np.count_nonzero(hit):
             lab = components(nc, lab[ra[hit]], lab[rb[hit]])[lab]
     # a component's label: its smallest point (each cell's first, by the sort)
     low = np.full(nc, n, np.int64)
