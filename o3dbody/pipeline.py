@@ -173,7 +173,8 @@ FRAME_POINTS = ("armpit_left", "armpit_right", "crotch", "neck")
 
 
 def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
-                strict: bool = False, feet_in_view: bool = True) -> tuple[LandmarkSet, Joints]:
+                strict: bool = False, feet_in_view: bool = True,
+                sole: float | None = None) -> tuple[LandmarkSet, Joints]:
     """Feature points and joints of a standing body, in the paper's order.
 
     1. class I on the whole body, the six parts, the tips;
@@ -200,6 +201,10 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
         False for a scan whose legs the camera cut off: the floor, and with
         it every stature fraction, is estimated from the armpits' height
         below the crown (:data:`o3dbody.tolerances.ARMPIT_HEIGHT`).
+    sole : float, optional
+        A scan's sole plane (internal y, :func:`sole_height`): the floor's,
+        or under the lowest point; the ankles and toes stand on it. None:
+        the lowest point (a mesh's sole).
 
     Returns
     -------
@@ -253,11 +258,14 @@ def find_points(points: np.ndarray, normals: np.ndarray, spacing: float,
     landmarks.update(gap_apexes(B, c1, trunk.shoulder_depth, trunk.hips))
     raypairs = {k: c1.landmarks[k].position.copy() for k in ("armpit_left", "armpit_right",
                                                              "crotch") if k in c1.landmarks}
-    joints = limb_joints(B, landmarks, c1.levels, parts, trunk, raypairs)
+    # the ankles stand on the sole plane (a scan's floor, or under its
+    # lowest point), unless the floor was estimated
+    on = sole if floor is None else None
+    joints = limb_joints(B, landmarks, c1.levels, parts, trunk, raypairs, sole=on)
     mirrored, tip_how = {}, {}
     if not strict:
         extra, how = estimate_joints(B, landmarks, c1.levels, parts, joints.joints,
-                                     floor_known=floor_unseen is None)
+                                     floor_known=floor_unseen is None, sole=on)
         mirrored, moved, how_m = mirror_short_arms(landmarks, {**joints.joints, **extra})
         landmarks.update(mirrored)
         tip_how = {k: v for k, v in how_m.items() if k in mirrored}
@@ -402,7 +410,9 @@ def _process(source, *, up, front, units, resolution, density, seed, strict,
     spacing = clean.link * frame.scale
     note("features")
     found, joint_set = find_points(internal, normals, spacing, strict=strict,
-                                   feet_in_view=it.feet_in_view)
+                                   feet_in_view=it.feet_in_view,
+                                   sole=None if it.triangles is not None else
+                                   sole_height(internal, clean, frame))
     timings["features"] = time.perf_counter() - t
     t = time.perf_counter()
     skel = build_skeleton(found.landmarks, joint_set.joints)

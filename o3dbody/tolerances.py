@@ -306,8 +306,18 @@ ARMPIT_HEIGHT = 0.749
 #: view).
 FLOOR_UNSEEN_MARGIN = 0.05
 
+#: The ankle joint's height above the sole, a fraction of the stature
+#: (MakeHuman 0.042, sd 0.0014 over the 11 rest bodies; 0.0417 over the
+#: calibration bodies alone): the height of every ankle joint whose foot
+#: stands on the sole plane, found or estimated. The foot's own shape says
+#: less: where its section starts to run forward (RULES["ankle_depth"])
+#: lies 5-14 mm above the rig's ankle on the men, up to 10 mm below it on
+#: the women (ankle height on the held-out bodies, median / p90 mm: meshes
+#: 3.9 / 9.7 there, 2.7 / 8.4 here; scans 5.5 / 11.7 and 2.2 / 6.8).
+ANKLE_HEIGHT = 0.042
+
 ESTIMATES = {"hip_lateral": 0.062, "shoulder_above_armpit": 0.040, "wrist_along_arm": 0.71,
-             "ankle_height": 0.042, "feet_in_view": 0.03, "limb_reach": 0.08}
+             "ankle_height": ANKLE_HEIGHT, "feet_in_view": 0.03, "limb_reach": 0.08}
 
 # --------------------------------------------------------------------------- joints
 
@@ -326,9 +336,11 @@ RULES = {
     # Neck joint depth inside that section, back (0) to front (1): the
     # cervical spine lies behind the section's centre (MakeHuman).
     "neck_depth": 0.33,
-    # Ankle: walking down the shin, the first horizontal section whose
-    # front-back depth reaches ANKLE_DEPTH times the shin's smallest depth
-    # (the section starts to run forward into the foot) is the ankle level.
+    # The foot's rise: walking down the shin, the first horizontal section
+    # whose front-back depth reaches ANKLE_DEPTH times the shin's smallest
+    # depth (the section starts to run forward into the foot). The knee
+    # hangs on it; the ankle joint is there only on a foot off the sole
+    # (otherwise ANKLE_HEIGHT).
     "ankle_depth": 1.5,
     # Elbow: the bend of the arm's centreline, moved back along the bend's
     # bisector by ELBOW_BACK of the stature (MakeHuman 0.004).
@@ -344,7 +356,8 @@ RULES = {
     # plateau ends a few mm beyond the rig's wrist (the calibration bodies'
     # meshes: 3.6 mm, 0.0023 of the stature, on every one of their arms).
     "wrist_back": 0.0023,
-    # Knee: height between the hip and ankle joints (MakeHuman 0.49).
+    # Knee: height between the hip joint and the foot's rise (MakeHuman
+    # 0.49; an estimated knee: between the hip and the ankle joint).
     "knee_fraction": 0.49,
     # ... and in depth at KNEE_DEPTH of that section from its back
     # (MakeHuman 0.52: the joint is in front of the section's centroid).

@@ -92,6 +92,37 @@ def test_the_neck_does_not_snap_to_the_cut_grid(processed):
     assert np.ptp(ys) * 1000.0 < 1.5, (name, np.round((np.array(ys) - ys[0]) * 1000.0, 2))
 
 
+def test_the_ankle_height_does_not_follow_the_sex(processed):
+    """The ankle joint stands ANKLE_HEIGHT of the stature above the sole: the
+    foot's rise (where its section runs forward) lies 5-14 mm above the
+    rig's ankle on the men, up to 10 mm below on the women (m_avg +5.9 and
+    +4.7, f_heavy_abd50_leg8 -4.9 and -9.7 mm in ankle height); now +1.2 and
+    -6.3 on both sides."""
+    name, r, truth = processed
+    v, _, _ = mh.load_body(name)
+    got = r.to_json()["measurements"]          # heights above the sole, the input's metres
+    for s in SIDES:
+        dy = (got[f"ankle_height_{s}"] - (truth["joints"][f"ankle_{s}"][1] - v[:, 1].min())) * 1e3
+        assert abs(dy) < 7.0, (name, s, round(dy, 1))
+
+
+def test_a_foot_off_the_sole_keeps_its_rise():
+    """A foot that does not reach the sole (its lowest 3.5 % of the stature
+    cut away here) has its ankle where its section runs forward, not at the
+    stature fraction above a sole it does not stand on."""
+    from o3dbody.tolerances import ANKLE_HEIGHT
+
+    v, t, _ = mh.load_body("m_avg")
+    H = float(np.ptp(v[:, 1]))
+    low = v[:, 1] < v[:, 1].min() + 0.035 * H
+    cut = (v[:, 0] > 0) & low                       # the left foot's sole and heel
+    keep = ~cut[t].any(axis=1)
+    r = o3dbody.process(geometry_from_arrays(v, t[keep]))
+    sole = float(v[:, 1].min())
+    up = {s: float(r.frame.to_input(r.joints[f"ankle_{s}"])[1]) - sole for s in SIDES}
+    assert abs(up["right"] - ANKLE_HEIGHT * H) < 1e-3, up
+    assert abs(up["left"] - ANKLE_HEIGHT * H) > 2e-3, up
+
 def test_joints_near_truth(processed):
     name, r, truth = processed
     err = _errors(r, truth)

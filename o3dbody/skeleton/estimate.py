@@ -45,7 +45,8 @@ def _across_centre(B: BodySlabs, mask: np.ndarray, p: np.ndarray, axis: np.ndarr
 
 
 def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarray,
-                    joints: dict, floor_known: bool = True) -> tuple[dict, dict]:
+                    joints: dict, floor_known: bool = True,
+                    sole: float | None = None) -> tuple[dict, dict]:
     """Estimates of the joints ``joints`` lacks.
 
     Parameters
@@ -61,6 +62,9 @@ def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarr
         False where no floor could be placed (a scan cut at the legs and
         the head): ``B``'s lowest point is then no sole to put an ankle,
         and so a knee or toe, a share of the stature above.
+    sole : float, optional
+        The sole plane's height where it is not ``B``'s floor
+        (:func:`o3dbody.skeleton.limb_joints`).
 
     Returns
     -------
@@ -125,9 +129,10 @@ def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarr
                     "the wrist")
         leg = parts == PARTS[f"leg_{name}"]
         hip = J.get(f"hip_{name}")
+        y0 = B.y0 if sole is None else float(sole)
         if f"ankle_{name}" not in J and leg.any() and floor_known and \
-                B.p[leg, 1].min() < B.y0 + ESTIMATES["feet_in_view"] * H:
-            c = _section_centre(B, leg, B.y0 + ESTIMATES["ankle_height"] * H)
+                B.p[leg, 1].min() < y0 + ESTIMATES["feet_in_view"] * (B.top - y0):
+            c = _section_centre(B, leg, y0 + ESTIMATES["ankle_height"] * (B.top - y0))
             if c is not None:
                 put(f"ankle_{name}", c, f"the centre of the leg's section {ESTIMATES['ankle_height']} "
                                         "of the stature above the sole")
@@ -141,7 +146,7 @@ def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarr
         if f"toe_{name}" not in J and toe is not None and f"ankle_{name}" in J:
             a = J[f"ankle_{name}"]
             t = a + RULES["toe_fraction"] * (toe.position - a)
-            t[1] = B.y0 + RULES["toe_height"] * H
+            t[1] = y0 + RULES["toe_height"] * (B.top - y0)
             put(f"toe_{name}", t, f"{RULES['toe_fraction']} of the way from the ankle to the toe tip")
     return out, why
 

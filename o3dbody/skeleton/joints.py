@@ -20,8 +20,9 @@ proportions used are in :data:`o3dbody.tolerances.RULES`:
   distal end of its thinnest stretch, where the hand widens;
 - ``knee_*``: in the leg's horizontal section at a fraction of the
   hip-to-ankle height (its centre across, a fraction of its depth);
-- ``ankle_*``: on the shin's axis where the section starts to run forward
-  into the foot;
+- ``ankle_*``: on the shin's axis, a fraction of the stature above the
+  sole (where the section starts to run forward into the foot on a foot
+  off the sole);
 - ``toe_*`` (ball of the foot): a fraction of the way from the ankle joint
   to the toe tip.
 
@@ -45,7 +46,8 @@ from ..geometry.sections import SortedCoordinate, slab_centroids, slab_girths, s
 from ..geometry.vectors import closest_between_lines, line_fit
 from ..landmarks.model import PARTS, SIDES, ClassOne
 from ..landmarks.slabs import BodySlabs
-from ..tolerances import (ARM_FROM, ARM_SLAB_SPACINGS, ARM_TO, BENT_ARM_DEG, BENT_ELBOW_FROM,
+from ..tolerances import (ANKLE_HEIGHT, ARM_FROM, ARM_SLAB_SPACINGS, ARM_TO, BENT_ARM_DEG,
+                          BENT_ELBOW_FROM, ESTIMATES,
                           BENT_ELBOW_TO, FOREARM_FIT, FOREARM_RADIUS, STRAIGHT_AXIS, STRAIGHT_WRIST,
                           HAND_WIDENS, MECHANICAL_AXIS_MIN, RULES, SECTION_COVERAGE,
                           SHIN_AXIS_ABOVE,
@@ -499,15 +501,18 @@ def _leg_profile(B: BodySlabs, region: np.ndarray, y_from: float, y_to: float):
 
 
 def _leg(B: BodySlabs, name: str, yc: float, region: np.ndarray, hip: np.ndarray | None,
-         toe_tip: np.ndarray | None, missing: dict) -> LegJoints | None:
+         toe_tip: np.ndarray | None, missing: dict, sole: float | None = None
+         ) -> LegJoints | None:
     """A leg's joints on its horizontal sections.
 
-    Ankle: walking down the shin, where the section's front-back depth
-    grows past ``RULES['ankle_depth']`` times the shin's smallest depth (the
-    foot begins); the joint is on the shin's axis (line through the shin
-    section centres) at that height. Knee: the section at
-    ``RULES['knee_fraction']`` of the way from the hip joint down to the
-    ankle joint; its centre. The hip moves half-way to the leg's mechanical
+    The foot's rise: walking down the shin, where the section's front-back
+    depth grows past ``RULES['ankle_depth']`` times the shin's smallest
+    depth (the foot begins). Ankle: on the shin's axis (line through the
+    shin section centres) :data:`~o3dbody.tolerances.ANKLE_HEIGHT` of the
+    stature above the sole, at the rise where the foot does not reach the
+    sole (``sole``, the sole plane's height; None: ``B``'s floor). Knee:
+    the section at ``RULES['knee_fraction']`` of the way from the hip joint
+    down to the rise; its centre. The hip moves half-way to the leg's mechanical
     axis (an abducted leg moves the thigh section out, not the hip).
     """
     ys, cen, zmin, zmax = _leg_profile(B, region, B.h(0.01), yc - 2 * B.s)
@@ -558,13 +563,20 @@ def _leg(B: BodySlabs, name: str, yc: float, region: np.ndarray, hip: np.ndarray
         m, dline = cen[imin], np.array([0.0, 1.0, 0.0])
     if dline[1] < 0:
         dline = -dline
-    ankle = m + (ya - m[1]) / dline[1] * dline
-    leg.update(ankle=ankle, shin=dline, ankle_level=float(ya))
+    # the joint: ANKLE_HEIGHT above the sole where the foot stands on it
+    # (the rise's height relative to the rig's ankle follows the foot's
+    # shape, and the sex); a raised foot keeps the rise
+    y0 = B.y0 if sole is None else float(sole)
+    yj = ya
+    if B.p[region, 1].min() < y0 + ESTIMATES["feet_in_view"] * (B.top - y0):
+        yj = y0 + ANKLE_HEIGHT * (B.top - y0)
+    ankle = m + (yj - m[1]) / dline[1] * dline
+    leg.update(ankle=ankle, shin=dline, ankle_level=float(yj))
     if toe_tip is not None:
         toe = ankle + RULES["toe_fraction"] * (toe_tip - ankle)
-        toe[1] = B.y0 + RULES["toe_height"] * B.H
+        toe[1] = y0 + RULES["toe_height"] * (B.top - y0)
         leg["toe"] = toe
-    # Knee at a fraction between the hip and the ankle.
+    # Knee at a fraction between the hip and the foot's rise.
     if hip is None:
         missing[f"knee_{name}"] = "needs the hip"
         return LegJoints(**leg)
@@ -593,7 +605,7 @@ def _leg(B: BodySlabs, name: str, yc: float, region: np.ndarray, hip: np.ndarray
 
 
 def limb_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarray,
-                trunk: TrunkJoints, raypairs: dict) -> Joints:
+                trunk: TrunkJoints, raypairs: dict, sole: float | None = None) -> Joints:
     """The spine's, arms' and legs' joints.
 
     Parameters
@@ -608,6 +620,10 @@ def limb_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarray,
     trunk : TrunkJoints
     raypairs : dict of str -> (3,) array
         The paper's ray-pair armpits (where the shoulder's x falls back to).
+    sole : float, optional
+        The sole plane's height (internal y) where it is not ``B``'s floor:
+        a scan's floor plane, or the soles hidden under its lowest point
+        (:func:`o3dbody.pipeline.sole_height`); the ankles stand on it.
 
     Returns
     -------
@@ -655,7 +671,7 @@ def limb_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarray,
             continue
         tip = landmarks.get(f"toe_tip_{name}")
         leg = _leg(B, name, crotch.position[1], region, hip,
-                   None if tip is None else tip.position, missing)
+                   None if tip is None else tip.position, missing, sole)
         legs[name] = leg
         for key, val in (("hip", leg.hip if leg.hip is not None else hip),
                          ("knee", leg.knee), ("ankle", leg.ankle), ("toe", leg.toe)):
