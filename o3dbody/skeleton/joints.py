@@ -18,8 +18,9 @@ proportions used are in :data:`o3dbody.tolerances.RULES`:
   centreline (section centres) meet, the bend of the arm;
 - ``wrist_*``: centre of the section perpendicular to the forearm at the
   distal end of its thinnest stretch, where the hand widens;
-- ``knee_*``: in the leg's horizontal section at a fraction of the
-  hip-to-ankle height (its centre across, a fraction of its depth);
+- ``knee_*``: in the leg's horizontal section at a fraction of the way
+  from the hip down to the foot's rise (its centre across, a fraction of
+  its depth);
 - ``ankle_*``: on the shin's axis, a fraction of the stature above the
   sole (where the section starts to run forward into the foot on a foot
   off the sole);
@@ -47,13 +48,12 @@ from ..geometry.vectors import closest_between_lines, line_fit
 from ..landmarks.model import PARTS, SIDES, ClassOne
 from ..landmarks.slabs import BodySlabs
 from ..tolerances import (ANKLE_HEIGHT, ARM_FROM, ARM_SLAB_SPACINGS, ARM_TO, BENT_ARM_DEG,
-                          BENT_ELBOW_FROM, ESTIMATES,
-                          BENT_ELBOW_TO, FOREARM_FIT, FOREARM_RADIUS, STRAIGHT_AXIS, STRAIGHT_WRIST,
-                          HAND_WIDENS, MECHANICAL_AXIS_MIN, RULES, SECTION_COVERAGE,
-                          SHIN_AXIS_ABOVE,
-                          SHIN_AXIS_BELOW, SHIN_HIGH, SHIN_LOW, SHOULDER_MIN_DEPTH, SPINE_BAND,
-                          THIGH_DROP, UPPER_ARM_FIT, UPPER_ARM_MIN_RISE, WRIST_FROM,
-                          WRIST_HAND_LIMIT, WRIST_TO)
+                          BENT_ELBOW_FROM, BENT_ELBOW_TO, ESTIMATES, FOREARM_FIT,
+                          FOREARM_RADIUS, HAND_WIDENS, MECHANICAL_AXIS_MIN, RULES,
+                          SECTION_COVERAGE, SHIN_AXIS_ABOVE, SHIN_AXIS_BELOW, SHIN_HIGH,
+                          SHIN_LOW, SHOULDER_MIN_DEPTH, SPINE_BAND, STRAIGHT_AXIS,
+                          STRAIGHT_WRIST, THIGH_DROP, UPPER_ARM_FIT, UPPER_ARM_MIN_RISE,
+                          WRIST_FROM, WRIST_HAND_LIMIT, WRIST_TO)
 
 __all__ = ["TrunkJoints", "ArmJoints", "LegJoints", "Joints", "trunk_joints", "hips_at",
            "limb_joints"]
