@@ -338,6 +338,7 @@ class BodySurface:
         self._dists = {}
         self._ranges = {}
         self._cols = None
+        self._bases = {}
         self._by_height = None
         if height_order is not None and self.kind == "points":
             order = np.asarray(height_order, np.int64)
@@ -386,6 +387,17 @@ class BodySurface:
             self._ranges[key] = (lo, hi, float((hi - lo).max()) if len(lo) else 0.0, d)
         return self._ranges[key]
 
+    def _basis(self, normal):
+        """:func:`section_basis` of a plane normal, with ``np.stack([u, v])``
+        and whether it is Y, cached per normal (a run cuts hundreds of
+        sections along a few dozen normals)."""
+        key = np.asarray(normal, float).tobytes()
+        b = self._bases.get(key)
+        if b is None:
+            n, u, v = section_basis(normal)
+            b = self._bases[key] = (n, u, v, np.stack([u, v]), bool(np.array_equal(n, _Y)))
+        return b
+
     # ------------------------------------------------------------------ regions
     def region(self, lo, hi) -> "BodySurface":
         """The part of the surface in the box ``lo <= p <= hi`` (a mesh keeps
@@ -432,7 +444,7 @@ class BodySurface:
         thighs next to a mid-sagittal plane, fills the slab with points
         that are not on the contour)."""
         o = np.asarray(origin, float)
-        n, u, v = section_basis(normal)
+        n, _, _, basis, _ = self._basis(normal)
         if self.kind == "mesh":
             return self.parallel(n, [float(o @ n)])[0]
         if self._cols is None:  # float32 columns, for plane_distances
@@ -442,7 +454,7 @@ class BodySurface:
         m = np.abs(d) <= 0.5 * t
         if grazing is not None and self.normals is not None:
             m &= np.abs(self.normals @ n) <= grazing
-        return self._point_pieces_many([np.flatnonzero(m)], o[None], n, u, v, t)[0]
+        return self._point_pieces_many([np.flatnonzero(m)], o[None], n, basis, t)[0]
 
     def loops(self, origin, normal):
         """A mesh's exact section's ordered loops
@@ -470,10 +482,8 @@ class BodySurface:
         for later calls); a limb's few planes take each plane's triangles, or
         its slab's points in the order the sort would give, by their
         distances (a mesh's pieces do not depend on its triangles' order)."""
-        n, u, v = section_basis(normal)
+        n, u, v, basis, along_y = self._basis(normal)
         cs = np.asarray(offsets, float).reshape(-1)
-        basis = np.stack([u, v])
-        along_y = np.array_equal(n, _Y)
         if self.kind == "mesh":
             tol = 2 * self.tol
             if along_y:
@@ -500,13 +510,14 @@ class BodySurface:
             for c in cs:
                 i = np.flatnonzero((d >= c - 0.5 * t) & (d < c + 0.5 * t))
                 sels.append(i[np.argsort(d[i], kind="stable")])
-        return self._point_pieces_many(sels, cs[:, None] * n, n, u, v, t)
+        return self._point_pieces_many(sels, cs[:, None] * n, n, basis, t)
 
-    def _point_pieces_many(self, sels, origins, n, u, v, t) -> list[list[Piece]]:
+    def _point_pieces_many(self, sels, origins, n, basis, t) -> list[list[Piece]]:
         """The pieces of several parallel slabs (``sels[k]``: the points of
         the slab through ``origins[k]``) from one labelling of their link
         graphs (:func:`o3dbody.geometry.graphs.slab_components`: one grid
-        for all, links within a slab), so its per-call cost is paid once."""
+        for all, links within a slab), so its per-call cost is paid once.
+        ``n``: the unit normal; ``basis``: (2, 3), the plane's ``u, v``."""
         origins = np.asarray(origins, float).reshape(-1, 3)
         out = [[] for _ in range(len(origins))]
         counts = np.array([len(x) for x in sels], np.int64)
@@ -517,7 +528,6 @@ class BodySurface:
         ks = np.flatnonzero(ok)
         sel = np.concatenate(sels)
         pk = np.repeat(np.arange(len(ks)), counts[ok])
-        basis = np.stack([u, v])
         rel = self.points.take(sel, 0) - origins[ks].take(pk, 0)
         d = rel @ n
         p2 = rel @ basis.T
