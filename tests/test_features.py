@@ -123,6 +123,7 @@ def test_a_foot_off_the_sole_keeps_its_rise():
     assert abs(up["right"] - ANKLE_HEIGHT * H) < 1e-3, up
     assert abs(up["left"] - ANKLE_HEIGHT * H) > 2e-3, up
 
+
 def test_joints_near_truth(processed):
     name, r, truth = processed
     err = _errors(r, truth)
