@@ -1287,7 +1287,7 @@ def tilt_shift(d: np.ndarray, nrm: np.ndarray, n: np.ndarray, basis: np.ndarray,
     """
     c = nrm @ n
     g = nrm @ basis.T
-    g2 = (g * g).sum(1)
+    g2 = np.add.reduce(g * g, axis=1)              # (g * g).sum(1), without its wrapper
     f = d * c / np.maximum(g2, 1e-12)
     # |shift| = |d c| / |g| <= limit
     f *= np.minimum(1.0, limit / np.maximum(np.abs(f) * np.sqrt(g2), 1e-300))

@@ -224,7 +224,8 @@ def band_depth(points2d: np.ndarray, h=None) -> float:
     m = median(d)
     for _ in range(8):
         keep = d <= BAND_TRIM * m
-        if keep.all() or not keep.any():
+        nk = np.count_nonzero(keep)           # all() / any(), without their wrappers
+        if nk == len(keep) or not nk:
             break
         m2 = median(d[keep])
         if m2 >= m:

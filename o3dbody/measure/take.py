@@ -15,6 +15,7 @@ middle of the plateau).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -171,8 +172,9 @@ def _chain(pc: Piece, A: Anchors, ch: str | None = None) -> str | None:
     if pc.labels is None or not len(pc.labels):
         return ch
     cnt = np.bincount(np.asarray(pc.labels, np.int64) + 1, minlength=7)   # -1 .. 5
-    top = int(np.argmax(cnt)) - 1
-    if 2 * cnt.max() > len(pc.labels) and top in CHAIN_OF_LABEL and (
+    i = int(cnt.argmax())
+    top = i - 1
+    if 2 * cnt[i] > len(pc.labels) and top in CHAIN_OF_LABEL and (
             ch is None or top not in PARTS_OF[ch]):
         return CHAIN_OF_LABEL[top]
     return ch
@@ -237,7 +239,8 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray,
         # the root of the least square: sqrt is monotone, so this is the
         # least of the norms, bit for bit, at one root
         d = float(np.sqrt(s2.min()))
-        dc = float(np.linalg.norm(pc.centre - origin))
+        qc = pc.centre - origin
+        dc = math.sqrt(qc.dot(qc))           # np.linalg.norm's own dot and root
         if min(d, dc) < best:
             best, out, sq = min(d, dc), pc, s2
     if out is None:
