@@ -19,6 +19,7 @@ import numpy as np
 from ..landmarks.model import PARTS, SIDES, Landmark
 from ..landmarks.slabs import BodySlabs
 from ..tolerances import ARM_REACH_MIN, CONFIDENCE, ESTIMATES, RULES
+from .joints import ankle_on_sole, toe_height
 
 __all__ = ["estimate_joints", "mirror_short_arms"]
 
@@ -129,10 +130,9 @@ def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarr
                     "the wrist")
         leg = parts == PARTS[f"leg_{name}"]
         hip = J.get(f"hip_{name}")
-        y0 = B.y0 if sole is None else float(sole)
         if f"ankle_{name}" not in J and leg.any() and floor_known and \
-                B.p[leg, 1].min() < y0 + ESTIMATES["feet_in_view"] * (B.top - y0):
-            c = _section_centre(B, leg, y0 + ESTIMATES["ankle_height"] * (B.top - y0))
+                (ya := ankle_on_sole(B, leg, sole)) is not None:
+            c = _section_centre(B, leg, ya)
             if c is not None:
                 put(f"ankle_{name}", c, f"the centre of the leg's section {ESTIMATES['ankle_height']} "
                                         "of the stature above the sole")
@@ -146,7 +146,7 @@ def estimate_joints(B: BodySlabs, landmarks: dict, levels: dict, parts: np.ndarr
         if f"toe_{name}" not in J and toe is not None and f"ankle_{name}" in J:
             a = J[f"ankle_{name}"]
             t = a + RULES["toe_fraction"] * (toe.position - a)
-            t[1] = y0 + RULES["toe_height"] * (B.top - y0)
+            t[1] = toe_height(B, sole)
             put(f"toe_{name}", t, f"{RULES['toe_fraction']} of the way from the ankle to the toe tip")
     return out, why
 

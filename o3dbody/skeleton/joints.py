@@ -500,6 +500,31 @@ def _leg_profile(B: BodySlabs, region: np.ndarray, y_from: float, y_to: float):
     return ys, out_c, zmin, zmax
 
 
+def sole_stature(B: BodySlabs, sole: float | None = None) -> tuple[float, float]:
+    """The sole plane's height (``sole``, or ``B``'s floor where None) and
+    the stature above it."""
+    y0 = B.y0 if sole is None else float(sole)
+    return y0, B.top - y0
+
+
+def ankle_on_sole(B: BodySlabs, leg: np.ndarray, sole: float | None = None) -> float | None:
+    """The height of an ankle joint whose foot stands on the sole plane:
+    :data:`~o3dbody.tolerances.ANKLE_HEIGHT` of the stature above it, where
+    the leg's points (``leg``, a non-empty mask) come within
+    ``ESTIMATES['feet_in_view']`` of it; None for a foot off the sole."""
+    y0, H = sole_stature(B, sole)
+    if B.p[leg, 1].min() < y0 + ESTIMATES["feet_in_view"] * H:
+        return y0 + ANKLE_HEIGHT * H
+    return None
+
+
+def toe_height(B: BodySlabs, sole: float | None = None) -> float:
+    """The toe joint's height: ``RULES['toe_height']`` of the stature above
+    the sole plane."""
+    y0, H = sole_stature(B, sole)
+    return y0 + RULES["toe_height"] * H
+
+
 def _leg(B: BodySlabs, name: str, yc: float, region: np.ndarray, hip: np.ndarray | None,
          toe_tip: np.ndarray | None, missing: dict, sole: float | None = None
          ) -> LegJoints | None:
@@ -566,15 +591,14 @@ def _leg(B: BodySlabs, name: str, yc: float, region: np.ndarray, hip: np.ndarray
     # the joint: ANKLE_HEIGHT above the sole where the foot stands on it
     # (the rise's height relative to the rig's ankle follows the foot's
     # shape, and the sex); a raised foot keeps the rise
-    y0 = B.y0 if sole is None else float(sole)
-    yj = ya
-    if B.p[region, 1].min() < y0 + ESTIMATES["feet_in_view"] * (B.top - y0):
-        yj = y0 + ANKLE_HEIGHT * (B.top - y0)
+    yj = ankle_on_sole(B, region, sole)
+    if yj is None:
+        yj = ya
     ankle = m + (yj - m[1]) / dline[1] * dline
     leg.update(ankle=ankle, shin=dline, ankle_level=float(yj))
     if toe_tip is not None:
         toe = ankle + RULES["toe_fraction"] * (toe_tip - ankle)
-        toe[1] = y0 + RULES["toe_height"] * (B.top - y0)
+        toe[1] = toe_height(B, sole)
         leg["toe"] = toe
     # Knee at a fraction between the hip and the foot's rise.
     if hip is None:
