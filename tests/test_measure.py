@@ -320,6 +320,7 @@ def _scan_run(body: str, seed: int, floor: bool = True):
     sc = simulate_scan(v, t, random_config(seed, units="mm", floor=floor))
     return o3dbody.process(o3dbody.io.read.geometry_from_arrays(sc.points)), (v, t, truth)
 
+
 def test_a_flat_hip_maximum_takes_the_middle_of_its_plateau():
     """m_slim_tall's hip girth stays within 1 mm of its maximum for 30 mm
     down to the search's lower end: a raw scan's noise picked any level on
@@ -443,6 +444,50 @@ def test_an_upper_arm_seen_on_three_sides_is_measured_and_flagged():
         g = r.measurement_set.values[f"upper_arm_girth_{side}"]
         assert "bridges" in g.extra.get("note", "") and g.confidence <= 0.5, side
         assert abs(g.value * 1000.0 - want[f"upper_arm_girth_{side}"]) < 8.0, (side, g.value)
+
+
+def test_an_upper_arm_fused_to_the_torso_is_cut_at_the_contact():
+    """m_muscular_abd15_elb8_remesh's upper arms press on the torso and the
+    remesh makes one outline of both: the cut at 2.2 x the arm's radius kept
+    a chunk of the chest in the hull (532 / 515 mm against 364 for the same
+    arm at rest). The arm's own outline, the nearest point in each
+    direction about the axis, stops at the contact's notch: within 8 mm of
+    the rest pose's girth on both sides."""
+    rest, _ = _truth_anchored("m_muscular")
+    posed, _ = _truth_anchored("m_muscular_abd15_elb8_remesh")
+    for side in ("left", "right"):
+        k = f"upper_arm_girth_{side}"
+        assert abs(posed[k].value - rest[k].value) < 0.008, (side, posed[k].value, rest[k].value)
+
+
+def test_a_limb_section_a_scan_cut_in_two_is_one_girth():
+    """m_muscular's booth scan (seed 1306) has a gap on both sides of the
+    right upper arm's section: its slab makes two arcs, and the nearer one
+    alone gave 300 mm against the truth's 364. The other arc lies wholly
+    within the limb's reach of the axis, though the segmentation gives most
+    of it to the torso: one section, within 8 mm of the truth (m_muscular
+    is a calibration body, this scan one of bench_measure's noise fit)."""
+    from o3dbody.testing.evaluate import truth_measurements
+
+    r, (v, t, truth) = _scan_run("m_muscular", 1306)
+    want = truth_measurements(v, t, truth)["upper_arm_girth_right"]
+    got = r.measurement_set.values["upper_arm_girth_right"].value * 1000.0
+    assert abs(got - want) < 8.0, (got, want)
+
+
+def test_a_scanned_arm_on_the_torso_stops_at_the_contact():
+    """m_muscular_abd15_elb8_remesh's booth scan (seed 1307): the upper arm
+    and the torso it presses on make one slab piece, and the segmentation's
+    edge between them is not the contact; the arm's labelled points took
+    the torso's outline past the notch (+33 mm on the left). The arm's own
+    outline, as on a mesh: within 8 mm of the truth on both sides."""
+    from o3dbody.testing.evaluate import truth_measurements
+
+    r, (v, t, truth) = _scan_run("m_muscular_abd15_elb8_remesh", 1307)
+    want = truth_measurements(v, t, truth)
+    for side in ("left", "right"):
+        got = r.measurement_set.values[f"upper_arm_girth_{side}"].value * 1000.0
+        assert abs(got - want[f"upper_arm_girth_{side}"]) < 8.0, (side, got)
 
 
 def _truth_anchored(body: str, moved: dict | None = None):

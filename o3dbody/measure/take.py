@@ -47,6 +47,11 @@ LIMB_COARSE, LIMB_REFINE = 5, 1
 #: quartile of their distances from the axis point holds more than the limb
 #: (a torso fused to the arm); it keeps those within LIMB_REACH times it.
 FUSED_REACH, LIMB_REACH = 3.0, 2.2
+#: ... and of those, the limb's own outline (``_limb_outline``): within
+#: FUSED_MARGIN times the reach of a round limb of the outline's median
+#: radius R (an arm's section is an ellipse, not a circle) and within
+#: FUSED_SHEET x R of the nearest point in its direction.
+FUSED_MARGIN, FUSED_SHEET = 1.4, 0.15
 
 #: Trunk girths above the waist keep the points within this (m) beyond the
 #: armpits' left-right positions.
@@ -228,10 +233,12 @@ def _points_of(pieces: list[Piece], A: Anchors, chains: tuple, side_half: float 
     return np.concatenate([k[0] for k in keep]), np.concatenate([k[1] for k in keep])
 
 
-def _nearest_piece(pieces: list[Piece], origin: np.ndarray,
-                   parts: tuple) -> tuple[Piece | None, bool]:
-    """The piece nearest the limb's axis point (its labelled points only),
-    and whether it was cut out of a fused one (FUSED_REACH)."""
+def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple,
+                   basis) -> tuple[Piece | None, bool]:
+    """The piece nearest the limb's axis point (its labelled points only,
+    and the pieces of the same limb a scan's gap split off,
+    :func:`_fragments`), and whether it was cut out of a fused one
+    (FUSED_REACH). ``basis``: ``section_basis`` of the section's normal."""
     best, out, sq = np.inf, None, None
     for pc in pieces:
         q = pc.points - origin
@@ -256,14 +263,80 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray,
     if np.count_nonzero(m) >= 8:
         rm = r[m]
         q = lower_quartile(rm)
+        extra = _fragments(pieces, out, origin, parts, LIMB_REACH * q)
+        if extra is not None:
+            # one limb, two arcs: a scan's slab with a gap on either side
+            out = Piece(np.concatenate([out.points, extra.points]),
+                        np.concatenate([out.points2d, extra.points2d]), out.centre,
+                        None if out.labels is None else
+                        np.concatenate([out.labels, extra.labels]))
+            r = np.concatenate([r, np.linalg.norm(extra.points - origin, axis=1)])
+            m = np.concatenate([m, np.ones(len(extra.points), bool)])
+            rm = r[m]
+            q = lower_quartile(rm)
         if rm.max() > FUSED_REACH * q:        # a limb alone never reaches that far
             m &= r <= LIMB_REACH * q
+            m[m] = _limb_outline(out.points[m] - origin, r[m], basis)
             fused = True
+        elif r.max() > FUSED_REACH * q:
+            # a scan's limb and torso in one piece, the limb's points by
+            # their labels: where the segmentation's edge is not the
+            # contact, the torso's outline past the notch came with the limb
+            # (m_muscular_abd15_elb8_remesh's upper arms, +22 to +44 mm)
+            m[m] = _limb_outline(out.points[m] - origin, rm, basis)
     if np.count_nonzero(m) < 8:
         return None, fused
     p3 = out.points[m]
     return Piece(p3, out.points2d[m], np.add.reduce(p3, axis=0) / len(p3),  # its mean
                  None if out.labels is None else out.labels[m]), fused
+
+
+def _fragments(pieces: list[Piece], out: Piece, origin: np.ndarray, parts: tuple,
+               reach: float) -> Piece | None:
+    """The pieces other than ``out`` that lie wholly within ``reach`` of the
+    axis point and hold some of the limb's parts (the rest of a limb whose
+    section a scan's gap cut in two), as one piece, all their points; None
+    when there are none.
+
+    All points: the segmentation gives the upper arm's top near the armpit
+    to the torso (m_muscular, 33 of 54 points), but a piece within the
+    limb's reach is the limb's. A piece any of whose points lie farther is
+    something else: the torso, the other leg, a hand beside the thigh."""
+    keep = []
+    for pc in pieces:
+        if pc is out or len(pc.points) < 3:
+            continue
+        if pc.labels is not None and np.count_nonzero(_in_parts(pc.labels, parts)) < 3:
+            continue
+        if float(np.linalg.norm(pc.points - origin, axis=1).max()) <= reach:
+            keep.append(pc)
+    if not keep:
+        return None
+    p3 = np.concatenate([k.points for k in keep])
+    labels = None if out.labels is None else np.concatenate([k.labels for k in keep])
+    return Piece(p3, np.concatenate([k.points2d for k in keep]), p3.mean(axis=0), labels)
+
+
+def _limb_outline(q: np.ndarray, r: np.ndarray, basis) -> np.ndarray:
+    """Which points of a section fused to the torso are the limb's own
+    outline: ``q`` (M, 3) the points less the axis point, ``r`` (M,) their
+    distances; returns an (M,) bool mask. The nearest point in each of 32
+    directions about the axis is the limb's outline where the limb is seen
+    and the contact's notch where the torso presses on it, so their median
+    is the limb's radius R while the limb holds most directions. A point
+    is the limb's when it lies within FUSED_SHEET x R of its direction's
+    nearest (the torso's outline behind the limb's is farther) and within
+    FUSED_MARGIN x the reach of a round limb of radius R whose nearest
+    point lies ``r.min()`` away, 2 R - r.min() (the torso's outline
+    beyond the notch)."""
+    _, u, v = basis
+    ang = np.arctan2(q @ v, q @ u)
+    bins = (np.floor(ang / (np.pi / 16)).astype(np.int64) + 32) % 32
+    near = np.full(32, np.inf)
+    np.minimum.at(near, bins, r)
+    R = float(np.median(near[np.isfinite(near)]))
+    reach = FUSED_MARGIN * (2.0 * R - float(r.min()))
+    return (r <= reach) & (r <= near[bins] + FUSED_SHEET * R)
 
 
 def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None = None,
@@ -437,7 +510,7 @@ def _limb_search(S: BodySurface, a: np.ndarray, b: np.ndarray, f0: float, f1: fl
         o = a + f * d
         if side is not None:
             pcs = _leg_side(pcs, *side)
-        pc, fused = _nearest_piece(pcs, o, parts)
+        pc, fused = _nearest_piece(pcs, o, parts, basis)
         if pc is None:
             return float("nan"), None
         cov = _coverage(pc.points, o, n, side, basis)
