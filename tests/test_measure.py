@@ -490,6 +490,20 @@ def test_a_scanned_arm_on_the_torso_stops_at_the_contact():
         assert abs(got - want[f"upper_arm_girth_{side}"]) < 8.0, (side, got)
 
 
+def test_the_under_bust_fold_is_sought_through_the_breasts_apex():
+    """f_heavy_thighs_abd30_elb6_booth's booth scan (seed 312): the bust
+    section's most frontal point alone lay off the breast's apex across its
+    flat front, and the front profile in that plane put the fold 7 mm high,
+    where the breasts' undersides add 66 mm to the girth. The plane through
+    the mean of the points within APEX_DEPTH of the front: within 9 mm."""
+    from o3dbody.testing.evaluate import truth_measurements
+
+    r, (v, t, truth) = _scan_run("f_heavy_thighs_abd30_elb6_booth", 312)
+    want = truth_measurements(v, t, truth)["underbust_girth"]
+    got = r.measurement_set.values["underbust_girth"].value * 1000.0
+    assert abs(got - want) < 9.0, (got, want)
+
+
 def _truth_anchored(body: str, moved: dict | None = None):
     """measure_body on a bundled body's truth mesh at its rig's points,
     some of them moved (name -> (3,) offset, m), and those points."""

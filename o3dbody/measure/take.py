@@ -126,6 +126,12 @@ SHOULDER_STEP = 0.002
 #: Height bins (m) of the front profile the under-bust fold is sought in.
 PROFILE_BIN = 0.004
 
+#: The breast's apex, the front profile's plane, is the mean of the bust
+#: section's points within this (m) of its most frontal one on that side:
+#: a scan's most frontal point alone lies anywhere across a flat front,
+#: and the fold's height changes with the plane (0 to 8 mm per 10 mm).
+APEX_DEPTH = 0.01
+
 #: Least depth (m) of the front profile's dip under the bust for an
 #: under-bust girth: a flatter chest has none (bust and under-bust agree).
 UNDERBUST_FOLD = 0.004
@@ -646,7 +652,7 @@ def _end_near(S: BodySurface, P: np.ndarray, V: np.ndarray, side: float, top: bo
 
 def _front_profile(S: BodySurface, bust3: np.ndarray, ylo: float, yhi: float):
     """The torso's front profile between two heights in the vertical plane
-    through the bust's most frontal point (a breast's apex): the section's
+    through the bust's apex (APEX_DEPTH): the section's
     front points, highest per PROFILE_BIN of height (the fold under the bust
     is a feature of the surface, found at its own height whatever the
     levels of the anchors: a grid of horizontal sections put it up to a
@@ -662,6 +668,10 @@ def _front_profile(S: BodySurface, bust3: np.ndarray, ylo: float, yhi: float):
         return np.zeros(0), np.zeros(0)
     apex = bust3[int(np.argmax(bust3[:, 2]))]
     zc = float(np.median(bust3[:, 2]))
+    xm = float(np.median(bust3[:, 0]))
+    # the apex's own breast (the points on its side of the section's middle)
+    near = bust3[(bust3[:, 2] > apex[2] - APEX_DEPTH) & ((bust3[:, 0] - xm) * (apex[0] - xm) >= 0)]
+    apex = np.array([float(near[:, 0].mean()), apex[1], apex[2]])
     if S.kind == "points":
         S = S.region([apex[0] - 0.05, ylo - 0.01, zc - 0.01], [apex[0] + 0.05, yhi + 0.01, 2.0])
     pts = [pc.points for pc in S.section(apex, [1.0, 0.0, 0.0])
