@@ -475,6 +475,21 @@ def test_a_limb_section_a_scan_cut_in_two_is_one_girth():
     assert abs(got - want) < 8.0, (got, want)
 
 
+def test_a_hand_beside_a_thigh_stays_out_of_its_girth():
+    """A thigh (a cylinder of radius 80 mm) with a hand (25 mm) 20 mm beside
+    it: the hand lies wholly within the thigh's reach, where a scan's
+    missing arc of the limb would, but behind the thigh's own outline (in
+    directions the thigh's piece covers), so it is not the thigh's."""
+    from o3dbody.measure.take import _limb_search
+
+    v1, t1 = _cylinder(r=0.08, h=0.4)
+    v2, t2 = _cylinder(r=0.025, h=0.4, x0=0.125)
+    S = BodySurface(np.vstack([v1, v2]), np.vstack([t1, t2 + len(v1)]))
+    g = _limb_search(S, np.array([0.0, 0.35, 0.0]), np.array([0.0, 0.05, 0.0]), 0.5, 0.5,
+                     None, (4,))[0]
+    assert g == pytest.approx(2 * 96 * 0.08 * math.sin(math.pi / 96), rel=1e-6)
+
+
 def test_a_scanned_arm_on_the_torso_stops_at_the_contact():
     """m_muscular_abd15_elb8_remesh's booth scan (seed 1307): the upper arm
     and the torso it presses on make one slab piece, and the segmentation's

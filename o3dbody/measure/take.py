@@ -52,6 +52,9 @@ FUSED_REACH, LIMB_REACH = 3.0, 2.2
 #: radius R (an arm's section is an ellipse, not a circle) and within
 #: FUSED_SHEET x R of the nearest point in its direction.
 FUSED_MARGIN, FUSED_SHEET = 1.4, 0.15
+#: A piece beside a limb's completes it (``_fragments``) only where at most
+#: this share of its directions about the axis are the limb's piece's too.
+FRAGMENT_OVERLAP = 0.5
 
 #: Trunk girths above the waist keep the points within this (m) beyond the
 #: armpits' left-right positions.
@@ -269,7 +272,8 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple,
     if np.count_nonzero(m) >= 8:
         rm = r[m]
         q = lower_quartile(rm)
-        extra = _fragments(pieces, out, origin, parts, LIMB_REACH * q)
+        extra = _fragments(pieces, out, out.points[m] - origin, origin, parts,
+                           LIMB_REACH * q, basis)
         if extra is not None:
             # one limb, two arcs: a scan's slab with a gap on either side
             out = Piece(np.concatenate([out.points, extra.points]),
@@ -297,25 +301,43 @@ def _nearest_piece(pieces: list[Piece], origin: np.ndarray, parts: tuple,
                  None if out.labels is None else out.labels[m]), fused
 
 
-def _fragments(pieces: list[Piece], out: Piece, origin: np.ndarray, parts: tuple,
-               reach: float) -> Piece | None:
-    """The pieces other than ``out`` that lie wholly within ``reach`` of the
-    axis point and hold some of the limb's parts (the rest of a limb whose
-    section a scan's gap cut in two), as one piece, all their points; None
-    when there are none.
+def _fragments(pieces: list[Piece], out: Piece, q_out: np.ndarray, origin: np.ndarray,
+               parts: tuple, reach: float, basis) -> Piece | None:
+    """The pieces other than ``out`` that complete it (the rest of a limb
+    whose section a scan's gap cut in two), as one piece, all their points;
+    None when there are none. ``q_out`` (M, 3): ``out``'s limb points less
+    the axis point.
 
-    All points: the segmentation gives the upper arm's top near the armpit
-    to the torso (m_muscular, 33 of 54 points), but a piece within the
-    limb's reach is the limb's. A piece any of whose points lie farther is
-    something else: the torso, the other leg, a hand beside the thigh."""
+    A piece completes the limb when it holds some of the limb's parts, lies
+    wholly within ``reach`` of the axis point (a piece any of whose points
+    lie farther is the torso or the other leg) and lies mostly in
+    directions about the axis that ``out`` does not cover (at most
+    FRAGMENT_OVERLAP of its 16 directions): a hand beside a thigh lies
+    behind the thigh's own outline. All its points: the segmentation gives
+    the upper arm's top near the armpit to the torso (m_muscular, 33 of 54
+    points), but a missing arc of the limb is the limb's."""
+    _, u, v = basis
+
+    def dirs(q):
+        return np.unique((np.floor(np.arctan2(q @ v, q @ u) / (np.pi / 8)).astype(np.int64)
+                          + 16) % 16)
+
+    covered = None
     keep = []
     for pc in pieces:
         if pc is out or len(pc.points) < 3:
             continue
         if pc.labels is not None and np.count_nonzero(_in_parts(pc.labels, parts)) < 3:
             continue
-        if float(np.linalg.norm(pc.points - origin, axis=1).max()) <= reach:
-            keep.append(pc)
+        q = pc.points - origin
+        if float(np.sqrt(np.add.reduce(q * q, axis=1).max())) > reach:
+            continue
+        if covered is None:
+            covered = dirs(q_out)
+        own = dirs(q)
+        if np.isin(own, covered).sum() > FRAGMENT_OVERLAP * len(own):
+            continue
+        keep.append(pc)
     if not keep:
         return None
     p3 = np.concatenate([k.points for k in keep])
