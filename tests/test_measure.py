@@ -480,13 +480,13 @@ def test_a_hand_beside_a_thigh_stays_out_of_its_girth():
     it: the hand lies wholly within the thigh's reach, where a scan's
     missing arc of the limb would, but behind the thigh's own outline (in
     directions the thigh's piece covers), so it is not the thigh's."""
-    from o3dbody.measure.take import _limb_search
-
-    v1, t1 = _cylinder(r=0.08, h=0.4)
-    v2, t2 = _cylinder(r=0.025, h=0.4, x0=0.125)
+    v1, t1 = _cylinder(r=0.08, h=0.4, x0=0.15)
+    v2, t2 = _cylinder(r=0.025, h=0.4, x0=0.275)
     S = BodySurface(np.vstack([v1, v2]), np.vstack([t1, t2 + len(v1)]))
-    g = _limb_search(S, np.array([0.0, 0.35, 0.0]), np.array([0.0, 0.05, 0.0]), 0.5, 0.5,
-                     None, (4,))[0]
+    # the left thigh's axis along the cylinder's, the crotch's mid-line at x = 0
+    A = anchors_from_points({"crotch": [0.0, 0.4, 0.0], "hip_left": [0.15, 0.38, 0.0],
+                             "knee_left": [0.15, 0.02, 0.0]}, 0.0, 1.0)
+    g = measure_body(S, A).values["mid_thigh_girth_left"].value
     assert g == pytest.approx(2 * 96 * 0.08 * math.sin(math.pi / 96), rel=1e-6)
 
 
