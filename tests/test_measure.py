@@ -519,6 +519,20 @@ def test_the_under_bust_fold_is_sought_through_the_breasts_apex():
     assert abs(got - want) < 9.0, (got, want)
 
 
+def test_an_under_bust_fold_found_too_high_steps_down_off_the_breasts():
+    """f_heavy_thighs_abd30_elb6_booth's booth scan (seed 362): a bin of the
+    front profile whose part of the breast's underside the scan did not see
+    held a stray point behind it, a false fold 4 mm above the true one,
+    where the undersides add 27 mm to the girth. Stepping down while the
+    girth falls faster than UNDERBUST_SLOPE: within 5 mm of the truth."""
+    from o3dbody.testing.evaluate import truth_measurements
+
+    r, (v, t, truth) = _scan_run("f_heavy_thighs_abd30_elb6_booth", 362)
+    want = truth_measurements(v, t, truth)["underbust_girth"]
+    got = r.measurement_set.values["underbust_girth"].value * 1000.0
+    assert abs(got - want) < 5.0, (got, want)
+
+
 def _truth_anchored(body: str, moved: dict | None = None):
     """measure_body on a bundled body's truth mesh at its rig's points,
     some of them moved (name -> (3,) offset, m), and those points."""

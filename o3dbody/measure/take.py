@@ -135,6 +135,14 @@ PROFILE_BIN = 0.004
 #: and the fold's height changes with the plane (0 to 8 mm per 10 mm).
 APEX_DEPTH = 0.01
 
+#: Under the fold, the girth changes about 1 mm per mm of height; over it,
+#: on the breasts' undersides, 3 to 20. From a fold found too high (a scan
+#: that did not see a bin's part of the underside, a stray point behind it)
+#: the level steps down UNDERBUST_STEP (m) at a time, at most UNDERBUST_STEPS
+#: times, while the girth falls by more than UNDERBUST_SLOPE per unit of
+#: height.
+UNDERBUST_STEP, UNDERBUST_STEPS, UNDERBUST_SLOPE = 0.003, 4, 3.0
+
 #: Least depth (m) of the front profile's dip under the bust for an
 #: under-bust girth: a flatter chest has none (bust and under-bust agree).
 UNDERBUST_FOLD = 0.004
@@ -1097,10 +1105,19 @@ def take_all(S: BodySurface, A: Anchors, stature: float | None = None,
                           f"{1000 * UNDERBUST_FOLD:.0f} mm of the bust-to-waist line): "
                           "under-bust and bust do not differ")
         y = float(ys[i])
-        p2, p3 = _points_of(S.horizontal([y])[0], A, ("trunk",), within_armpits=True)
-        g, band = _girth(S, p2)
+
+        def at(y):
+            p2, _ = _points_of(S.horizontal([y])[0], A, ("trunk",), within_armpits=True)
+            return _girth(S, p2)
+
+        g, band = at(y)
         if not np.isfinite(g):
             return None
+        for _ in range(UNDERBUST_STEPS):
+            g2, band2 = at(y - UNDERBUST_STEP)
+            if not (np.isfinite(g2) and g - g2 > UNDERBUST_SLOPE * UNDERBUST_STEP):
+                break
+            y, g, band = y - UNDERBUST_STEP, g2, band2
         return Value(g, V["bust_girth"].confidence, y, band_of(band))
 
     run("underbust_girth", underbust)
