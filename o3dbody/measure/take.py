@@ -335,6 +335,9 @@ def _fragments(pieces: list[Piece], out: Piece, q_out: np.ndarray, origin: np.nd
     for pc in pieces:
         if pc is out or len(pc.points) < 3:
             continue
+        qc = pc.centre - origin      # its farthest point is no nearer than its centre
+        if math.sqrt(qc.dot(qc)) > reach:
+            continue
         if pc.labels is not None and np.count_nonzero(_in_parts(pc.labels, parts)) < 3:
             continue
         q = pc.points - origin
