@@ -321,16 +321,23 @@ def _scan_run(body: str, seed: int, floor: bool = True):
     return o3dbody.process(o3dbody.io.read.geometry_from_arrays(sc.points)), (v, t, truth)
 
 
+def _scan_errors(body: str, seed: int, names, floor: bool = True) -> dict:
+    """The errors (mm) of some measurements of :func:`_scan_run`'s run
+    against the body's truth by the same definitions at the rig's levels."""
+    from o3dbody.testing.evaluate import truth_measurements
+
+    r, (v, t, truth) = _scan_run(body, seed, floor)
+    want = truth_measurements(v, t, truth)
+    return {k: r.measurement_set.values[k].value * 1000.0 - want[k] for k in names}
+
+
 def test_a_flat_hip_maximum_takes_the_middle_of_its_plateau():
     """m_slim_tall's hip girth stays within 1 mm of its maximum for 30 mm
     down to the search's lower end: a raw scan's noise picked any level on
     that plateau (22 mm from the truth's); the middle of the heights within
     0.3 % of the maximum is the same on both."""
-    from o3dbody.testing.evaluate import truth_measurements
-
-    r, (v, t, truth) = _scan_run("m_slim_tall_abd30_elb0_hand15_booth", 301)
-    got = r.measurement_set.values["hip_height"].value * 1000.0
-    assert abs(got - truth_measurements(v, t, truth)["hip_height"]) < 12.0
+    err = _scan_errors("m_slim_tall_abd30_elb0_hand15_booth", 301, ["hip_height"])
+    assert abs(err["hip_height"]) < 12.0
 
 
 def test_a_back_fused_with_the_arms_stays_in_the_chest():
@@ -338,11 +345,8 @@ def test_a_back_fused_with_the_arms_stays_in_the_chest():
     back is one piece with each arm, nearer the arms' chains, and the chest
     section kept the front alone (depth 145 mm for 268, girth 234 mm
     short); its torso-labelled points between the armpits count now."""
-    from o3dbody.testing.evaluate import truth_measurements
-
-    r, (v, t, truth) = _scan_run("m_avg_clothed_abd30_elb5_remesh", 318, floor=False)
-    got = r.measurement_set.values["chest_depth"].value * 1000.0
-    assert abs(got - truth_measurements(v, t, truth)["chest_depth"]) < 20.0
+    err = _scan_errors("m_avg_clothed_abd30_elb5_remesh", 318, ["chest_depth"], floor=False)
+    assert abs(err["chest_depth"]) < 20.0
 
 
 def test_band_depth_ignores_a_concave_stretch():
@@ -373,11 +377,8 @@ def test_a_flat_waist_minimum_takes_the_middle_of_its_plateau():
     of height): a raw scan's noise moved the lowest girth 5.8 mm from the
     truth's on this scan; the middle of the heights within 0.3 % of the
     minimum is the same on both."""
-    from o3dbody.testing.evaluate import truth_measurements
-
-    r, (v, t, truth) = _scan_run("m_slim_tall_abd25_leg4", 359)
-    got = r.measurement_set.values["waist_height"].value * 1000.0
-    assert abs(got - truth_measurements(v, t, truth)["waist_height"]) < 4.5
+    err = _scan_errors("m_slim_tall_abd25_leg4", 359, ["waist_height"])
+    assert abs(err["waist_height"]) < 4.5
 
 
 def test_a_floorless_scan_stands_on_the_sole_its_floor_shows():
@@ -397,13 +398,10 @@ def test_a_scans_acromion_is_not_its_noisiest_point():
     mean offset that corrects the girths: this booth scan's acromions read
     7.7 / 8.6 mm high with the girths' correction; TOP_GAIN times it brings
     them within the heights' target."""
-    from o3dbody.testing.evaluate import truth_measurements
-
-    r, (v, t, truth) = _scan_run("c_boy_9y_abd20_elb0_hand10_booth", 356)
-    want = truth_measurements(v, t, truth)
-    for side in ("left", "right"):
-        got = r.measurement_set.values[f"acromion_height_{side}"].value * 1000.0
-        assert abs(got - want[f"acromion_height_{side}"]) < 4.0, (side, got)
+    err = _scan_errors("c_boy_9y_abd20_elb0_hand10_booth", 356,
+                       ["acromion_height_left", "acromion_height_right"])
+    for k, e in err.items():
+        assert abs(e) < 4.0, (k, e)
 
 
 def test_a_raised_arms_unseen_shoulder_top_is_bridged():
@@ -467,12 +465,8 @@ def test_a_limb_section_a_scan_cut_in_two_is_one_girth():
     within the limb's reach of the axis, though the segmentation gives most
     of it to the torso: one section, within 8 mm of the truth (m_muscular
     is a calibration body, this scan one of bench_measure's noise fit)."""
-    from o3dbody.testing.evaluate import truth_measurements
-
-    r, (v, t, truth) = _scan_run("m_muscular", 1306)
-    want = truth_measurements(v, t, truth)["upper_arm_girth_right"]
-    got = r.measurement_set.values["upper_arm_girth_right"].value * 1000.0
-    assert abs(got - want) < 8.0, (got, want)
+    err = _scan_errors("m_muscular", 1306, ["upper_arm_girth_right"])
+    assert abs(err["upper_arm_girth_right"]) < 8.0, err
 
 
 def test_a_hand_beside_a_thigh_stays_out_of_its_girth():
@@ -496,13 +490,10 @@ def test_a_scanned_arm_on_the_torso_stops_at_the_contact():
     edge between them is not the contact; the arm's labelled points took
     the torso's outline past the notch (+33 mm on the left). The arm's own
     outline, as on a mesh: within 8 mm of the truth on both sides."""
-    from o3dbody.testing.evaluate import truth_measurements
-
-    r, (v, t, truth) = _scan_run("m_muscular_abd15_elb8_remesh", 1307)
-    want = truth_measurements(v, t, truth)
-    for side in ("left", "right"):
-        got = r.measurement_set.values[f"upper_arm_girth_{side}"].value * 1000.0
-        assert abs(got - want[f"upper_arm_girth_{side}"]) < 8.0, (side, got)
+    err = _scan_errors("m_muscular_abd15_elb8_remesh", 1307,
+                       ["upper_arm_girth_left", "upper_arm_girth_right"])
+    for k, e in err.items():
+        assert abs(e) < 8.0, (k, e)
 
 
 def test_the_under_bust_fold_is_sought_through_the_breasts_apex():
@@ -511,12 +502,8 @@ def test_the_under_bust_fold_is_sought_through_the_breasts_apex():
     flat front, and the front profile in that plane put the fold 7 mm high,
     where the breasts' undersides add 66 mm to the girth. The plane through
     the mean of the points within APEX_DEPTH of the front: within 9 mm."""
-    from o3dbody.testing.evaluate import truth_measurements
-
-    r, (v, t, truth) = _scan_run("f_heavy_thighs_abd30_elb6_booth", 312)
-    want = truth_measurements(v, t, truth)["underbust_girth"]
-    got = r.measurement_set.values["underbust_girth"].value * 1000.0
-    assert abs(got - want) < 9.0, (got, want)
+    err = _scan_errors("f_heavy_thighs_abd30_elb6_booth", 312, ["underbust_girth"])
+    assert abs(err["underbust_girth"]) < 9.0, err
 
 
 def test_an_under_bust_fold_found_too_high_steps_down_off_the_breasts():
@@ -525,12 +512,8 @@ def test_an_under_bust_fold_found_too_high_steps_down_off_the_breasts():
     held a stray point behind it, a false fold 4 mm above the true one,
     where the undersides add 27 mm to the girth. Stepping down while the
     girth falls faster than UNDERBUST_SLOPE: within 5 mm of the truth."""
-    from o3dbody.testing.evaluate import truth_measurements
-
-    r, (v, t, truth) = _scan_run("f_heavy_thighs_abd30_elb6_booth", 362)
-    want = truth_measurements(v, t, truth)["underbust_girth"]
-    got = r.measurement_set.values["underbust_girth"].value * 1000.0
-    assert abs(got - want) < 5.0, (got, want)
+    err = _scan_errors("f_heavy_thighs_abd30_elb6_booth", 362, ["underbust_girth"])
+    assert abs(err["underbust_girth"]) < 5.0, err
 
 
 def _truth_anchored(body: str, moved: dict | None = None):
