@@ -324,11 +324,8 @@ def _fragments(pieces: list[Piece], out: Piece, q_out: np.ndarray, origin: np.nd
     behind the thigh's own outline. All its points: the segmentation gives
     the upper arm's top near the armpit to the torso (m_muscular, 33 of 54
     points), but a missing arc of the limb is the limb's."""
-    _, u, v = basis
-
     def dirs(q):
-        return np.unique((np.floor(np.arctan2(q @ v, q @ u) / (np.pi / 8)).astype(np.int64)
-                          + 16) % 16)
+        return np.unique(_directions(q, basis, 16))
 
     covered = None
     keep = []
@@ -356,6 +353,15 @@ def _fragments(pieces: list[Piece], out: Piece, q_out: np.ndarray, origin: np.nd
     return Piece(p3, np.concatenate([k.points2d for k in keep]), p3.mean(axis=0), labels)
 
 
+def _directions(q: np.ndarray, basis, k: int) -> np.ndarray:
+    """Which of ``k`` equal sectors about the axis (in the section's plane,
+    ``basis`` = ``section_basis`` of its normal) each of the points ``q``
+    (M, 3, less the axis point) lies in: (M,) ints in [0, k)."""
+    _, u, v = basis
+    ang = np.arctan2(q @ v, q @ u)
+    return (np.floor(ang / (np.pi / (k // 2))).astype(np.int64) + k) % k
+
+
 def _limb_outline(q: np.ndarray, r: np.ndarray, basis) -> np.ndarray:
     """Which points of a section fused to the torso are the limb's own
     outline: ``q`` (M, 3) the points less the axis point, ``r`` (M,) their
@@ -368,9 +374,7 @@ def _limb_outline(q: np.ndarray, r: np.ndarray, basis) -> np.ndarray:
     FUSED_MARGIN x the reach of a round limb of radius R whose nearest
     point lies ``r.min()`` away, 2 R - r.min() (the torso's outline
     beyond the notch)."""
-    _, u, v = basis
-    ang = np.arctan2(q @ v, q @ u)
-    bins = (np.floor(ang / (np.pi / 16)).astype(np.int64) + 32) % 32
+    bins = _directions(q, basis, 32)
     near = np.full(32, np.inf)
     np.minimum.at(near, bins, r)
     R = float(np.median(near[np.isfinite(near)]))
@@ -387,10 +391,10 @@ def _coverage(p3: np.ndarray, o: np.ndarray, n: np.ndarray, side: tuple | None =
     plane within 1.5 times the points' median reach counts as covered: the
     contact of touching thighs, which no sensor sees, is where the tape
     crosses. ``basis``: ``section_basis(n)`` when the caller has it."""
-    _, u, v = section_basis(n) if basis is None else basis
+    basis = section_basis(n) if basis is None else basis
+    _, u, v = basis
     q = p3 - o
-    ang = np.arctan2(q @ v, q @ u)
-    bins = (np.floor(ang / (np.pi / 8)).astype(np.int64) + 16) % 16
+    bins = _directions(q, basis, 16)
     seen = np.zeros(16, bool)
     seen[bins] = True
     if side is not None and len(q):
