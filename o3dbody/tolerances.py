@@ -189,6 +189,16 @@ APEX_VAULT_BAND, APEX_VAULT_PAD, APEX_VAULT_FIT, APEX_VAULT_REACH = 5.0, 3.0, 6.
 #: row without a point skipped, a wall's edge moving at most
 #: APEX_VAULT_STEP spacings from one bin to the next.
 APEX_VAULT_MISS, APEX_VAULT_STEP = 2, 2.0
+#: The crotch's vault unseen in the coronal plane: the mid-sagittal section
+#: (points within a spacing of the apex's x, not side walls) still shows
+#: the perineum in front of and behind it. Where its nearest seen stretches
+#: on either side lie less than APEX_CHORD_GAP of the stature apart, the
+#: chord between them at the plane is the apex's height, in place of the
+#: half circle over the walls (chosen on bench_measure's 58 table scans,
+#: seeds 300-480: crotch height |error| p90 11.1 -> 7.1 mm, 13 scans moved,
+#: the four of 10-12 mm down to 2-6; the chords that spanned 0.07 of the
+#: stature or more crossed the whole saddle, 21 mm high on m_slim_tall).
+APEX_CHORD_GAP = 0.055
 #: Shoulder points: the sagittal cut through the armpit, within this depth
 #: (stature) of the armpit's and this height above it.
 SHOULDER_CUT_DEPTH, SHOULDER_CUT_HEIGHT = 0.1, 0.15

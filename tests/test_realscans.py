@@ -264,6 +264,23 @@ def test_armpit_and_crotch_vaults_the_booth_did_not_see():
     assert abs(up_errors("f_avg", "booth", 310, ["crotch"])[0]) < 5.0
 
 
+@pytest.mark.parametrize("name, seed, floor", [("m_muscular", 371, True),
+                                               ("m_heavy", 469, False),
+                                               ("c_boy_9y", 350, True)])
+def test_an_unseen_crotch_vault_takes_the_perineums_chord(name, seed, floor):
+    """Three scans whose crotch vault no sensor saw in the coronal plane:
+    the half circle over the walls' last width put the crotch 11 mm high
+    on m_muscular's (the perineum is flatter) and 10 mm low on m_heavy's and
+    c_boy's (the walls stopped well short of the apex). The mid-sagittal
+    section saw the perineum in front of and behind the plane; the chord
+    between the two stretches lands within 7 mm of the rig's crotch."""
+    sc, tr = _scan(name, random_config(seed, units="m", floor=floor))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    up = np.asarray(tr["frame"]["up"], float)
+    got = r.frame.to_input(r.landmarks["crotch"].position)
+    assert abs((got - np.asarray(tr["landmarks"]["crotch"])) @ up) * 1000.0 < 7.0
+
+
 def test_a_head_cut_that_caught_part_of_the_section_is_not_the_neck():
     """c_girl_8y_abd25's booth scan (seed 354): the child's neck perimeter
     never fell to 0.6 of the shoulders', so the cuts went on up the head,

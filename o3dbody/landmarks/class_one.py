@@ -32,7 +32,8 @@ from ..errors import FeatureError
 from ..geometry.graphs import cluster_labels
 from ..geometry.sections import hull_perimeter
 from ..geometry.vectors import dome_vertex
-from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CREASE_SPACINGS,
+from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CHORD_GAP,
+                          APEX_CREASE_SPACINGS,
                           APEX_VAULT_BAND, APEX_VAULT_FIT, APEX_VAULT_MISS, APEX_VAULT_PAD,
                           APEX_VAULT_REACH, APEX_VAULT_STEP,
                           APEX_WALL_BAND, APEX_WALL_LINK, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS,
@@ -810,7 +811,7 @@ def find_tips(B: BodySlabs, c1: ClassOne, parts: np.ndarray) -> tuple[dict, dict
 
 
 def _apex(B: BodySlabs, z0: float, xlo: float, xhi: float, ylo: float, yhi: float,
-          side: float, vault: float | None = APEX_VAULT_BAND):
+          side: float, vault: float | None = APEX_VAULT_BAND, chord: bool = False):
     """Apex of a gap in the coronal section ``|z - z0| < s``, over the gap's
     x range: the highest point of its ceiling (a downward-facing surface
     point) or, where the gap closes into a crease (surfaces closer than the
@@ -818,8 +819,10 @@ def _apex(B: BodySlabs, z0: float, xlo: float, xhi: float, ylo: float, yhi: floa
     pointing at each other, a few spacings apart), or the hollow's walls'
     top; with ``vault`` (a band's half-depth in spacings, or None), where
     no ceiling was seen, also the top of the gap followed up its walls
-    (:func:`_vault_top`). `side` is +1 when the outer wall (arm, left
-    leg) lies at larger x. None when the section holds neither."""
+    (:func:`_vault_top`); with ``chord`` (the crotch), where that vault is
+    the apex, the mid-sagittal section's chord across it instead, where
+    seen (:func:`_sagittal_chord`). `side` is +1 when the outer wall (arm,
+    left leg) lies at larger x. None when the section holds neither."""
     p, n = B.p, B.n
     sel = np.flatnonzero((np.abs(p[:, 2] - z0) < B.s) & (p[:, 0] >= min(xlo, xhi))
                          & (p[:, 0] <= max(xlo, xhi)) & (p[:, 1] >= ylo) & (p[:, 1] <= yhi))
@@ -869,6 +872,7 @@ def _apex(B: BodySlabs, z0: float, xlo: float, xhi: float, ylo: float, yhi: floa
         top = float(np.sort(p[band, 1])[-2])          # one stray point is not the wall
         near = band[p[band, 1] >= top - B.s]
         cands.append((top, float(p[near, 0].mean())))
+    w = None
     if vault is not None and not ceiling:
         # The vault unseen: the wall tops alone sit below it by the vault's
         # height, about half the gap's width there.
@@ -878,7 +882,37 @@ def _apex(B: BodySlabs, z0: float, xlo: float, xhi: float, ylo: float, yhi: floa
     if not cands:
         return None
     y, x = max(cands)
+    if chord and w is not None and (y, x) == w:
+        # a half circle is the vault's guess; the perineum seen in front of
+        # and behind the plane says how high it is
+        c = _sagittal_chord(p, n, z0, x, ylo, yhi, B.s, APEX_CHORD_GAP * B.H)
+        if c is not None:
+            y = c
     return np.array([x, y, z0])
+
+
+def _sagittal_chord(p: np.ndarray, n: np.ndarray, z0: float, x: float, ylo: float,
+                    yhi: float, s: float, gap: float) -> float | None:
+    """Height at ``z = z0`` of the chord across a hole in the sagittal
+    section within ``s`` of ``x`` (points ``p`` and normals ``n``, (N, 3),
+    between heights ``ylo`` and ``yhi``): between the seen surface nearest
+    the plane on either side (per side the medians of the 3 points nearest
+    it; side walls, ``|n_x| > 0.5``, left out), for a hole less than
+    ``gap`` wide; None otherwise, or with fewer than 3 points on a side."""
+    sel = ((np.abs(p[:, 0] - x) < s) & (p[:, 1] >= ylo) & (p[:, 1] <= yhi)
+           & (np.abs(p[:, 2] - z0) <= gap) & (np.abs(n[:, 0]) <= 0.5))
+    q = p[sel]
+    ends = []
+    for m in (q[:, 2] >= z0, q[:, 2] < z0):
+        e = q[m]
+        if len(e) < 3:
+            return None
+        e = e[np.argsort(np.abs(e[:, 2] - z0), kind="stable")[:3]]
+        ends.append((float(np.median(e[:, 2])), float(np.median(e[:, 1]))))
+    (zf, yf), (zb, yb) = ends
+    if not zf - zb < gap or zf <= zb:
+        return None
+    return yb + (yf - yb) * (z0 - zb) / (zf - zb)
 
 
 def _climb(valid: np.ndarray, edge: np.ndarray | None = None, step: float = np.inf) -> list:
@@ -969,9 +1003,9 @@ def _vault_top(p: np.ndarray, n: np.ndarray, z0: float, xlo: float, xhi: float, 
 
 
 def _apex_landmark(B: BodySlabs, raw: Landmark, gap: Gap, z0: float, side: float,
-                   vault: float | None) -> Landmark:
+                   vault: float | None, chord: bool = False) -> Landmark:
     a = _apex(B, z0, gap.x0, gap.x1, gap.y - APEX_BELOW * B.H, gap.y + APEX_ABOVE * B.H, side,
-              vault)
+              vault, chord)
     conf = raw.confidence
     if a is None:       # apex unseen (a scan's shadow): the ray pair on that plane
         a = np.array([raw.position[0], raw.position[1], z0])
@@ -1011,5 +1045,5 @@ def gap_apexes(B: BodySlabs, c1: ClassOne, shoulder_depth: dict, hips: dict) -> 
         # meet the pelvis, no vault
         gap = c1.gaps["crotch"]
         out["crotch"] = _apex_landmark(B, c1.landmarks["crotch"], gap, z0, 1.0,
-                                       None if gap.contact else APEX_WALL_BAND)
+                                       None if gap.contact else APEX_WALL_BAND, chord=True)
     return out
