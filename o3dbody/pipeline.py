@@ -34,7 +34,7 @@ from .skeleton import (Joints, build_skeleton, estimate_joints, initial_skeleton
                        mirror_short_arms, trunk_joints)
 from .sweep import DEFAULT_RESOLUTION, build_sweep, check_resolution
 from .tolerances import (ARMPIT_HEIGHT, CROWN_CAP, CROWN_MIN_POINTS, FLOOR_UNSEEN_MARGIN,
-                         SOLE_HIDDEN)
+                         SOLE_HIDDEN, SOLE_SEEN)
 from .wireframe import build_wireframe, default_density
 
 __all__ = ["process", "intake", "Intake", "load_input", "find_points", "sweep_at",
@@ -84,10 +84,16 @@ class Intake:
         Their outward normals, internal frame.
     stature : float
         Metres (the visible height when the feet are out of view).
+    sole : float
+        The sole plane's height (internal y, :func:`sole_plane`): what the
+        heights stand on.
     timings : dict of str -> float
         Seconds for 'read', 'clean', 'orient'.
     feet_in_view : bool
         False when the lowest part is not feet (legs cut off by a camera).
+    soles_unseen : bool
+        A mesh that shows no sole (a booth's, cut open there), whose sole
+        plane lies under its lowest vertex.
     """
 
     geom: InputGeometry
@@ -97,8 +103,10 @@ class Intake:
     points: np.ndarray
     normals: np.ndarray
     stature: float
+    sole: float
     timings: dict
     feet_in_view: bool = True
+    soles_unseen: bool = False
 
 
 def intake(source, *, up: str | None = None, front: str | None = None,
@@ -152,10 +160,11 @@ def intake(source, *, up: str | None = None, front: str | None = None,
     check_standing_human(internal, clean.voxel * frame.scale,
                          clean.link * frame.scale if tri is not None else None)
     feet = clean.floor_plane is not None or feet_in_view(internal)
+    sole, soles_unseen = sole_plane(geom, tri, frame, internal, clean)
     timings["orient"] = time.perf_counter() - t
     return Intake(geom=geom, triangles=tri, clean=clean, frame=frame, points=internal,
-                  normals=normals, stature=_stature(geom, tri, frame, internal, clean),
-                  timings=timings, feet_in_view=feet)
+                  normals=normals, stature=_stature(geom, tri, frame, internal, sole),
+                  sole=sole, timings=timings, feet_in_view=feet, soles_unseen=soles_unseen)
 
 
 def _unorder(values: np.ndarray | None, order: np.ndarray) -> np.ndarray | None:
@@ -409,10 +418,11 @@ def _process(source, *, up, front, units, resolution, density, seed, strict,
     t = time.perf_counter()
     spacing = clean.link * frame.scale
     note("features")
+    # a closed mesh stands on its lowest point (the slabs' own floor)
     found, joint_set = find_points(internal, normals, spacing, strict=strict,
                                    feet_in_view=it.feet_in_view,
-                                   sole=None if it.triangles is not None else
-                                   sole_height(internal, clean, frame))
+                                   sole=None if it.triangles is not None and not it.soles_unseen
+                                   else it.sole)
     timings["features"] = time.perf_counter() - t
     t = time.perf_counter()
     skel = build_skeleton(found.landmarks, joint_set.joints)
@@ -475,12 +485,9 @@ def _measure(it: Intake, found: LandmarkSet, skel, estimated: dict, sweep, statu
         remap = np.full(len(it.geom.vertices), -1, np.int64)
         remap[used] = np.arange(len(used))
         mesh = (it.frame.to_internal(it.geom.vertices[used]), remap[it.triangles])
-    if found.floor is not None:
-        floor = float(found.floor)
-    elif mesh is not None:
-        floor = float(mesh[0][:, 1].min())
-    else:  # the floor plane, or under the lowest point (as the stature)
-        floor = sole_height(it.points, it.clean, it.frame)
+    # the floor estimated under a cut-off scan, or the sole plane (as the
+    # stature's)
+    floor = float(found.floor) if found.floor is not None else it.sole
     return measure_run(mesh=mesh, points=it.points, normals=it.normals, spacing=spacing,
                        parts=found.parts, landmarks=found.landmarks, joints=skel.joints,
                        estimated=estimated, stature=stature, floor=floor, sweep=sweep,
@@ -521,25 +528,64 @@ def sweep_at(result: BodyResult, resolution: int = DEFAULT_RESOLUTION,
     return wf, build_sweep(wf, n)
 
 
-def _stature(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud) -> float:
-    """Head top to sole, metres.
+def sole_plane(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud
+               ) -> tuple[float, bool]:
+    """The sole plane's height (internal y) and whether a mesh's soles are
+    unseen.
 
-    A mesh has its soles: use its exact vertices, and its highest one for
-    the head top unless the crown is open (a booth mesh's hole there: the
-    rim lies under the vertex), where :func:`crown_height` bridges it. A
-    scan's soles are hidden on the floor, so measure from the floor plane
-    when there is one (the frame's origin lies on it) and from the lowest
-    point otherwise; its head top is :func:`crown_height`'s.
+    A mesh that shows its soles stands on its lowest vertex. One that shows
+    none (less than :data:`SOLE_SEEN` of the stature squared of horizontal
+    faces within 2 working spacings of its lowest vertex: a booth's, whose
+    sensors saw no sole and whose software cut the unseen surface away, the
+    holes' rim 2-7 mm above the sole) stands :data:`SOLE_HIDDEN` working
+    spacings under it, as a floorless scan under its lowest point
+    (:func:`sole_height`).
+
+    Parameters
+    ----------
+    geom : InputGeometry
+    tri : (M, 3) int array or None
+        The mesh's triangles; None for a scan.
+    frame : Frame
+    internal : (K, 3) float array
+        The cleaned points, internal frame.
+    clean : CleanCloud
+
+    Returns
+    -------
+    sole : float
+        Metres, internal frame.
+    unseen : bool
+    """
+    if tri is None:
+        return sole_height(internal, clean, frame), False
+    p = frame.to_internal(geom.vertices)
+    used = np.unique(tri)
+    lo, hi = float(p[used, 1].min()), float(p[used, 1].max())
+    spacing = clean.link * frame.scale
+    low = tri[p[tri, 1].max(axis=1) < lo + 2.0 * spacing]
+    n = np.cross(p[low[:, 1]] - p[low[:, 0]], p[low[:, 2]] - p[low[:, 0]])   # 2 x area
+    # either winding: a face at the bottom that lies flat is a sole's
+    flat = 0.5 * np.linalg.norm(n, axis=1)[np.abs(n[:, 1]) > 0.5 * np.linalg.norm(n, axis=1)]
+    if flat.sum() < SOLE_SEEN * (hi - lo) ** 2:
+        return lo - SOLE_HIDDEN * spacing, True
+    return lo, False
+
+
+def _stature(geom, tri, frame: Frame, internal: np.ndarray, sole: float) -> float:
+    """Head top to the sole plane (:func:`sole_plane`), metres.
+
+    A mesh's head top is its highest vertex unless the crown is open (a
+    booth mesh's hole there: the rim lies under the vertex), where
+    :func:`crown_height` bridges it; a scan's is :func:`crown_height`'s.
     """
     if tri is not None:
         used = np.flatnonzero(np.bincount(tri.ravel(), minlength=len(geom.vertices)))
         p = frame.to_internal(geom.vertices)
-        y = p[used, 1]
-        lo, hi = float(y.min()), float(y.max())
-        if open_crown(p[:, 1], tri, hi - CROWN_CAP * (hi - lo)):
-            return crown_height(p[used], lo) - lo
-        return hi - lo
-    sole = sole_height(internal, clean, frame)
+        hi = float(p[used, 1].max())
+        if open_crown(p[:, 1], tri, hi - CROWN_CAP * (hi - sole)):
+            return crown_height(p[used], sole) - sole
+        return hi - sole
     return crown_height(internal, sole) - sole
 
 

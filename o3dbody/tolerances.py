@@ -437,6 +437,12 @@ SECTION_REACH = {"torso": 0.45, "head": 0.25, "arm": 0.16, "leg": 0.25, "foot": 
 #: low head top in the sole) floorless heights read ~2.2 mm high, the
 #: statures 2.6-3.3; at 1.0 the statures differ by 0.3-0.95 mm.
 SOLE_HIDDEN = 1.0
+#: A mesh shows its soles where the faces lying flat (normal within 60
+#: degrees of vertical) within 2 working spacings of its lowest vertex
+#: cover this share of the stature squared: 0.003-0.008 on the 20 bundled
+#: bodies with soles (80-255 cm^2), 0 on the 9 booth-finished ones, whose
+#: soles were cut open (o3dbody.testing.remesh.booth_remesh).
+SOLE_SEEN = 0.0005
 #: A scan's head top: the vertex of the paraboloid through the points within
 #: this much (stature) of the highest, at least CROWN_MIN_POINTS of them.
 #: The highest points lie under the crown where a booth's top sensors look

@@ -372,3 +372,19 @@ def test_cli_unknown_body_is_a_tool_error(tmp_path):
 def test_cli_bad_usage():
     p = run_cli("--camera", "big", "--quiet")
     assert p.returncode == 2
+
+
+def test_measurement_truth_stands_on_the_persons_sole():
+    """The truth's heights are the person's, from the sole they stood on:
+    a booth mesh's soles are cut open and its lowest vertex, the holes'
+    rim, lies 5.6 mm above it on c_boy_9y_abd20's, where the truth's
+    stature read 1314.7 mm for the person's 1320.3 (and every height as
+    much short). The floor is now the truth's stature under the head top."""
+    from tools.makehuman import load_body
+
+    for name in ("c_boy_9y", "c_boy_9y_abd20_elb0_hand10_booth"):
+        v, t, truth = load_body(name)
+        got = ev.truth_measurements(v, t, truth)
+        assert got["stature"] == pytest.approx(1000.0 * truth["stature"], abs=0.01), name
+        assert got["ankle_height_left"] == pytest.approx(
+            1000.0 * truth["joints"]["ankle_left"][1], abs=0.01), name

@@ -512,10 +512,36 @@ def test_mesh_stature_bridges_an_open_crown():
 
     v, t, truth = load_truth("f_avg_abd20_elb3_booth")
     y = v[np.unique(largest_mesh_component(v, t)), 1]    # the run's body (a stray triangle off)
-    person = truth["landmarks"]["calvaria"][1] - y.min()
+    crown = truth["landmarks"]["calvaria"][1]
+    assert crown - y.max() > 0.005       # the rim lies under the crown
     it = intake(geometry_from_arrays(v, t), up="y", front="z")
-    assert person - float(np.ptp(y)) > 0.005       # the rim lies under the crown
-    assert abs(it.stature - person) < 0.002, (it.stature - person) * 1000
+    # the head top, above the sole plane whatever that is (the soles are
+    # open too, test_a_mesh_that_shows_no_sole_stands_under_its_lowest_vertex)
+    top = it.frame.to_internal(np.array([[0.0, crown, 0.0]]))[0, 1]
+    assert abs(it.sole + it.stature - top) < 0.002, (it.sole + it.stature - top) * 1000
     v, t, _ = load_truth("f_avg")
     it = intake(geometry_from_arrays(v, t), up="y", front="z")
     assert it.stature == pytest.approx(float(np.ptp(v[np.unique(t), 1])), abs=1e-9)
+
+
+def test_a_mesh_that_shows_no_sole_stands_under_its_lowest_vertex():
+    """A booth mesh's soles are cut open (its sensors saw none): its lowest
+    vertex is the holes' rim, 5-7 mm above the sole the person stood on on
+    these three, whose statures read 6.8-8.2 mm short of the person's. A mesh with no face lying flat near its lowest vertex stands,
+    as a floorless scan does, a working spacing under it; a mesh that shows
+    its soles keeps its lowest vertex, a hole or not (the clothed remesh's
+    density trim opens a few there)."""
+    from o3dbody.intake.clean import largest_mesh_component
+    from tools.makehuman import load_body as load_truth
+
+    for name in ("c_boy_9y_abd20_elb0_hand10_booth", "f_avg_abd20_elb3_booth",
+                 "m_old_short_thighs_abd25_elb4_booth"):
+        v, t, truth = load_truth(name)
+        it = intake(geometry_from_arrays(v, t), up="y", front="z")
+        assert it.soles_unseen, name
+        assert abs(it.stature - truth["stature"]) < 0.006, (name, it.stature - truth["stature"])
+    for name in ("f_avg", "m_avg_clothed_abd30_elb5_remesh"):
+        v, t, truth = load_truth(name)
+        it = intake(geometry_from_arrays(v, t), up="y", front="z")
+        lo = it.frame.to_internal(v[np.unique(largest_mesh_component(v, t))])[:, 1].min()
+        assert not it.soles_unseen and it.sole == lo, name

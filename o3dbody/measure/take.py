@@ -96,7 +96,11 @@ CROTCH_FLOOR = 0.01
 #: -0.2 / +0.4 (left / right) at 3. Held-out scans (seeds 356-376): |error|
 #: median / p90 2.9-5.0 / 6.7-10.1 mm at 1, 1.4-3.4 / 4.4-7.9 at 3; the
 #: band of the shoulder's sagittal section can hold some shape, and a few
-#: scans now read 5-14 mm low.
+#: scans now read 5-14 mm low. Rechecked once booth meshes stood on their
+#: sole plane (2026-12-24; the same 16 scans, whose booth meshes' heights
+#: had stood on their soles' holes' rim): scan - mesh median -1.0 / -0.7
+#: (mm, floor) and -0.2 / +0.1 (m, floorless); against the person's truth
+#: mean +2.0 mm at 1, -0.2 at 3.
 TOP_GAIN = 3.0
 
 #: Confidence factor of an acromion taken over an unseen gap, and how far

@@ -626,8 +626,10 @@ def measure_target(name: str) -> tuple[str, float]:
 def truth_anchors(vertices: np.ndarray, triangles: np.ndarray, truth: Mapping[str, Any],
                   moved: Mapping[str, np.ndarray] | None = None):
     """The measurement anchors of a MakeHuman body from its truth: the rig's
-    joints and landmarks, floor from the mesh, head top from the mesh or
-    the truth's calvaria where that is higher (an open crown); ``moved``
+    joints and landmarks, head top from the mesh or the truth's calvaria
+    where that is higher (an open crown), floor the truth's stature below
+    it (the standing surface, under a booth mesh's open soles; the mesh's
+    lowest point without a stature); ``moved``
     (name -> (3,) offset, the truth's units) shifts some points (how much a
     measurement follows a point).
 
@@ -649,15 +651,20 @@ def truth_anchors(vertices: np.ndarray, triangles: np.ndarray, truth: Mapping[st
     # leaves its highest vertex, the hole's rim, 1-7 mm under the source
     # body's calvaria
     top = max(float(y.max()), float(pts["calvaria"][1])) if "calvaria" in pts else float(y.max())
-    return anchors_from_points(pts, float(y.min()), top)
+    # ... and so is the floor: the standing surface, the truth's stature
+    # under that top (a booth mesh's soles are cut open, its lowest vertex
+    # the holes' rim, 2-7 mm above the sole the person stood on)
+    floor = top - float(truth["stature"]) if "stature" in truth else float(y.min())
+    return anchors_from_points(pts, floor, top)
 
 
 def truth_measurements(vertices: np.ndarray, triangles: np.ndarray,
                        truth: Mapping[str, Any]) -> dict[str, float]:
     """The measurements of a MakeHuman body by o3dbody's definitions, taken
     on its ground-truth mesh at the rig's levels (its truth joints, armpits
-    and crotch; floor and head top from the mesh, the head top from the
-    calvaria over an open crown), never from o3dbody's own points.
+    and crotch; head top from the mesh, or the calvaria over an open crown;
+    the floor the truth's stature below it), never from o3dbody's own
+    points.
 
     Parameters
     ----------
