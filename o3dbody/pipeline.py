@@ -472,7 +472,9 @@ def _process(source, *, up, front, units, resolution, density, seed, strict,
                       estimated=estimated, timings=timings, landmark_set=found,
                       joint_set=joint_set, skeleton=skel,
                       initial_skeleton=init, wireframe=wf, sweep=sweep,
-                      measurement_set=mset, extra={"kind": geom.kind})
+                      measurement_set=mset, extra={"kind": geom.kind},
+                      sole_estimated=it.soles_unseen or (it.triangles is None
+                                                         and clean.floor_plane is None))
 
 
 def _measure(it: Intake, found: LandmarkSet, skel, estimated: dict, sweep, stature: float,

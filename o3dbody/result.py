@@ -70,6 +70,10 @@ class BodyResult:
         sweep by resolution, the first's being ``wireframe`` and ``sweep``
         (files ``sweep_<N>.ply``, body.json's ``sweep.resolutions``); empty
         otherwise.
+    sole_estimated : bool
+        The heights stand on a sole plane placed under the lowest point (a
+        scan without a floor, a mesh that shows no sole), not on a floor or
+        a sole seen.
     """
 
     input: str | None
@@ -96,6 +100,7 @@ class BodyResult:
     measurement_set: object = None
     extra: dict = field(default_factory=dict)
     sweeps: dict = field(default_factory=dict)
+    sole_estimated: bool = False
 
     def _pos(self, p) -> list[float]:
         q = self.frame.to_input(np.asarray(p, float))
@@ -127,7 +132,8 @@ class BodyResult:
                          "working_points": int(len(self.clean.points)),
                          "voxel": round(float(self.clean.voxel), 6),
                          "removed": dict(self.clean.removed),
-                         "floor_found": self.clean.floor_plane is not None},
+                         "floor_found": self.clean.floor_plane is not None,
+                         "sole_estimated": bool(self.sole_estimated)},
             "timings": {k: round(float(v), 4) for k, v in self.timings.items()},
             "files": dict(self.files),
         }

@@ -545,3 +545,22 @@ def test_a_mesh_that_shows_no_sole_stands_under_its_lowest_vertex():
         it = intake(geometry_from_arrays(v, t), up="y", front="z")
         lo = it.frame.to_internal(v[np.unique(largest_mesh_component(v, t))])[:, 1].min()
         assert not it.soles_unseen and it.sole == lo, name
+
+
+def test_body_json_says_when_the_sole_is_estimated():
+    """``cleaning.sole_estimated``: the heights stand on a sole plane placed
+    under the lowest point, on a booth mesh that shows no sole and on a
+    scan without a floor; not on a closed mesh nor a scan with its floor."""
+    import o3dbody
+    from tools.makehuman import load_body as load_truth
+
+    for name, want in (("c_boy_9y_abd20_elb0_hand10_booth", True), ("c_boy_9y", False)):
+        v, t, _ = load_truth(name)
+        doc = o3dbody.process(geometry_from_arrays(v, t)).to_json()
+        assert doc["cleaning"]["sole_estimated"] is want, name
+    v, t, _ = load_truth("c_boy_9y")
+    for floor in (True, False):
+        pts = simulate_scan(v, t, random_config(300, units="mm", floor=floor)).points
+        doc = o3dbody.process(geometry_from_arrays(pts)).to_json()
+        assert doc["cleaning"]["floor_found"] is floor
+        assert doc["cleaning"]["sole_estimated"] is (not floor)
