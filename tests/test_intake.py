@@ -527,9 +527,10 @@ def test_mesh_stature_bridges_an_open_crown():
 def test_a_mesh_that_shows_no_sole_stands_under_its_lowest_vertex():
     """A booth mesh's soles are cut open (its sensors saw none): its lowest
     vertex is the holes' rim, 5-7 mm above the sole the person stood on on
-    these three, whose statures read 6.8-8.2 mm short of the person's. A mesh with no face lying flat near its lowest vertex stands,
-    as a floorless scan does, a working spacing under it; a mesh that shows
-    its soles keeps its lowest vertex, a hole or not (the clothed remesh's
+    these three, whose statures read 6.8-8.2 mm short of the person's. A
+    mesh with no face lying flat near its lowest vertex stands, as a
+    floorless scan does, a working spacing under it; a mesh that shows its
+    soles keeps its lowest vertex, a hole or not (the clothed remesh's
     density trim opens a few there)."""
     from o3dbody.intake.clean import largest_mesh_component
     from tools.makehuman import load_body as load_truth
