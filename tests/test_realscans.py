@@ -281,6 +281,20 @@ def test_an_unseen_crotch_vault_takes_the_perineums_chord(name, seed, floor):
     assert abs((got - np.asarray(tr["landmarks"]["crotch"])) @ up) * 1000.0 < 7.0
 
 
+def test_legs_cut_above_every_start_level_still_give_the_crotch():
+    """c_girl_8y_abd25's depth-camera scan (seed 1413) starts 0.45 m up, 130
+    mm under her crotch. With the floor estimated under the cut (0.55 m
+    under it: the armpits' share of a stature read 7 % tall), every share
+    of the stature the leg loops are sought at lay under the scan or above
+    the crotch, and the run was refused (exit 7). The cut itself is now
+    tried last, where the floor is estimated: the legs just over it."""
+    sc, tr = _scan("c_girl_8y_abd25_elb5_booth", variant_config("kinect", 1413))
+    r = o3dbody.process(geometry_from_arrays(sc.points))
+    assert _mm(r, tr["landmarks"]["crotch"], r.landmarks["crotch"].position) < 25.0
+    for k in ("hip_left", "hip_right"):
+        assert _mm(r, tr["joints"][k], r.joints[k]) < 30.0, k
+
+
 def test_a_head_cut_that_caught_part_of_the_section_is_not_the_neck():
     """c_girl_8y_abd25's booth scan (seed 354): the child's neck perimeter
     never fell to 0.6 of the shoulders', so the cuts went on up the head,

@@ -33,7 +33,7 @@ from ..geometry.graphs import cluster_labels
 from ..geometry.sections import hull_perimeter
 from ..geometry.vectors import dome_vertex
 from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CHORD_GAP,
-                          APEX_CREASE_SPACINGS,
+                          APEX_CREASE_SPACINGS, CROTCH_CUT_ABOVE,
                           APEX_VAULT_BAND, APEX_VAULT_FIT, APEX_VAULT_MISS, APEX_VAULT_PAD,
                           APEX_VAULT_REACH, APEX_VAULT_STEP,
                           APEX_WALL_BAND, APEX_WALL_LINK, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS,
@@ -301,8 +301,13 @@ def _loop_crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict
     of the perineum), any two samples of a column make its pair, at the
     join's cut (half the confidence), as for the armpits."""
     start = None
-    for frac in CROTCH_START_LEVELS:
-        k0 = B.k_of(B.h(frac))
+    levels_tried = [B.k_of(B.h(frac)) for frac in CROTCH_START_LEVELS]
+    if float(B.ysort[0]) > B.y0:
+        # the floor estimated under legs a camera cut off: the cut may lie
+        # above every share of the stature tried (a child's, at 0.45 m),
+        # and its legs just over it are the lowest seen
+        levels_tried.append(B.k_of(float(B.ysort[0]) + CROTCH_CUT_ABOVE * B.s))
+    for k0 in levels_tried:
         lv = B.level(k0)
         big = [b for b in lv.blobs if b.n >= MIN_BLOB]
         left = [b for b in big if b.centre[0] > B.cx(lv.y)]
