@@ -128,11 +128,13 @@ RAYPAIR_CONFIDENCE_SCALE = 0.1
 #: shows two (shins first: apart on nearly every stance; thighs last, for
 #: scans whose legs a camera cut off).
 CROTCH_START_LEVELS = (0.25, 0.2, 0.15, 0.12, 0.3, 0.35, 0.4)
-#: ... and where the floor was estimated under legs a camera cut off, last,
-#: this many spacings above the lowest point seen (the cut).
-CROTCH_CUT_ABOVE = 2.0
 #: ... and followed up to this level.
 CROTCH_HIGHEST = 0.7
+#: Where the floor was estimated under legs a camera cut off, the leg loops
+#: are last sought this many spacings above the lowest point seen (the cut):
+#: a child's legs cut 130 mm under the crotch lay above every share of the
+#: stature tried, under a floor estimated 0.1 m too low.
+CROTCH_CUT_ABOVE = 2.0
 #: The joined loop at the crotch has no front/back ray pairs (the perineum's
 #: front or back unseen): the pairs are sought this many cuts higher (the
 #: landmark keeps the join's height, at half the confidence).

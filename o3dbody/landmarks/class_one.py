@@ -33,7 +33,7 @@ from ..geometry.graphs import cluster_labels
 from ..geometry.sections import hull_perimeter
 from ..geometry.vectors import dome_vertex
 from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CHORD_GAP,
-                          APEX_CREASE_SPACINGS, CROTCH_CUT_ABOVE,
+                          APEX_CREASE_SPACINGS,
                           APEX_VAULT_BAND, APEX_VAULT_FIT, APEX_VAULT_MISS, APEX_VAULT_PAD,
                           APEX_VAULT_REACH, APEX_VAULT_STEP,
                           APEX_WALL_BAND, APEX_WALL_LINK, ARMPIT_HIGHEST, ARMPIT_JOIN_CUTS,
@@ -41,8 +41,8 @@ from ..tolerances import (APEX_ABOVE, APEX_BELOW, APEX_CEILING_NORMAL, APEX_CHOR
                           CALVARIA_CAP, CALVARIA_HOLE, CONFIDENCE, CONTACT_ABOVE, CONTACT_DEPTH,
                           CONTACT_FLAT, CONTACT_GAP, CONTACT_JUMP, CONTACT_MEDIAN, CONTACT_SLOPE,
                           CONTACT_SPARSE, CONTACT_TOP, CONTACT_TOP_WINDOW, CONTACT_WINDOW,
-                          CROTCH_HIGHEST, CROTCH_RESPLIT_SHARE, CROTCH_RESPLIT_WINDOW,
-                          CROTCH_START_LEVELS, CROTCH_UNSEEN_CUTS,
+                          CROTCH_CUT_ABOVE, CROTCH_HIGHEST, CROTCH_RESPLIT_SHARE,
+                          CROTCH_RESPLIT_WINDOW, CROTCH_START_LEVELS, CROTCH_UNSEEN_CUTS,
                           FINGER_REACH, FOOT_HEIGHT, GAP_BISECTIONS, GAP_MARGIN_SPACINGS,
                           MIN_BLOB,
                           NECK_MIN_TOL, NECK_REACH, NECK_RISE, NECK_TOP_MARGIN,
@@ -296,10 +296,13 @@ def _loop_crotch(B: BodySlabs, lm: dict, missing: dict, levels: dict, gaps: dict
     one loop is just above the crotch (refined by bisection); there the
     thinnest ray pair over the gap between the legs is the crotch. Inner
     thighs touching below the crotch are recognised when the joined loop
-    splits again higher up. ``relaxed``: where no column over the gap has
-    a sample facing back and one facing front (the sensors saw neither side
-    of the perineum), any two samples of a column make its pair, at the
-    join's cut (half the confidence), as for the armpits."""
+    splits again higher up. The loops are picked up at the first of
+    CROTCH_START_LEVELS that shows two, or, where the floor was estimated
+    under legs a camera cut off, just over the cut. ``relaxed``: where no
+    column over the gap has a sample facing back and one facing front (the
+    sensors saw neither side of the perineum), any two samples of a column
+    make its pair, at the join's cut (half the confidence), as for the
+    armpits."""
     start = None
     levels_tried = [B.k_of(B.h(frac)) for frac in CROTCH_START_LEVELS]
     if float(B.ysort[0]) > B.y0:
