@@ -160,10 +160,11 @@ def intake(source, *, up: str | None = None, front: str | None = None,
     check_standing_human(internal, clean.voxel * frame.scale,
                          clean.link * frame.scale if tri is not None else None)
     feet = clean.floor_plane is not None or feet_in_view(internal)
-    sole, soles_unseen = sole_plane(geom, tri, frame, internal, clean)
+    mesh = None if tri is None else (frame.to_internal(geom.vertices), tri, np.unique(tri))
+    sole, soles_unseen = sole_plane(mesh, internal, clean, frame)
     timings["orient"] = time.perf_counter() - t
     return Intake(geom=geom, triangles=tri, clean=clean, frame=frame, points=internal,
-                  normals=normals, stature=_stature(geom, tri, frame, internal, sole),
+                  normals=normals, stature=_stature(mesh, internal, sole),
                   sole=sole, timings=timings, feet_in_view=feet, soles_unseen=soles_unseen)
 
 
@@ -530,7 +531,7 @@ def sweep_at(result: BodyResult, resolution: int = DEFAULT_RESOLUTION,
     return wf, build_sweep(wf, n)
 
 
-def sole_plane(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud
+def sole_plane(mesh, internal: np.ndarray, clean: CleanCloud, frame: Frame
                ) -> tuple[float, bool]:
     """The sole plane's height (internal y) and whether a mesh's soles are
     unseen.
@@ -545,13 +546,14 @@ def sole_plane(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud
 
     Parameters
     ----------
-    geom : InputGeometry
-    tri : (M, 3) int array or None
-        The mesh's triangles; None for a scan.
-    frame : Frame
+    mesh : tuple or None
+        ``(vertices, triangles, used)``: the mesh's (V, 3) vertices in the
+        internal frame, its (M, 3) triangles and the sorted indices of the
+        vertices they use; None for a scan.
     internal : (K, 3) float array
         The cleaned points, internal frame.
     clean : CleanCloud
+    frame : Frame
 
     Returns
     -------
@@ -559,31 +561,31 @@ def sole_plane(geom, tri, frame: Frame, internal: np.ndarray, clean: CleanCloud
         Metres, internal frame.
     unseen : bool
     """
-    if tri is None:
+    if mesh is None:
         return sole_height(internal, clean, frame), False
-    p = frame.to_internal(geom.vertices)
-    used = np.unique(tri)
+    p, tri, used = mesh
     lo, hi = float(p[used, 1].min()), float(p[used, 1].max())
     spacing = clean.link * frame.scale
     low = tri[p[tri, 1].max(axis=1) < lo + 2.0 * spacing]
-    n = np.cross(p[low[:, 1]] - p[low[:, 0]], p[low[:, 2]] - p[low[:, 0]])   # 2 x area
+    n = np.cross(p[low[:, 1]] - p[low[:, 0]], p[low[:, 2]] - p[low[:, 0]])
+    area2 = np.linalg.norm(n, axis=1)                  # twice each face's area
     # either winding: a face at the bottom that lies flat is a sole's
-    flat = 0.5 * np.linalg.norm(n, axis=1)[np.abs(n[:, 1]) > 0.5 * np.linalg.norm(n, axis=1)]
+    flat = 0.5 * area2[np.abs(n[:, 1]) > 0.5 * area2]
     if flat.sum() < SOLE_SEEN * (hi - lo) ** 2:
         return lo - SOLE_HIDDEN * spacing, True
     return lo, False
 
 
-def _stature(geom, tri, frame: Frame, internal: np.ndarray, sole: float) -> float:
-    """Head top to the sole plane (:func:`sole_plane`), metres.
+def _stature(mesh, internal: np.ndarray, sole: float) -> float:
+    """Head top to the sole plane (:func:`sole_plane`, whose ``mesh`` this
+    takes), metres.
 
     A mesh's head top is its highest vertex unless the crown is open (a
     booth mesh's hole there: the rim lies under the vertex), where
     :func:`crown_height` bridges it; a scan's is :func:`crown_height`'s.
     """
-    if tri is not None:
-        used = np.flatnonzero(np.bincount(tri.ravel(), minlength=len(geom.vertices)))
-        p = frame.to_internal(geom.vertices)
+    if mesh is not None:
+        p, tri, used = mesh
         hi = float(p[used, 1].max())
         if open_crown(p[:, 1], tri, hi - CROWN_CAP * (hi - sole)):
             return crown_height(p[used], sole) - sole
